@@ -1,0 +1,15 @@
+"""bellopt: design how church bells are mounted and launched.
+
+Public API::
+
+    from bellopt import simulate, classify, heart_of_lodz, Bell
+"""
+from .params import Bell, ParameterError, heart_of_lodz, load_bell, save_bell, REFERENCE_TORQUE
+from .schedules import Constant, PiecewiseConstant, QuadraticLaunch, Schedule
+from .simulate import SimulationOptions, SimulationResult, simulate
+
+__version__ = "0.1.0"
+
+__all__ = ["Bell", "ParameterError", "heart_of_lodz", "load_bell", "save_bell", "REFERENCE_TORQUE",
+           "Constant", "PiecewiseConstant", "QuadraticLaunch", "Schedule",
+           "SimulationOptions", "SimulationResult", "simulate", "__version__"]

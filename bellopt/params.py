@@ -1,0 +1,191 @@
+"""Bell parameters: a frozen dataclass in SI units, validation, TOML I/O.
+
+The yoke offset ``l_r`` and the motor torque are *not* part of :class:`Bell`:
+they are design choices passed to the model and the simulator, so that one
+bell can be studied over a whole (``l_r``, ``T``) grid.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Bell", "heart_of_lodz", "ParameterError", "PARAM_ORDER",
+           "REFERENCE_TORQUE", "load_bell", "save_bell"]
+
+#: Maximum motor torque of the reference bell, N m.
+REFERENCE_TORQUE = 229.6
+
+
+class ParameterError(ValueError):
+    """An impossible or unreadable parameter value (a user error)."""
+
+
+@dataclass(frozen=True)
+class Bell:
+    """Yoke-bell-clapper parameters (SPEC section 1); defaults: "The Heart of Lodz".
+
+    Attributes
+    ----------
+    M : float
+        Mass of the bell with its yoke, kg.
+    m : float
+        Mass of the clapper, kg.
+    B_b : float
+        Bell's moment of inertia about its axis o1, kg m^2.
+    B_c : float
+        Clapper's moment of inertia about its axis o2, kg m^2.
+    L : float
+        Distance from o1 to the bell's centre of gravity, m.
+    l : float
+        Distance from o2 to the clapper's centre of gravity, m.
+    l_c : float
+        Signed distance from o1 to o2, m (negative: o2 above o1).
+    alpha : float
+        Clapper-bell contact angle, rad, in (0, pi/2).
+    D_c : float
+        Viscous damping in the clapper's joint, N m s.
+    D_b : float
+        Viscous damping in the bell's bearing, N m s.
+    k : float
+        Coefficient of energy restitution of the relative motion, in [0, 1].
+    g : float
+        Gravitational acceleration, m/s^2.
+    name : str
+        A label, not used in any computation.
+    """
+
+    M: float = 2633.0
+    m: float = 57.4
+    B_b: float = 1375.0
+    B_c: float = 45.15
+    L: float = 0.236
+    l: float = 0.739
+    l_c: float = -0.1
+    alpha: float = math.radians(30.65)
+    D_c: float = 4.539
+    D_b: float = 26.68
+    k: float = 0.05
+    g: float = 9.81
+    name: str = "Heart of Lodz"
+
+    def __post_init__(self):
+        for f in fields(self):
+            if f.name == "name":
+                if not isinstance(self.name, str):
+                    raise ParameterError(f"Bell.name must be a string, got {self.name!r}")
+                continue
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+                raise ParameterError(f"Bell.{f.name} must be a number, got {v!r}")
+            if not math.isfinite(v):
+                raise ParameterError(f"Bell.{f.name} must be finite, got {v!r}")
+            object.__setattr__(self, f.name, float(v))
+        for name in ("M", "m", "B_b", "B_c", "l", "g"):
+            if getattr(self, name) <= 0:
+                raise ParameterError(f"Bell.{name} must be positive, got {getattr(self, name)!r}")
+        for name in ("D_c", "D_b"):
+            if getattr(self, name) < 0:
+                raise ParameterError(f"Bell.{name} (damping) must be >= 0, got {getattr(self, name)!r}")
+        if not 0 < self.alpha < math.pi / 2:
+            raise ParameterError(f"Bell.alpha must lie in (0, pi/2) rad, got {self.alpha!r}")
+        if not 0 <= self.k <= 1:
+            raise ParameterError(f"Bell.k must lie in [0, 1], got {self.k!r}")
+        if self.B_b - self.M * self.L ** 2 < 0:
+            raise ParameterError(
+                f"Bell.B_b={self.B_b} is below M L^2={self.M * self.L ** 2:.6g}: "
+                "the inertia about the centre of mass would be negative")
+
+    # -- yoke offset -------------------------------------------------------
+    def check_lr(self, lr: float, *, where: str = "l_r") -> float:
+        """Return ``lr`` as a float or raise :class:`ParameterError`.
+
+        ``lr`` (m) must be finite and below ``L``: at ``lr = L`` the axis passes
+        through the bell's centre of mass and the bell has no restoring torque.
+        """
+        try:
+            lr = float(lr)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{where} must be a number, got {lr!r}") from None
+        if not math.isfinite(lr):
+            raise ParameterError(f"{where} must be finite, got {lr!r}")
+        if lr >= self.L:
+            raise ParameterError(
+                f"{where}={lr} m must be below L={self.L} m (at l_r = L the axis "
+                "passes through the bell's centre of mass)")
+        return lr
+
+    def with_yoke(self, lr: float) -> "Bell":
+        """The equivalent bell on the reference yoke for yoke offset ``lr`` (m).
+
+        SPEC section 1: ``L_r = L - l_r``, ``l_cr = l_c - l_r``,
+        ``B_br = (B_b - M L^2) + M L_r^2``. The model applies the same
+        transform symbolically; this method is for reporting only.
+        """
+        lr = self.check_lr(lr)
+        L_r = self.L - lr
+        return dataclasses.replace(self, L=L_r, l_c=self.l_c - lr,
+                                   B_b=self.B_b - self.M * self.L ** 2 + self.M * L_r ** 2)
+
+    def vector(self, lr: float = 0.0) -> np.ndarray:
+        """Parameter vector in the model's order :data:`PARAM_ORDER`, shape (13,)."""
+        lr = self.check_lr(lr)
+        return np.array([getattr(self, n) for n in PARAM_ORDER[:-1]] + [lr], dtype=float)
+
+    def replace(self, **changes) -> "Bell":
+        """A copy with some fields changed (validated)."""
+        unknown = set(changes) - {f.name for f in fields(self)}
+        if unknown:
+            raise ParameterError(f"unknown bell parameter(s): {', '.join(sorted(unknown))}")
+        return dataclasses.replace(self, **changes)
+
+
+#: Order of the model's parameter vector ``p``; ``lr`` is the yoke offset, m.
+PARAM_ORDER = ("M", "m", "B_b", "B_c", "L", "l", "l_c", "alpha", "D_c", "D_b", "k", "g", "lr")
+
+
+def heart_of_lodz() -> Bell:
+    """The reference bell, "The Heart of Lodz" (Lodz cathedral), SPEC section 1."""
+    return Bell()
+
+
+def load_bell(path) -> Bell:
+    """Read a bell from a TOML file.
+
+    The file holds the :class:`Bell` fields at top level or in a ``[bell]``
+    table; missing fields take the reference bell's values.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ParameterError(f"{path}: no such bell file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{path}: cannot read bell file ({exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{path}: not valid TOML ({exc})") from None
+    if "bell" in data and isinstance(data["bell"], dict):
+        data = data["bell"]
+    allowed = {f.name for f in fields(Bell)}
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ParameterError(f"{path}: unknown key(s) {', '.join(unknown)}; "
+                             f"allowed: {', '.join(sorted(allowed))}")
+    try:
+        return Bell(**data)
+    except ParameterError as exc:
+        raise ParameterError(f"{path}: {exc}") from None
+
+
+def save_bell(bell: Bell, path) -> None:
+    """Write ``bell`` as a TOML file readable by :func:`load_bell`."""
+    lines = ["[bell]"]
+    for f in fields(bell):
+        v = getattr(bell, f.name)
+        lines.append(f"{f.name} = {json.dumps(v) if isinstance(v, str) else repr(v)}")
+    Path(path).write_text("\n".join(lines) + "\n")

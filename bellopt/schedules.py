@@ -1,0 +1,178 @@
+"""Motor amplitude schedules ``A(t)`` used by the simulator.
+
+A schedule maps the nominal torque ``T`` (N m) and the yoke offset ``l_r`` (m)
+to a piecewise polynomial in time (quadratic at most), which the compiled
+simulator evaluates exactly and whose breakpoints it treats as time events.
+After the last breakpoint the amplitude is ``T``.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .params import ParameterError
+
+__all__ = ["Schedule", "Constant", "QuadraticLaunch", "PiecewiseConstant", "as_schedule"]
+
+
+class Schedule:
+    """Base class: subclasses implement :meth:`pieces`."""
+
+    name = "schedule"
+
+    def pieces(self, torque: float, lr: float) -> tuple[np.ndarray, np.ndarray]:
+        """Breakpoints and polynomial coefficients.
+
+        Returns
+        -------
+        breaks : ndarray, shape (n+1,)
+            ``breaks[0] = 0``; interval ``i`` is ``[breaks[i], breaks[i+1])``, s.
+        coefs : ndarray, shape (n+1, 3)
+            ``A(t) = c0 + c1 t + c2 t^2`` (N m, t in s) on interval ``i``;
+            row ``n`` holds from ``breaks[n]`` on and is ``(T, 0, 0)``.
+        """
+        raise NotImplementedError
+
+    def amplitude(self, t, torque: float, lr: float = 0.0) -> np.ndarray:
+        """``A(t)`` in N m at times ``t`` (s), any shape."""
+        breaks, coefs = self.pieces(torque, lr)
+        t = np.asarray(t, dtype=float)
+        idx = np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, len(breaks) - 1)
+        c = coefs[idx]
+        return c[..., 0] + t * (c[..., 1] + t * c[..., 2])
+
+    def peak(self, torque: float, lr: float = 0.0) -> float:
+        """Largest ``|A(t)|`` over all time, N m (quadratics peak at ends or vertex)."""
+        breaks, coefs = self.pieces(torque, lr)
+        cand = [abs(torque)]
+        for i in range(len(breaks) - 1):
+            a, b = breaks[i], breaks[i + 1]
+            ts = [a, b]
+            c0, c1, c2 = coefs[i]
+            if c2 != 0 and a < -c1 / (2 * c2) < b:
+                ts.append(-c1 / (2 * c2))
+            cand += [abs(c0 + t * (c1 + t * c2)) for t in ts]
+        return float(max(cand))
+
+
+@dataclass(frozen=True)
+class Constant(Schedule):
+    """``A = T`` at all times."""
+
+    name = "constant"
+
+    def pieces(self, torque, lr):
+        return np.array([0.0]), np.array([[float(torque), 0.0, 0.0]])
+
+
+@dataclass(frozen=True)
+class QuadraticLaunch(Schedule):
+    """The reference launch of SPEC section 4 (quadratic decrease to ``T``).
+
+    ``A(t) = T (1 + (T |l_r| / D1 - T |l_r| t / D2)^2)`` for ``t <= D2 / D1``
+    (120 s with the defaults), then ``T``; continuous at the switch.
+
+    Attributes
+    ----------
+    D1 : float
+        N m^2 (default 200).
+    D2 : float
+        N m^2 s (default 24000).
+    """
+
+    D1: float = 200.0
+    D2: float = 24000.0
+    name = "quadratic"
+
+    def pieces(self, torque, lr):
+        T = float(torque)
+        a = T * abs(lr) / self.D1
+        b = T * abs(lr) / self.D2
+        t_switch = self.D2 / self.D1
+        return (np.array([0.0, t_switch]),
+                np.array([[T * (1 + a * a), -2 * T * a * b, T * b * b], [T, 0.0, 0.0]]))
+
+
+@dataclass(frozen=True)
+class PiecewiseConstant(Schedule):
+    """Amplitude table: rows ``(t_start, t_end, amplitude)``; ``T`` elsewhere.
+
+    Gaps between rows and the time after the last row run at ``T``.
+    """
+
+    rows: tuple[tuple[float, float, float], ...]
+    name = "table"
+
+    def __post_init__(self):
+        prev = 0.0
+        for i, (a, b, amp) in enumerate(self.rows):
+            if not all(math.isfinite(v) for v in (a, b, amp)):
+                raise ParameterError(f"schedule row {i + 1}: values must be finite")
+            if a < prev - 1e-12 or b <= a:
+                raise ParameterError(
+                    f"schedule row {i + 1}: need {prev:g} <= t_start < t_end, got {a:g}, {b:g}")
+            prev = b
+
+    @classmethod
+    def from_csv(cls, path) -> "PiecewiseConstant":
+        """Read a CSV with header ``t_start,t_end,amplitude`` (s, s, N m)."""
+        path = Path(path)
+        try:
+            with path.open(newline="") as fh:
+                reader = csv.DictReader(fh)
+                need = {"t_start", "t_end", "amplitude"}
+                if reader.fieldnames is None or not need <= set(reader.fieldnames):
+                    raise ParameterError(f"{path}: header must contain t_start,t_end,amplitude, "
+                                         f"got {reader.fieldnames}")
+                rows = []
+                for n, row in enumerate(reader, start=2):
+                    try:
+                        rows.append((float(row["t_start"]), float(row["t_end"]),
+                                     float(row["amplitude"])))
+                    except (TypeError, ValueError):
+                        raise ParameterError(f"{path}:{n}: not a number in {row}") from None
+        except FileNotFoundError:
+            raise ParameterError(f"{path}: no such schedule file") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ParameterError(f"{path}: cannot read schedule ({exc})") from None
+        try:
+            return cls(tuple(rows))
+        except ParameterError as exc:
+            raise ParameterError(f"{path}: {exc}") from None
+
+    def to_csv(self, path) -> None:
+        with Path(path).open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["t_start", "t_end", "amplitude"])
+            w.writerows(self.rows)
+
+    def pieces(self, torque, lr):
+        T = float(torque)
+        breaks, coefs = [0.0], []
+        for a, b, amp in self.rows:
+            if a > breaks[-1]:
+                coefs.append([T, 0.0, 0.0])
+                breaks.append(a)
+            coefs.append([amp, 0.0, 0.0])
+            breaks.append(b)
+        coefs.append([T, 0.0, 0.0])
+        if breaks[0] == 0.0 and len(breaks) > 1 and breaks[1] == 0.0:
+            breaks, coefs = breaks[1:], coefs[1:]
+        return np.array(breaks), np.array(coefs)
+
+
+def as_schedule(spec) -> Schedule:
+    """A :class:`Schedule` from ``None``/``"constant"``, ``"quadratic"``, a CSV path or a Schedule."""
+    if spec is None or spec == "constant":
+        return Constant()
+    if isinstance(spec, Schedule):
+        return spec
+    if spec == "quadratic":
+        return QuadraticLaunch()
+    if isinstance(spec, (str, Path)):
+        return PiecewiseConstant.from_csv(spec)
+    raise ParameterError(f"launch must be 'constant', 'quadratic' or a CSV file, got {spec!r}")

@@ -1,0 +1,276 @@
+"""Forward simulation of the hybrid bell model: :func:`simulate`.
+
+The work is done by a compiled kernel (``bellopt._kernel``) whose equations
+are generated from the CasADi model; this module validates the input, drives
+the kernel in chunks (so the event log can grow without bound) and packs the
+output into a :class:`SimulationResult`.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _kernel as K
+from .events import EVENT_KINDS, EventLog
+from .params import Bell, ParameterError, REFERENCE_TORQUE, heart_of_lodz
+from .schedules import Schedule, as_schedule
+
+__all__ = ["simulate", "SimulationResult", "SimulationOptions"]
+
+_STATUS = {K.DONE: "ok", K.EVENT_RATE: "event_rate_exceeded",
+           K.STEP_TOO_SMALL: "step_too_small", K.NONFINITE: "nonfinite"}
+_MESSAGES = {
+    "ok": "reached t_end",
+    "event_rate_exceeded": "more than max_event_rate events within one second of model time "
+                           "(a chattering or Zeno motion the sticking rule did not catch)",
+    "step_too_small": "the step size fell below the round-off limit",
+    "nonfinite": "the state became NaN or infinite",
+}
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """Numerical options of :func:`simulate` (all have safe defaults).
+
+    Attributes
+    ----------
+    rtol, atol : float
+        DOP853 error tolerances (relative; absolute in rad and rad/s).
+    max_step : float
+        Largest step, s; bounds the chance of missing a double crossing inside a step.
+    stick_speed : float
+        rad/s. An impact whose rebound relative speed ``|w2 - w1|`` is below
+        this ends a Zeno bounce sequence: if the contact torque is then
+        pressing, the clapper sticks (plastic impact). With ``k = 0.05`` each
+        bounce keeps ``sqrt(k) = 0.22`` of the speed, so the skipped bounces
+        last less than about ``2.6 stick_speed / |relative acceleration|`` s.
+    max_event_rate : float
+        Events per second of model time beyond which the run stops with
+        status ``event_rate_exceeded``.
+    event_tol : float
+        Width of the final bracket of an event time, s.
+    record_turns, record_zero_passages : bool
+        Log the bell's and clapper's turning points (amplitudes) and the
+        clapper's passages through ``phi2 = 0``; they cost time, not accuracy.
+    """
+
+    rtol: float = 1e-10
+    atol: float = 1e-12
+    max_step: float = 0.1
+    stick_speed: float = 1e-4
+    max_event_rate: float = 2000.0
+    event_tol: float = 1e-12
+    record_turns: bool = True
+    record_zero_passages: bool = True
+
+    def __post_init__(self):
+        for name in ("rtol", "atol", "max_step", "stick_speed", "max_event_rate", "event_tol"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+                raise ParameterError(f"SimulationOptions.{name} must be a positive number, got {v!r}")
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """What :func:`simulate` returns.
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"`` or why the run stopped early (see ``message``).
+    message : str
+    t : float
+        Time reached, s.
+    x : ndarray, shape (4,)
+        Final state ``(phi1, phi2, w1, w2)``.
+    events : EventLog
+        Every transition, in time order.
+    sample_t : ndarray, shape (n,)
+        Times of the dense samples, s (empty unless asked for).
+    sample_x : ndarray, shape (n, 4)
+    bell : Bell
+    lr, torque : float
+        Yoke offset (m) and nominal motor torque (N m).
+    schedule : Schedule
+    x0 : ndarray, shape (4,)
+    stats : dict
+        ``n_steps``, ``n_rejected``, ``wall_time`` (s).
+    """
+
+    status: str
+    message: str
+    t: float
+    x: np.ndarray
+    events: EventLog
+    sample_t: np.ndarray
+    sample_x: np.ndarray
+    bell: Bell
+    lr: float
+    torque: float
+    schedule: Schedule
+    x0: np.ndarray
+    options: SimulationOptions
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    @property
+    def impacts(self) -> EventLog:
+        """Impacts, sticks included (a stick is the impact that ends a bounce sequence)."""
+        return self.events.select("impact", "stick")
+
+    @property
+    def clapper_zero_passages(self) -> EventLog:
+        """Passages of the clapper through ``phi2 = 0``; ``x_before[:, 3]`` is ``w2``."""
+        return self.events.select("clapper_zero")
+
+    def to_pandas(self):
+        """The event log as a DataFrame (see :meth:`EventLog.to_pandas`)."""
+        return self.events.to_pandas()
+
+    def samples_to_pandas(self):
+        """Dense samples: columns ``t, phi1, phi2, w1, w2``."""
+        import pandas as pd
+
+        return pd.DataFrame({"t": self.sample_t, "phi1": self.sample_x[:, 0],
+                             "phi2": self.sample_x[:, 1], "w1": self.sample_x[:, 2],
+                             "w2": self.sample_x[:, 3]})
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary: status, impacts, stick count, final state."""
+        imp = self.impacts
+        return {
+            "status": self.status,
+            "message": self.message,
+            "t": self.t,
+            "lr": self.lr,
+            "torque": self.torque,
+            "schedule": self.schedule.name,
+            "impacts": [
+                {"t": float(imp.t[i]), "side": int(imp.side[i]),
+                 "kind": EVENT_KINDS[imp.kind[i]],
+                 "phi1": float(imp.x_before[i, 0]), "phi2": float(imp.x_before[i, 1]),
+                 "w1_before": float(imp.x_before[i, 2]), "w2_before": float(imp.x_before[i, 3]),
+                 "w1_after": float(imp.x_after[i, 2]), "w2_after": float(imp.x_after[i, 3]),
+                 "energy_dissipated": float(imp.energy_dissipated[i])}
+                for i in range(len(imp))],
+            "sticks": self.events.count("stick"),
+            "releases": self.events.count("release"),
+            "final_state": [float(v) for v in self.x],
+            "stats": self.stats,
+        }
+
+
+def _check_x0(x0, bell: Bell) -> np.ndarray:
+    if x0 is None:
+        return np.zeros(4)
+    try:
+        x = np.array(x0, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ParameterError(f"x0 must be 4 numbers (phi1, phi2, w1, w2), got {x0!r}") from None
+    if x.shape != (4,) or not np.all(np.isfinite(x)):
+        raise ParameterError(f"x0 must be 4 finite numbers (phi1, phi2, w1, w2), got {x0!r}")
+    if abs(x[1] - x[0]) > bell.alpha:
+        raise ParameterError(f"x0 puts the clapper through the bell: |phi2 - phi1| = "
+                             f"{abs(x[1] - x[0]):.6g} > alpha = {bell.alpha:.6g} rad")
+    return x
+
+
+def simulate(bell: Bell | None = None, *, lr: float = 0.0, torque: float = REFERENCE_TORQUE,
+             t_end: float, schedule=None, x0=None, sample_rate: float | None = None,
+             options: SimulationOptions | None = None) -> SimulationResult:
+    """Simulate the bell from ``x0`` (default: at rest) to ``t_end``.
+
+    Parameters
+    ----------
+    bell : Bell, optional
+        Default: the reference bell :func:`~bellopt.params.heart_of_lodz`.
+    lr : float
+        Yoke offset, m (``< bell.L``).
+    torque : float
+        Nominal motor torque ``T``, N m (the amplitude after any launch).
+    t_end : float
+        Model time to reach, s.
+    schedule : Schedule or str, optional
+        Torque amplitude schedule ``A(t)``: ``"constant"`` (default),
+        ``"quadratic"``, a CSV path or a :class:`~bellopt.schedules.Schedule`.
+    x0 : array_like, shape (4,), optional
+        Initial state ``(phi1, phi2, w1, w2)``; default rest, ``x = 0``.
+    sample_rate : float, optional
+        Dense samples per second (of the exact solution at those times).
+    options : SimulationOptions, optional
+
+    Returns
+    -------
+    SimulationResult
+    """
+    bell = heart_of_lodz() if bell is None else bell
+    if not isinstance(bell, Bell):
+        raise ParameterError(f"bell must be a Bell, got {type(bell).__name__}")
+    options = SimulationOptions() if options is None else options
+    p = bell.vector(lr)
+    try:
+        torque = float(torque)
+        t_end = float(t_end)
+    except (TypeError, ValueError):
+        raise ParameterError("torque and t_end must be numbers") from None
+    if not np.isfinite(torque):
+        raise ParameterError(f"torque must be finite, got {torque!r}")
+    if not (np.isfinite(t_end) and t_end >= 0):
+        raise ParameterError(f"t_end must be a non-negative number of seconds, got {t_end!r}")
+    schedule = as_schedule(schedule)
+    breaks, coefs = schedule.pieces(torque, lr)
+    breaks = np.ascontiguousarray(breaks, dtype=float)
+    coefs = np.ascontiguousarray(coefs, dtype=float)
+    x = _check_x0(x0, bell).copy()
+    x0 = x.copy()
+    if sample_rate is not None:
+        if not (sample_rate > 0 and np.isfinite(sample_rate)):
+            raise ParameterError(f"sample_rate must be a positive number, got {sample_rate!r}")
+        samp_t = np.arange(0.0, t_end + 0.5 / sample_rate, 1.0 / sample_rate)
+        samp_t = samp_t[samp_t <= t_end]
+    else:
+        samp_t = np.zeros(0)
+    samp_x = np.zeros((len(samp_t), 4))
+
+    fopt = np.zeros(6)
+    fopt[K.O_RTOL], fopt[K.O_ATOL], fopt[K.O_HMAX] = options.rtol, options.atol, options.max_step
+    fopt[K.O_STICK], fopt[K.O_RATE] = options.stick_speed, options.max_event_rate
+    fopt[K.O_TTOL] = options.event_tol
+    iopt = np.array([int(options.record_turns), int(options.record_zero_passages)], dtype=np.int64)
+    ds = np.zeros(6, dtype=np.int64)
+    armed = np.zeros(K.N_GUARDS, dtype=np.int64)
+    counters = np.zeros(4, dtype=np.int64)
+    K.init_discrete(x, p, float(coefs[0, 0]), iopt, ds, armed)
+
+    cap = int(min(2_000_000, 256 + 12 * t_end))
+    chunks = []
+    t, h, n_samp = 0.0, 1e-3, 0
+    start = time.perf_counter()
+    while True:
+        log_t = np.empty(cap)
+        log_kind = np.empty(cap, dtype=np.int64)
+        log_side = np.empty(cap, dtype=np.int64)
+        log_xb = np.empty((cap, 4))
+        log_xa = np.empty((cap, 4))
+        log_ed = np.empty(cap)
+        code, t, h, n_log, n_samp = K.run(
+            t, x, ds, armed, h, t_end, p, breaks, coefs, fopt, iopt,
+            log_t, log_kind, log_side, log_xb, log_xa, log_ed, 0,
+            samp_t, samp_x, n_samp, counters)
+        chunks.append(EventLog(log_t[:n_log], log_kind[:n_log], log_side[:n_log],
+                               log_xb[:n_log], log_xa[:n_log], log_ed[:n_log]))
+        if code != K.LOG_FULL:
+            break
+    wall = time.perf_counter() - start
+    status = _STATUS[code]
+    message = _MESSAGES[status] + ("" if status == "ok" else f" at t = {t:.6g} s")
+    return SimulationResult(
+        status=status, message=message, t=float(t), x=x.copy(), events=EventLog.concatenate(chunks),
+        sample_t=samp_t[:n_samp], sample_x=samp_x[:n_samp], bell=bell, lr=float(lr), torque=torque,
+        schedule=schedule, x0=x0, options=options,
+        stats={"n_steps": int(counters[0]), "n_rejected": int(counters[1]), "wall_time": wall})
