@@ -262,6 +262,19 @@ def _guards(x, p, u, ds, iopt, g):
 
 
 @njit(cache=True)
+def _gdot(x, ds, i):
+    """Rate of guard ``i`` where it is simple (impacts, zone); 0 = not watched for dips."""
+    if i == G_IMPACT_P and ds[0] == 0:
+        return -(x[3] - x[2])
+    if i == G_IMPACT_M and ds[0] == 0:
+        return x[3] - x[2]
+    if i == G_ZONE:
+        v = x[2] if x[0] >= 0.0 else -x[2]
+        return -v if ds[2] == 1 else v
+    return 0.0
+
+
+@njit(cache=True)
 def _sgn(v):
     return 1 if v >= 0.0 else -1
 
@@ -420,9 +433,16 @@ def run(t, x, ds, armed, h, t_end, p, sched_t, sched_c, fopt, iopt,
         # Events: earliest guard to turn negative inside (0, hh], located on
         # the interpolant, then the state there from a fresh step of that length.
         _guards(xnew, p, _amp(t + hh, c) * gate, ds, iopt, g1)
+        _guards(x, p, _amp(t, c) * gate, ds, iopt, g0)
+        # A guard may dip below zero and come back inside one step (the bell
+        # turning just past the zone edge, a grazing clapper): where its rate
+        # goes from falling to rising, look at its minimum too.
         fired = False
         for i in range(N_GUARDS):
             if g1[i] < 0.0:
+                fired = True
+            elif armed[i] == 1 and g0[i] > 0.0 and _gdot(x, ds, i) < 0.0 \
+                    and _gdot(xnew, ds, i) > 0.0:
                 fired = True
         dense = False
         if fired or (n_samp < ns_cap and samp_t[n_samp] <= t + hh):
@@ -430,14 +450,32 @@ def run(t, x, ds, armed, h, t_end, p, sched_t, sched_c, fopt, iopt,
             dense = True
         best = -1
         tau_best = hh
-        if fired:
-            _guards(x, p, _amp(t, c) * gate, ds, iopt, g0)
         for i in range(N_GUARDS):
-            if not g1[i] < 0.0:
-                continue
+            hi = hh
+            ghi = g1[i]
             lo = 0.0
             glo = g0[i]
-            if armed[i] == 0 or not glo > 0.0:
+            if not g1[i] < 0.0:
+                if not (fired and armed[i] == 1 and g0[i] > 0.0 and _gdot(x, ds, i) < 0.0
+                        and _gdot(xnew, ds, i) > 0.0):
+                    continue
+                # Minimum of the guard: root of its rate, by bisection.
+                a, b = 0.0, hh
+                for _ in range(60):
+                    m = 0.5 * (a + b)
+                    _dense_eval(F, x, m / hh, xt)
+                    if _gdot(xt, ds, i) < 0.0:
+                        a = m
+                    else:
+                        b = m
+                    if b - a <= ttol:
+                        break
+                gm = _guard_at(b, i, t, hh, x, F, p, c, gate, ds, iopt, xt, gt)
+                if not gm < 0.0:
+                    continue
+                hi = b
+                ghi = gm
+            elif armed[i] == 0 or not glo > 0.0:
                 # The guard sat at its zero at the step start (it just fired,
                 # or started there): find where it is positive first.
                 lo = -1.0
@@ -456,8 +494,6 @@ def run(t, x, ds, armed, h, t_end, p, sched_t, sched_c, fopt, iopt,
                     continue
             if lo >= tau_best:
                 continue
-            hi = hh
-            ghi = g1[i]
             # Illinois (regula falsi with halving of the stale end).
             side = 0
             for _ in range(200):
@@ -571,6 +607,13 @@ def run(t, x, ds, armed, h, t_end, p, sched_t, sched_c, fopt, iopt,
         n_log += 1
         for j in range(4):
             x[j] = xe[j]
+        if kind == IMPACT or kind == STICK:
+            # Velocities jumped: the direction trackers follow them (a sign
+            # change through an impact is not a turning point).
+            if x[2] != 0.0:
+                ds[3] = _sgn(x[2])
+            if x[3] != 0.0:
+                ds[5] = _sgn(x[3])
         # Re-arm: the guard that fired (and any other at zero) waits to turn positive.
         _guards(x, p, _amp(t, c) * float(ds[2] * ds[3]), ds, iopt, g0)
         for i in range(N_GUARDS):

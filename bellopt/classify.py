@@ -1,0 +1,385 @@
+"""Ringing schemes (SPEC section 2): classify a run's motion after its transient.
+
+The classifier looks only at the event log of a :class:`~bellopt.simulate.SimulationResult`.
+Within a window at the end of the run it takes the sequence of *reference
+events* (impacts and sticks; the bell's turning points if there is no impact)
+and finds the smallest ``n`` such that every event in the window recurs
+``n`` events later "in the same way":
+
+* always: same contact side and same course (falling: ``w2`` changes sign at
+  the impact, ``w2_before * w2_after < 0``; flying: it keeps its sign);
+* judge ``"settled"``: the state before the event and the time to the next
+  event agree with those of the same-phase event of the window's *last*
+  period within ``settled_tol`` (comparing with the last period rather than
+  only with the neighbour ``n`` events on also rejects a slow drift);
+* judge ``"perceived"``: only the times between successive events agree with
+  those of the last period within ``perceived_tol`` (relative to the period),
+  so an amplitude that is still growing slightly is accepted.
+
+The scheme then follows from ``n`` and the side/course pattern; any stick in
+the window makes it ``"sticking"`` (the attractor contains sliding).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .events import EventLog
+
+__all__ = ["SCHEMES", "JUDGES", "ClassifierOptions", "Classification", "classify", "transient_time"]
+
+SCHEMES = ("falling_2", "falling_1", "flying_2", "flying_1", "double_kiss", "sticking",
+           "no_impact", "other")
+JUDGES = ("settled", "perceived")
+_DEFAULT_WINDOW = {"settled": 120.0, "perceived": 20.0}
+_TURNS = ("bell_turn", "motor_reverse")  # both are turning points of the bell (w1 = 0)
+_MIN_REPEATS = 3
+
+
+@dataclass(frozen=True)
+class ClassifierOptions:
+    """Tolerances of :func:`classify` and :func:`transient_time`.
+
+    Attributes
+    ----------
+    window : float or None
+        Length of the analysed window at the end of the run, s. Default (None):
+        120 s for judge ``"settled"`` (the paper records 2 minutes after the
+        transient), 20 s for ``"perceived"`` (what a listener hears).
+    settled_tol : float
+        Settled: largest allowed difference between an event's state before it
+        (``phi1, phi2, w1, w2``, angles compared modulo 2 pi) and the state of the
+        same-phase event of the last period, relative to the amplitude scale
+        ``max(bell amplitude, max |w1|, |w2| at the events)``; the times
+        between events must agree to ``settled_tol`` times the period. Dimensionless.
+    perceived_tol : float
+        Perceived: largest allowed difference between a time between successive
+        events and the same-phase one of the last period, relative to the period.
+        Dimensionless.
+    max_impacts_per_period : int
+        Largest ``n`` tried.
+    transient_tol : float
+        :func:`transient_time`: an event is "on the attractor" when its state
+        is within ``transient_tol`` (relative, as ``settled_tol``) of the
+        same-phase event of the final period. Dimensionless.
+    """
+
+    window: float | None = None
+    settled_tol: float = 1e-3
+    perceived_tol: float = 0.03
+    max_impacts_per_period: int = 8
+    transient_tol: float = 1e-2
+
+    def __post_init__(self):
+        if self.window is not None and not (_is_real(self.window) and self.window > 0
+                                            and math.isfinite(self.window)):
+            raise ValueError(f"ClassifierOptions.window must be a positive number of seconds "
+                             f"or None, got {self.window!r}")
+        for name in ("settled_tol", "perceived_tol", "transient_tol"):
+            v = getattr(self, name)
+            if not (_is_real(v) and 0 < v < math.inf):
+                raise ValueError(f"ClassifierOptions.{name} must be a positive number, got {v!r}")
+        n = self.max_impacts_per_period
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValueError(f"ClassifierOptions.max_impacts_per_period must be an integer >= 1, "
+                             f"got {n!r}")
+
+
+def _is_real(v) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+
+
+@dataclass(frozen=True)
+class Classification:
+    """The ringing scheme of a run and the indicators behind it.
+
+    Attributes
+    ----------
+    scheme : str
+        One of :data:`SCHEMES`.
+    judge : str
+        ``"settled"`` or ``"perceived"``.
+    period : float
+        Period of the motion, s (NaN if none was found).
+    impacts_per_period : int
+        Impacts (sticks included) per period; 0 if none found or no impacts.
+    sides : tuple of int
+        Contact side of each impact of the last period (+1: ``phi2 - phi1 = +alpha``).
+    courses : tuple of str
+        ``"falling"`` or ``"flying"`` for each impact of the last period.
+    periodicity_error : float
+        Largest relative deviation from the last period found for the accepted
+        ``n`` (see :class:`ClassifierOptions`); NaN if no ``n`` could be tested.
+    bell_amplitude, clapper_amplitude : float
+        Largest ``|phi1|``, ``|phi2|`` at the events in the window, rad (the
+        extremes of a swing are events: turning points or impacts).
+    max_energy_dissipated : float
+        Largest energy lost at one event in the window, J.
+    transient_time : float
+        See :func:`transient_time`; computed with the ``n`` found here. NaN if
+        no period was found.
+    window : tuple of float
+        Analysed interval ``(t0, t1)``, s.
+    message : str
+        Why this scheme (human-readable).
+    """
+
+    scheme: str
+    judge: str
+    period: float
+    impacts_per_period: int
+    sides: tuple
+    courses: tuple
+    periodicity_error: float
+    bell_amplitude: float
+    clapper_amplitude: float
+    max_energy_dissipated: float
+    transient_time: float
+    window: tuple
+    message: str
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict: Python floats and ints, lists for tuples, NaN as None."""
+        def clean(v):
+            if isinstance(v, (tuple, list)):
+                return [clean(u) for u in v]
+            if isinstance(v, (bool, np.bool_)):
+                return bool(v)
+            if isinstance(v, (int, np.integer)):
+                return int(v)
+            if isinstance(v, (float, np.floating)):
+                return None if not math.isfinite(v) else float(v)
+            return v
+        return {k: clean(v) for k, v in asdict(self).items()}
+
+
+def _falling(log: EventLog) -> np.ndarray:
+    """True where ``w2`` changes sign across the event (falling course)."""
+    return log.x_before[:, 3] * log.x_after[:, 3] < 0
+
+
+def _state_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Max-norm distance of states row by row, angles compared modulo 2 pi
+    (so a bell that swings over the top still compares)."""
+    d = a - b
+    d[:, :2] = (d[:, :2] + np.pi) % (2 * np.pi) - np.pi
+    return np.abs(d).max(axis=1)
+
+
+def _scale(log: EventLog, bell_amplitude: float) -> float:
+    """Amplitude scale for relative state tolerances, rad or rad/s."""
+    w = np.abs(log.x_before[:, 2:4]).max() if len(log) else 0.0
+    return max(bell_amplitude, float(w), 1e-12)
+
+
+def _same_phase(N: int, n: int, last: int) -> np.ndarray:
+    """For indices ``0..last``: the index with the same phase (mod n) in the last period
+    ending at ``last``."""
+    i = np.arange(last + 1)
+    return i + n * ((last - i) // n)
+
+
+def _lag_error(seq: EventLog, falling: np.ndarray, n: int, judge: str, scale: float,
+               t0: float, t1: float, tol: float) -> float:
+    """Deviation of the window's events from its last period for ``n`` events per period
+    (inf if sides, courses or the coverage of the window do not fit)."""
+    N = len(seq)
+    r = _same_phase(N, n, N - 1)
+    if np.any(seq.side != seq.side[r]) or np.any(falling != falling[r]):
+        return math.inf
+    P = seq.t[-1] - seq.t[-1 - n]
+    # The events must fill the window: motion whose impacts die out (or start late)
+    # leaves a gap longer than one period at an end of the window.
+    if max(seq.t[0] - t0, t1 - seq.t[-1]) > P * (1 + tol):
+        return math.inf
+    d = np.diff(seq.t)
+    err = float(np.max(np.abs(d - d[_same_phase(N - 1, n, N - 2)]))) / P
+    if judge == "settled":
+        err = max(err, float(_state_distance(seq.x_before, seq.x_before[r]).max()) / scale)
+    return err
+
+
+def _find_period(seq, falling, judge, opts, scale, t0, t1):
+    """Smallest ``n`` with a repeating pattern: ``(n, error, note)``; n = 0 if none."""
+    tol = opts.settled_tol if judge == "settled" else opts.perceived_tol
+    best = math.inf
+    for n in range(1, opts.max_impacts_per_period + 1):
+        if len(seq) < _MIN_REPEATS * n + 1:
+            note = (f"window too short: {len(seq)} events cannot show {_MIN_REPEATS} periods "
+                    f"of {n} or more events")
+            return 0, (best if math.isfinite(best) else math.nan), note
+        err = _lag_error(seq, falling, n, judge, scale, t0, t1, tol)
+        if err <= tol:
+            return n, err, ""
+        best = min(best, err)
+    return 0, best, (f"no repeating pattern with up to {opts.max_impacts_per_period} events per "
+                     f"period (smallest deviation {best:.3g})")
+
+
+def _transient(full: EventLog, falling: np.ndarray, n: int, scale: float, tol: float) -> float:
+    """Time of the earliest event from which every later event matches the final period."""
+    N = len(full)
+    r = _same_phase(N, n, N - 1)
+    ok = ((full.side == full.side[r]) & (falling == falling[r])
+          & (_state_distance(full.x_before, full.x_before[r]) <= tol * scale))
+    bad = np.flatnonzero(~ok)
+    first = 0 if len(bad) == 0 else bad[-1] + 1
+    return float(full.t[first]) if first < N else math.nan
+
+
+def _scheme(n: int, sides: tuple, falling: tuple) -> tuple[str, str]:
+    if n == 1:
+        return ("falling_1" if falling[0] else "flying_1"), "one impact per period"
+    if n == 2 and sorted(sides) == [-1, 1]:
+        if all(falling):
+            return "falling_2", "one impact on each side per period, both falling"
+        if not any(falling):
+            return "flying_2", "one impact on each side per period, both flying"
+        return "other", "one impact on each side per period, one falling and one flying"
+    if n == 4 and sorted(sides) == [-1, -1, 1, 1] and all(
+            sorted(f for s, f in zip(sides, falling) if s == side) == [False, True]
+            for side in (-1, 1)):
+        return "double_kiss", "each side hit twice per period, once falling and once flying"
+    return "other", f"periodic with {n} impacts per period, not a named pattern"
+
+
+def _analyse(result, judge: str, opts: ClassifierOptions):
+    """The :class:`Classification` of ``result`` (see :func:`classify`)."""
+    if judge not in JUDGES:
+        raise ValueError(f"judge must be one of {JUDGES}, got {judge!r}")
+    ev = result.events
+    t1 = float(result.t)
+    width = opts.window if opts.window is not None else _DEFAULT_WINDOW[judge]
+    t0 = max(0.0, t1 - width)
+    win = ev.window(t0, t1)
+    bell_amp = float(np.abs(win.x_before[:, 0]).max()) if len(win) else 0.0
+    clap_amp = float(np.abs(win.x_before[:, 1]).max()) if len(win) else 0.0
+    e_max = float(win.energy_dissipated.max()) if len(win) else 0.0
+    base = dict(judge=judge, bell_amplitude=bell_amp, clapper_amplitude=clap_amp,
+                max_energy_dissipated=e_max, window=(t0, t1))
+
+    def result_of(scheme, message, n=0, err=math.nan, period=math.nan, sides=(), courses=(),
+                  t_tr=math.nan):
+        return Classification(scheme=scheme, period=period, impacts_per_period=n, sides=sides,
+                              courses=courses, periodicity_error=err, transient_time=t_tr,
+                              message=message, **base)
+
+    if result.status != "ok":
+        return result_of("other", f"the run stopped early ({result.status}): {result.message}"), 
+    impacts = win.select("impact", "stick")
+    sticks = win.select("stick")
+    # The reference events: sticks if any (the bounces before a stick vary in number
+    # with the Zeno cut-off, the stick itself recurs), else impacts, else turning points.
+    kinds = ("stick",) if len(sticks) else ("impact", "stick") if len(impacts) else _TURNS
+    seq = win.select(*kinds)
+    if len(seq) == 0:
+        return result_of("other", "no impacts and no turning points of the bell in the window "
+                                  "(is record_turns off, or does the bell rotate?)"), 
+    fall = _falling(seq) if kinds != _TURNS else np.zeros(len(seq), bool)
+    scale = _scale(seq, bell_amp)
+    n, err, note = _find_period(seq, fall, judge, opts, scale, t0, t1)
+    full = ev.select(*kinds)
+    if kinds == _TURNS:
+        # Without impacts on the attractor, the transient lasts at least to the last impact.
+        full = full.window(ev.select("impact", "stick").t[-1:].max(initial=0.0), t1)
+    t_tr = math.nan
+    period = math.nan
+    if n:
+        period = float(seq.t[-1] - seq.t[-1 - n])
+        t_tr = _transient(full, _falling(full) if kinds != _TURNS else np.zeros(len(full), bool),
+                          n, scale, opts.transient_tol)
+    # The impacts of the last period (for sticking: those since the stick one period back).
+    if n and kinds != _TURNS:
+        last = impacts.window(seq.t[-1 - n] + 1e-12, seq.t[-1]) if kinds == ("stick",) \
+            else impacts.window(seq.t[-n], seq.t[-1])
+        sides = tuple(int(s) for s in last.side)
+        courses = tuple("falling" if f else "flying" for f in _falling(last))
+    else:
+        sides, courses = (), ()
+    found = dict(n=len(sides), err=err, period=period, sides=sides, courses=courses, t_tr=t_tr)
+    if len(sticks):
+        msg = f"{len(sticks)} stick(s) in the window" + (
+            f"; sticks periodic, {n} per period" if n else f"; sticks not periodic ({note})")
+        return result_of("sticking", msg, **found)
+    if not n:
+        return result_of("other", note, err=err), 
+    if kinds == _TURNS:
+        return result_of("no_impact", "no impacts in the window; the bell's turning points are "
+                                      "periodic", err=err, period=period, t_tr=t_tr)
+    scheme, why = _scheme(n, sides, tuple(c == "falling" for c in courses))
+    return result_of(scheme, why, **found)
+
+
+def classify(result, *, judge: str = "settled",
+             options: ClassifierOptions | None = None) -> Classification:
+    """Ringing scheme of a simulation run (SPEC section 2).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of :func:`~bellopt.simulate`; long enough that its end is on the
+        attractor (the paper uses 38 minutes from rest).
+    judge : {"settled", "perceived"}
+        ``"settled"``: strictly periodic within ``settled_tol`` (states and
+        times); ``"perceived"``: the times between impacts recur within
+        ``perceived_tol`` and the sides and courses repeat, the amplitude may
+        still be changing.
+    options : ClassifierOptions, optional
+
+    Returns
+    -------
+    Classification
+
+    Raises
+    ------
+    ValueError
+        If ``judge`` is not one of :data:`JUDGES`.
+
+    Notes
+    -----
+    Rules, in order: a run that did not reach its end -> ``other``; any stick
+    in the window -> ``sticking``; the smallest ``n`` (1 to
+    ``max_impacts_per_period``) for which the window's impacts repeat, needing
+    at least ``3 n + 1`` impacts (three periods) in the window, else ``other``
+    with a "window too short" message; then ``n = 1`` -> ``falling_1`` or
+    ``flying_1``; ``n = 2`` with one impact per side, both falling (flying) ->
+    ``falling_2`` (``flying_2``); ``n = 4`` with each side hit twice, once
+    falling and once flying -> ``double_kiss``; no impacts in the window and
+    the bell's turning points periodic -> ``no_impact``; anything else ->
+    ``other``.
+    """
+    opts = ClassifierOptions() if options is None else options
+    return _analyse(result, judge, opts)
+
+
+def transient_time(result, *, options: ClassifierOptions | None = None) -> float:
+    """Time after which the motion stays on its final attractor, s.
+
+    Definition: classify the end of the run with judge ``"settled"``; its last
+    period of ``n`` reference events is the attractor. The reference events
+    are the impacts (sticks included), or the sticks alone for a sticking
+    scheme, or the bell's turning points for ``no_impact``. Event ``i`` of the
+    whole run is *on the attractor* when it has the side and course of the
+    final period's event of the same phase (``i`` mod ``n`` counted from the
+    end) and its state before the event is within ``transient_tol`` of that
+    event's state (max-norm, angles modulo 2 pi, relative to the amplitude
+    scale of :class:`ClassifierOptions`). The transient time is the time of
+    the earliest event from which every later event is on the attractor.
+
+    Only the logged motion is used, so it applies to any launch schedule.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    options : ClassifierOptions, optional
+
+    Returns
+    -------
+    float
+        Seconds from the start of the run; NaN if the end of the run is not
+        periodic (settled) or the run stopped early.
+    """
+    opts = ClassifierOptions() if options is None else options
+    return _analyse(result, "settled", opts).transient_time
