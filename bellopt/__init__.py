@@ -7,9 +7,12 @@ Public API::
 from .params import Bell, ParameterError, heart_of_lodz, load_bell, save_bell, REFERENCE_TORQUE
 from .schedules import Constant, PiecewiseConstant, QuadraticLaunch, Schedule
 from .simulate import SimulationOptions, SimulationResult, simulate
+from .classify import SCHEMES, Classification, ClassifierOptions, classify, transient_time
 
 __version__ = "0.1.0"
 
 __all__ = ["Bell", "ParameterError", "heart_of_lodz", "load_bell", "save_bell", "REFERENCE_TORQUE",
            "Constant", "PiecewiseConstant", "QuadraticLaunch", "Schedule",
-           "SimulationOptions", "SimulationResult", "simulate", "__version__"]
+           "SimulationOptions", "SimulationResult", "simulate",
+           "SCHEMES", "Classification", "ClassifierOptions", "classify", "transient_time",
+           "__version__"]

@@ -33,7 +33,7 @@ __all__ = ["SCHEMES", "JUDGES", "ClassifierOptions", "Classification", "classify
 SCHEMES = ("falling_2", "falling_1", "flying_2", "flying_1", "double_kiss", "sticking",
            "no_impact", "other")
 JUDGES = ("settled", "perceived")
-_DEFAULT_WINDOW = {"settled": 120.0, "perceived": 20.0}
+_DEFAULT_WINDOW = {"settled": 120.0, "perceived": 40.0}
 _TURNS = ("bell_turn", "motor_reverse")  # both are turning points of the bell (w1 = 0)
 _MIN_REPEATS = 3
 
@@ -47,7 +47,8 @@ class ClassifierOptions:
     window : float or None
         Length of the analysed window at the end of the run, s. Default (None):
         120 s for judge ``"settled"`` (the paper records 2 minutes after the
-        transient), 20 s for ``"perceived"`` (what a listener hears).
+        transient), 40 s for ``"perceived"`` (what a listener hears; three
+        periods of the slowest proper schemes, about 13 s, must fit in it).
     settled_tol : float
         Settled: largest allowed difference between an event's state before it
         (``phi1, phi2, w1, w2``, angles compared modulo 2 pi) and the state of the
@@ -73,22 +74,19 @@ class ClassifierOptions:
     transient_tol: float = 1e-2
 
     def __post_init__(self):
-        if self.window is not None and not (_is_real(self.window) and self.window > 0
-                                            and math.isfinite(self.window)):
+        def real(v):
+            return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+        if self.window is not None and not (real(self.window) and 0 < self.window < math.inf):
             raise ValueError(f"ClassifierOptions.window must be a positive number of seconds "
                              f"or None, got {self.window!r}")
         for name in ("settled_tol", "perceived_tol", "transient_tol"):
             v = getattr(self, name)
-            if not (_is_real(v) and 0 < v < math.inf):
+            if not (real(v) and 0 < v < math.inf):
                 raise ValueError(f"ClassifierOptions.{name} must be a positive number, got {v!r}")
         n = self.max_impacts_per_period
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
             raise ValueError(f"ClassifierOptions.max_impacts_per_period must be an integer >= 1, "
                              f"got {n!r}")
-
-
-def _is_real(v) -> bool:
-    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
 
 
 @dataclass(frozen=True)
@@ -145,13 +143,9 @@ class Classification:
         def clean(v):
             if isinstance(v, (tuple, list)):
                 return [clean(u) for u in v]
-            if isinstance(v, (bool, np.bool_)):
-                return bool(v)
-            if isinstance(v, (int, np.integer)):
-                return int(v)
             if isinstance(v, (float, np.floating)):
-                return None if not math.isfinite(v) else float(v)
-            return v
+                return float(v) if math.isfinite(v) else None
+            return int(v) if isinstance(v, (int, np.integer)) else v
         return {k: clean(v) for k, v in asdict(self).items()}
 
 
@@ -174,9 +168,8 @@ def _scale(log: EventLog, bell_amplitude: float) -> float:
     return max(bell_amplitude, float(w), 1e-12)
 
 
-def _same_phase(N: int, n: int, last: int) -> np.ndarray:
-    """For indices ``0..last``: the index with the same phase (mod n) in the last period
-    ending at ``last``."""
+def _same_phase(n: int, last: int) -> np.ndarray:
+    """For indices ``0..last``: the index of the same phase (mod n) in the last ``n``."""
     i = np.arange(last + 1)
     return i + n * ((last - i) // n)
 
@@ -186,7 +179,7 @@ def _lag_error(seq: EventLog, falling: np.ndarray, n: int, judge: str, scale: fl
     """Deviation of the window's events from its last period for ``n`` events per period
     (inf if sides, courses or the coverage of the window do not fit)."""
     N = len(seq)
-    r = _same_phase(N, n, N - 1)
+    r = _same_phase(n, N - 1)
     if np.any(seq.side != seq.side[r]) or np.any(falling != falling[r]):
         return math.inf
     P = seq.t[-1] - seq.t[-1 - n]
@@ -195,7 +188,7 @@ def _lag_error(seq: EventLog, falling: np.ndarray, n: int, judge: str, scale: fl
     if max(seq.t[0] - t0, t1 - seq.t[-1]) > P * (1 + tol):
         return math.inf
     d = np.diff(seq.t)
-    err = float(np.max(np.abs(d - d[_same_phase(N - 1, n, N - 2)]))) / P
+    err = float(np.max(np.abs(d - d[_same_phase(n, N - 2)]))) / P
     if judge == "settled":
         err = max(err, float(_state_distance(seq.x_before, seq.x_before[r]).max()) / scale)
     return err
@@ -204,29 +197,47 @@ def _lag_error(seq: EventLog, falling: np.ndarray, n: int, judge: str, scale: fl
 def _find_period(seq, falling, judge, opts, scale, t0, t1):
     """Smallest ``n`` with a repeating pattern: ``(n, error, note)``; n = 0 if none."""
     tol = opts.settled_tol if judge == "settled" else opts.perceived_tol
-    best = math.inf
+    best, tested = math.inf, 0
     for n in range(1, opts.max_impacts_per_period + 1):
         if len(seq) < _MIN_REPEATS * n + 1:
-            note = (f"window too short: {len(seq)} events cannot show {_MIN_REPEATS} periods "
-                    f"of {n} or more events")
-            return 0, (best if math.isfinite(best) else math.nan), note
-        err = _lag_error(seq, falling, n, judge, scale, t0, t1, tol)
+            break
+        err = float(_lag_error(seq, falling, n, judge, scale, t0, t1, tol))
         if err <= tol:
             return n, err, ""
-        best = min(best, err)
-    return 0, best, (f"no repeating pattern with up to {opts.max_impacts_per_period} events per "
-                     f"period (smallest deviation {best:.3g})")
+        best, tested = min(best, err), n
+    if tested:
+        why = (f"smallest deviation {best:.3g} > tol {tol:g}" if math.isfinite(best) else
+               "the sides and courses never repeat, or the events do not fill the window")
+        note = f"no repeating pattern with up to {tested} events per period ({why})"
+    else:
+        note, best = "", math.nan
+    if tested < opts.max_impacts_per_period:
+        note += ("; " if note else "") + (
+            f"window too short: {len(seq)} events in it cannot show {_MIN_REPEATS} periods of "
+            f"{tested + 1} or more events")
+    return 0, best, note
 
 
 def _transient(full: EventLog, falling: np.ndarray, n: int, scale: float, tol: float) -> float:
     """Time of the earliest event from which every later event matches the final period."""
     N = len(full)
-    r = _same_phase(N, n, N - 1)
+    r = _same_phase(n, N - 1)
     ok = ((full.side == full.side[r]) & (falling == falling[r])
           & (_state_distance(full.x_before, full.x_before[r]) <= tol * scale))
     bad = np.flatnonzero(~ok)
     first = 0 if len(bad) == 0 else bad[-1] + 1
     return float(full.t[first]) if first < N else math.nan
+
+
+def _is_double_kiss(pattern) -> bool:
+    """True if the cyclic pattern of (side, falling) is: a side hit falling then flying,
+    then the other side hit falling then flying (SPEC: "first in falling then in flying
+    manner"; interleaved sides are not a double kiss)."""
+    for k in range(len(pattern)):
+        (s1, f1), (s2, f2), (s3, f3), (s4, f4) = pattern[k:] + pattern[:k]
+        if s1 == s2 == -s3 == -s4 and (f1, f2, f3, f4) == (True, False, True, False):
+            return True
+    return False
 
 
 def _scheme(n: int, sides: tuple, falling: tuple) -> tuple[str, str]:
@@ -238,10 +249,8 @@ def _scheme(n: int, sides: tuple, falling: tuple) -> tuple[str, str]:
         if not any(falling):
             return "flying_2", "one impact on each side per period, both flying"
         return "other", "one impact on each side per period, one falling and one flying"
-    if n == 4 and sorted(sides) == [-1, -1, 1, 1] and all(
-            sorted(f for s, f in zip(sides, falling) if s == side) == [False, True]
-            for side in (-1, 1)):
-        return "double_kiss", "each side hit twice per period, once falling and once flying"
+    if n == 4 and _is_double_kiss(list(zip(sides, falling))):
+        return "double_kiss", "each side hit twice in a row per period, falling then flying"
     return "other", f"periodic with {n} impacts per period, not a named pattern"
 
 
@@ -267,49 +276,43 @@ def _analyse(result, judge: str, opts: ClassifierOptions):
                               message=message, **base)
 
     if result.status != "ok":
-        return result_of("other", f"the run stopped early ({result.status}): {result.message}"), 
+        return result_of("other", f"the run stopped early ({result.status}): {result.message}")
     impacts = win.select("impact", "stick")
-    sticks = win.select("stick")
-    # The reference events: sticks if any (the bounces before a stick vary in number
-    # with the Zeno cut-off, the stick itself recurs), else impacts, else turning points.
-    kinds = ("stick",) if len(sticks) else ("impact", "stick") if len(impacts) else _TURNS
-    seq = win.select(*kinds)
+    n_sticks = win.count("stick")
+    # The reference events: sticks if any (a bounce sequence before each stick makes the
+    # period hold more impacts than max_impacts_per_period), else impacts, else the
+    # bell's turning points.
+    kinds = ("stick",) if n_sticks else ("impact", "stick") if len(impacts) else _TURNS
+    seq, full = win.select(*kinds), ev.select(*kinds)
     if len(seq) == 0:
         return result_of("other", "no impacts and no turning points of the bell in the window "
-                                  "(is record_turns off, or does the bell rotate?)"), 
-    fall = _falling(seq) if kinds != _TURNS else np.zeros(len(seq), bool)
-    scale = _scale(seq, bell_amp)
-    n, err, note = _find_period(seq, fall, judge, opts, scale, t0, t1)
-    full = ev.select(*kinds)
+                                  "(is record_turns off, or does the bell rotate?)")
     if kinds == _TURNS:
         # Without impacts on the attractor, the transient lasts at least to the last impact.
         full = full.window(ev.select("impact", "stick").t[-1:].max(initial=0.0), t1)
-    t_tr = math.nan
-    period = math.nan
-    if n:
-        period = float(seq.t[-1] - seq.t[-1 - n])
-        t_tr = _transient(full, _falling(full) if kinds != _TURNS else np.zeros(len(full), bool),
-                          n, scale, opts.transient_tol)
-    # The impacts of the last period (for sticking: those since the stick one period back).
-    if n and kinds != _TURNS:
-        last = impacts.window(seq.t[-1 - n] + 1e-12, seq.t[-1]) if kinds == ("stick",) \
-            else impacts.window(seq.t[-n], seq.t[-1])
-        sides = tuple(int(s) for s in last.side)
-        courses = tuple("falling" if f else "flying" for f in _falling(last))
-    else:
-        sides, courses = (), ()
-    found = dict(n=len(sides), err=err, period=period, sides=sides, courses=courses, t_tr=t_tr)
-    if len(sticks):
-        msg = f"{len(sticks)} stick(s) in the window" + (
-            f"; sticks periodic, {n} per period" if n else f"; sticks not periodic ({note})")
-        return result_of("sticking", msg, **found)
+    course = (lambda log: np.zeros(len(log), bool)) if kinds == _TURNS else _falling
+    scale = _scale(seq, bell_amp)
+    n, err, note = _find_period(seq, course(seq), judge, opts, scale, t0, t1)
     if not n:
-        return result_of("other", note, err=err), 
+        if n_sticks:
+            return result_of("sticking", f"{n_sticks} stick(s) in the window; sticks not "
+                                         f"periodic ({note})", err=err)
+        return result_of("other", note, err=err)
+    found = dict(err=err, period=float(seq.t[-1] - seq.t[-1 - n]),
+                 t_tr=_transient(full, course(full), n, scale, opts.transient_tol))
     if kinds == _TURNS:
         return result_of("no_impact", "no impacts in the window; the bell's turning points are "
-                                      "periodic", err=err, period=period, t_tr=t_tr)
-    scheme, why = _scheme(n, sides, tuple(c == "falling" for c in courses))
-    return result_of(scheme, why, **found)
+                                      "periodic", **found)
+    # The impacts of the last period (for sticking: those after the stick one period back).
+    last = (impacts.window(seq.t[-1 - n] + 1e-12, seq.t[-1]) if n_sticks
+            else impacts.window(seq.t[-n], seq.t[-1]))
+    falling = tuple(bool(f) for f in _falling(last))
+    found.update(n=len(last), sides=tuple(int(s) for s in last.side),
+                 courses=tuple("falling" if f else "flying" for f in falling))
+    if n_sticks:
+        return result_of("sticking", f"{n_sticks} stick(s) in the window; sticks periodic, "
+                                     f"{n} per period", **found)
+    return result_of(*_scheme(n, found["sides"], falling), **found)
 
 
 def classify(result, *, judge: str = "settled",
@@ -345,8 +348,8 @@ def classify(result, *, judge: str = "settled",
     at least ``3 n + 1`` impacts (three periods) in the window, else ``other``
     with a "window too short" message; then ``n = 1`` -> ``falling_1`` or
     ``flying_1``; ``n = 2`` with one impact per side, both falling (flying) ->
-    ``falling_2`` (``flying_2``); ``n = 4`` with each side hit twice, once
-    falling and once flying -> ``double_kiss``; no impacts in the window and
+    ``falling_2`` (``flying_2``); ``n = 4`` with each side hit twice in a row,
+    first falling then flying -> ``double_kiss``; no impacts in the window and
     the bell's turning points periodic -> ``no_impact``; anything else ->
     ``other``.
     """

@@ -62,6 +62,8 @@ def motion_window(result, window: float = 20.0):
     t0 = max(0.0, t1 - float(window))
     keep = t_s >= t0
     t_s, x_s = t_s[keep], x_s[keep]
+    if t_s.size == 0:
+        raise ParameterError(f"no dense samples in the last {window:g} s of the run")
     events = result.events.window(t0, t1)
     jumps = events.select("impact", "stick")
     # order: samples and jump states by time; at equal times before-state precedes after-state
@@ -93,7 +95,7 @@ def _title(result, classification, t0):
     lr, torque = float(result.lr), float(result.torque)
     bell = getattr(getattr(result, "bell", None), "name", "") or "bell"
     sched = getattr(getattr(result, "schedule", None), "name", "constant")
-    line1 = (f"{bell}:  $l_r$ = {lr:g} m,  $T$ = {torque:g} N m,  launch {sched},  "
+    line1 = (f"{bell}:  $l_r$ = {lr:g} m,  $T$ = {torque:g} N m,  launch: {sched},  "
              f"t = {t0:g}\u2013{float(result.t):g} s")
     if classification is None:
         return line1
@@ -138,11 +140,13 @@ def plot_motion(result, *, window: float = 20.0, classification=None, fig=None):
     """
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
 
     t, x, events = motion_window(result, window)
-    t0 = float(t[0]) if len(t) else float(result.t)
+    t0 = float(t[0])
     if fig is None:
         fig = Figure(figsize=(11, 8.5), layout="constrained")
+        fig.get_layout_engine().set(w_pad=0.12, h_pad=0.06)
     else:
         fig.clear()
     axs = fig.subplots(2, 2)
@@ -179,30 +183,31 @@ def plot_motion(result, *, window: float = 20.0, classification=None, fig=None):
     a_w2.axhline(0.0, color="0.6", lw=0.6, zorder=0)
     a_w2.set(xlabel="time $t$ [s]", ylabel=r"clapper velocity $\omega_2$ [rad/s]",
              title=r"(d) clapper velocity against time")
-    if len(t):
-        a_w2.set_xlim(t0, float(result.t))
+    a_w2.set_xlim(t0, float(result.t))
 
     for ax in axs.flat:
         ax.grid(True, color="0.9", lw=0.6)
         ax.set_axisbelow(True)
 
-    handles = [Line2D([], [], **_TRAJ, label="trajectory")]
-    handles.append(Line2D([], [], color="black", lw=1.2, ls="--",
-                          label=rf"impact line $|\varphi_1-\varphi_2|=\alpha$ ($\alpha$ = {alpha:.4g} rad)"))
+    lines = [Line2D([], [], **_TRAJ, label="trajectory (samples joined to the exact impact states)"),
+             Line2D([], [], color="black", lw=1.2, ls="--",
+                    label=rf"impact lines $|\varphi_1-\varphi_2|=\alpha$ ($\alpha$ = {alpha:.4g} rad)"),
+             Patch(facecolor="0.88", edgecolor="none",
+                   label=r"$|\varphi_2-\varphi_1|>\alpha$: clapper would be inside the bell wall")]
     present = set(EVENT_KINDS[k] for k in np.unique(events.kind))
     imp_sides = set(events.select("impact").side.tolist())
-    for side, style in _SIDE_STYLE.items():
-        if side in imp_sides:
-            handles.append(_marker_handle(Line2D, style))
+    markers = [_marker_handle(Line2D, style) for side, style in _SIDE_STYLE.items()
+               if side in imp_sides]
     if "stick" in present:
-        handles.append(_marker_handle(Line2D, _STICK_STYLE))
+        markers.append(_marker_handle(Line2D, _STICK_STYLE))
     if "release" in present:
-        handles.append(_marker_handle(Line2D, _RELEASE_STYLE))
-    if not imp_sides and "stick" not in present:
-        handles.append(Line2D([], [], ls="none", label="no impacts in this window"))
-    fig.legend(handles=handles, loc="outside lower center", ncols=3, frameon=False,
-               title="markers: states just before the event", fontsize="small",
-               title_fontsize="small")
+        markers.append(_marker_handle(Line2D, _RELEASE_STYLE))
+    if not markers:
+        markers.append(Line2D([], [], ls="none", label="no impacts in this window"))
+    common = dict(frameon=False, fontsize="small", title_fontsize="small", alignment="left")
+    fig.legend(handles=lines, loc="outside lower left", title="lines", **common)
+    fig.legend(handles=markers, loc="outside lower right", ncols=2 if len(markers) > 2 else 1,
+               title="markers: state just before the event", **common)
     fig.suptitle(_title(result, classification, t0))
     return fig
 

@@ -182,7 +182,7 @@ def _check_x0(x0, bell: Bell) -> np.ndarray:
 
 def simulate(bell: Bell | None = None, *, lr: float = 0.0, torque: float = REFERENCE_TORQUE,
              t_end: float, schedule=None, x0=None, sample_rate: float | None = None,
-             options: SimulationOptions | None = None) -> SimulationResult:
+             sample_from: float = 0.0, options: SimulationOptions | None = None) -> SimulationResult:
     """Simulate the bell from ``x0`` (default: at rest) to ``t_end``.
 
     Parameters
@@ -201,7 +201,10 @@ def simulate(bell: Bell | None = None, *, lr: float = 0.0, torque: float = REFER
     x0 : array_like, shape (4,), optional
         Initial state ``(phi1, phi2, w1, w2)``; default rest, ``x = 0``.
     sample_rate : float, optional
-        Dense samples per second (of the exact solution at those times).
+        Dense samples per second (DOP853's 7th-order interpolant, as accurate
+        as the steps), at ``sample_from + i / sample_rate``.
+    sample_from : float
+        Time of the first sample, s (default 0): sample only the end of a long run.
     options : SimulationOptions, optional
 
     Returns
@@ -231,8 +234,10 @@ def simulate(bell: Bell | None = None, *, lr: float = 0.0, torque: float = REFER
     if sample_rate is not None:
         if not (sample_rate > 0 and np.isfinite(sample_rate)):
             raise ParameterError(f"sample_rate must be a positive number, got {sample_rate!r}")
-        samp_t = np.arange(0.0, t_end + 0.5 / sample_rate, 1.0 / sample_rate)
-        samp_t = samp_t[samp_t <= t_end]
+        if not (np.isfinite(sample_from) and 0 <= sample_from):
+            raise ParameterError(f"sample_from must be a time >= 0 s, got {sample_from!r}")
+        n = int(np.floor((t_end - sample_from) * sample_rate + 1e-9)) + 1
+        samp_t = sample_from + np.arange(max(n, 0)) / sample_rate
     else:
         samp_t = np.zeros(0)
     samp_x = np.zeros((len(samp_t), 4))

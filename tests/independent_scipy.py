@@ -140,7 +140,9 @@ def _leaving_guard(g, direction, t0, y0, f0):
     step.  The returned guard ``(g - g(t0)) / (t - t0)`` has the same sign as
     ``g - g(t0)`` for ``t > t0`` and the value ``dg/dt(t0)`` at ``t0``, where
     the motion leaves the surface (if it does not, a tiny value on the
-    leaving side is used), so only a genuine re-crossing fires.
+    leaving side is used), so only a genuine re-crossing fires.  A quotient
+    that is exactly zero (e.g. ``w1`` staying 0 at an equilibrium) counts as
+    not crossed.
 
     Parameters
     ----------
@@ -155,11 +157,12 @@ def _leaving_guard(g, direction, t0, y0, f0):
     """
     g0 = g(t0, y0)
     slope = g(t0, y0 + f0) - g0              # = dg/dt since g is affine in y
+    bias = -direction * 1e-300               # an exact 0 counts as not crossed
     if slope * direction >= 0.0:
-        slope = -direction * 1e-300
+        slope = bias
 
     def h(t, y):
-        return slope if t == t0 else (g(t, y) - g0) / (t - t0)
+        return slope if t == t0 else (g(t, y) - g0) / (t - t0) + bias
     return _event(h, direction)
 
 
