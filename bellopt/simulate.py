@@ -17,7 +17,7 @@ from .events import EVENT_KINDS, EventLog
 from .params import Bell, ParameterError, REFERENCE_TORQUE, heart_of_lodz
 from .schedules import Schedule, as_schedule
 
-__all__ = ["simulate", "SimulationResult", "SimulationOptions"]
+__all__ = ["simulate", "Simulator", "SimulationResult", "SimulationOptions"]
 
 _STATUS = {K.DONE: "ok", K.EVENT_RATE: "event_rate_exceeded",
            K.STEP_TOO_SMALL: "step_too_small", K.NONFINITE: "nonfinite"}
@@ -180,6 +180,114 @@ def _check_x0(x0, bell: Bell) -> np.ndarray:
     return x
 
 
+class Simulator:
+    """A run of the hybrid model that can be advanced in stages.
+
+    :func:`simulate` is the one-call interface; this class is for callers that
+    look at the motion while it runs (e.g. to stop a diagram cell once it has
+    provably settled). Arguments as in :func:`simulate`; ``sample_t`` are the
+    dense sample times, s, sorted.
+    """
+
+    def __init__(self, bell=None, *, lr=0.0, torque=REFERENCE_TORQUE, schedule=None, x0=None,
+                 sample_t=None, options=None):
+        bell = heart_of_lodz() if bell is None else bell
+        if not isinstance(bell, Bell):
+            raise ParameterError(f"bell must be a Bell, got {type(bell).__name__}")
+        self.options = options = SimulationOptions() if options is None else options
+        self.bell, self.p = bell, bell.vector(lr)
+        self.lr = float(lr)
+        try:
+            self.torque = float(torque)
+        except (TypeError, ValueError):
+            raise ParameterError(f"torque must be a number, got {torque!r}") from None
+        if not np.isfinite(self.torque):
+            raise ParameterError(f"torque must be finite, got {torque!r}")
+        self.schedule = as_schedule(schedule)
+        breaks, coefs = self.schedule.pieces(self.torque, lr)
+        self._breaks = np.ascontiguousarray(breaks, dtype=float)
+        self._coefs = np.ascontiguousarray(coefs, dtype=float)
+        self.x = _check_x0(x0, bell).copy()
+        self.x0 = self.x.copy()
+        self._samp_t = np.zeros(0) if sample_t is None else np.ascontiguousarray(sample_t, float)
+        self._samp_x = np.zeros((len(self._samp_t), 4))
+        self._n_samp = 0
+        self._fopt = np.zeros(6)
+        self._fopt[K.O_RTOL], self._fopt[K.O_ATOL] = options.rtol, options.atol
+        self._fopt[K.O_HMAX], self._fopt[K.O_STICK] = options.max_step, options.stick_speed
+        self._fopt[K.O_RATE], self._fopt[K.O_TTOL] = options.max_event_rate, options.event_tol
+        self._iopt = np.array([int(options.record_turns), int(options.record_zero_passages)],
+                              dtype=np.int64)
+        self._ds = np.zeros(6, dtype=np.int64)
+        self._armed = np.zeros(K.N_GUARDS, dtype=np.int64)
+        self._counters = np.zeros(4, dtype=np.int64)
+        K.init_discrete(self.x, self.p, float(self._coefs[0, 0]), self._iopt, self._ds,
+                        self._armed)
+        self.t, self._h, self._code = 0.0, 1e-3, K.DONE
+        self._chunks: list[EventLog] = []
+        self._events: EventLog | None = None
+        self.wall_time = 0.0
+
+    @property
+    def status(self) -> str:
+        return _STATUS[self._code]
+
+    @property
+    def events(self) -> EventLog:
+        """All events so far."""
+        if self._events is None:
+            self._events = EventLog.concatenate(self._chunks)
+            self._chunks = [self._events]
+        return self._events
+
+    def advance(self, t_end: float) -> str:
+        """Integrate on to ``t_end`` (s); returns the status (``"ok"`` or why it stopped)."""
+        try:
+            t_end = float(t_end)
+        except (TypeError, ValueError):
+            raise ParameterError(f"t_end must be a number of seconds, got {t_end!r}") from None
+        if not (np.isfinite(t_end) and t_end >= 0):
+            raise ParameterError(f"t_end must be a non-negative number of seconds, got {t_end!r}")
+        if self._code != K.DONE:
+            return self.status
+        cap = int(min(2_000_000, 256 + 12 * max(0.0, t_end - self.t)))
+        start = time.perf_counter()
+        while self.t < t_end:
+            log_t = np.empty(cap)
+            log_kind = np.empty(cap, dtype=np.int64)
+            log_side = np.empty(cap, dtype=np.int64)
+            log_xb = np.empty((cap, 4))
+            log_xa = np.empty((cap, 4))
+            log_ed = np.empty(cap)
+            code, self.t, self._h, n_log, self._n_samp = K.run(
+                self.t, self.x, self._ds, self._armed, self._h, t_end, self.p, self._breaks,
+                self._coefs, self._fopt, self._iopt, log_t, log_kind, log_side, log_xb, log_xa,
+                log_ed, 0, self._samp_t, self._samp_x, self._n_samp, self._counters)
+            if n_log:
+                self._chunks.append(EventLog(log_t[:n_log], log_kind[:n_log], log_side[:n_log],
+                                             log_xb[:n_log], log_xa[:n_log], log_ed[:n_log]))
+                self._events = None
+            self._code = code
+            if code != K.LOG_FULL:
+                break
+            self._code = K.DONE
+        self.wall_time += time.perf_counter() - start
+        return self.status
+
+    def result(self) -> "SimulationResult":
+        """The run so far as a :class:`SimulationResult`."""
+        status = self.status
+        message = _MESSAGES[status] + ("" if status == "ok" else f" at t = {self.t:.6g} s")
+        n = self._n_samp
+        return SimulationResult(
+            status=status, message=message, t=float(self.t), x=self.x.copy(), events=self.events,
+            sample_t=self._samp_t[:n].copy(), sample_x=self._samp_x[:n].copy(), bell=self.bell,
+            lr=self.lr, torque=self.torque, schedule=self.schedule, x0=self.x0.copy(),
+            options=self.options,
+            stats={"n_steps": int(self._counters[0]), "n_rejected": int(self._counters[1]),
+                   "wall_time": self.wall_time})
+
+
 def simulate(bell: Bell | None = None, *, lr: float = 0.0, torque: float = REFERENCE_TORQUE,
              t_end: float, schedule=None, x0=None, sample_rate: float | None = None,
              sample_from: float = 0.0, options: SimulationOptions | None = None) -> SimulationResult:
@@ -211,71 +319,19 @@ def simulate(bell: Bell | None = None, *, lr: float = 0.0, torque: float = REFER
     -------
     SimulationResult
     """
-    bell = heart_of_lodz() if bell is None else bell
-    if not isinstance(bell, Bell):
-        raise ParameterError(f"bell must be a Bell, got {type(bell).__name__}")
-    options = SimulationOptions() if options is None else options
-    p = bell.vector(lr)
     try:
-        torque = float(torque)
         t_end = float(t_end)
     except (TypeError, ValueError):
-        raise ParameterError("torque and t_end must be numbers") from None
-    if not np.isfinite(torque):
-        raise ParameterError(f"torque must be finite, got {torque!r}")
-    if not (np.isfinite(t_end) and t_end >= 0):
-        raise ParameterError(f"t_end must be a non-negative number of seconds, got {t_end!r}")
-    schedule = as_schedule(schedule)
-    breaks, coefs = schedule.pieces(torque, lr)
-    breaks = np.ascontiguousarray(breaks, dtype=float)
-    coefs = np.ascontiguousarray(coefs, dtype=float)
-    x = _check_x0(x0, bell).copy()
-    x0 = x.copy()
+        raise ParameterError(f"t_end must be a number of seconds, got {t_end!r}") from None
+    samp_t = None
     if sample_rate is not None:
-        if not (sample_rate > 0 and np.isfinite(sample_rate)):
+        if not (np.isfinite(sample_rate) and sample_rate > 0):
             raise ParameterError(f"sample_rate must be a positive number, got {sample_rate!r}")
         if not (np.isfinite(sample_from) and 0 <= sample_from):
             raise ParameterError(f"sample_from must be a time >= 0 s, got {sample_from!r}")
         n = int(np.floor((t_end - sample_from) * sample_rate + 1e-9)) + 1
         samp_t = sample_from + np.arange(max(n, 0)) / sample_rate
-    else:
-        samp_t = np.zeros(0)
-    samp_x = np.zeros((len(samp_t), 4))
-
-    fopt = np.zeros(6)
-    fopt[K.O_RTOL], fopt[K.O_ATOL], fopt[K.O_HMAX] = options.rtol, options.atol, options.max_step
-    fopt[K.O_STICK], fopt[K.O_RATE] = options.stick_speed, options.max_event_rate
-    fopt[K.O_TTOL] = options.event_tol
-    iopt = np.array([int(options.record_turns), int(options.record_zero_passages)], dtype=np.int64)
-    ds = np.zeros(6, dtype=np.int64)
-    armed = np.zeros(K.N_GUARDS, dtype=np.int64)
-    counters = np.zeros(4, dtype=np.int64)
-    K.init_discrete(x, p, float(coefs[0, 0]), iopt, ds, armed)
-
-    cap = int(min(2_000_000, 256 + 12 * t_end))
-    chunks = []
-    t, h, n_samp = 0.0, 1e-3, 0
-    start = time.perf_counter()
-    while True:
-        log_t = np.empty(cap)
-        log_kind = np.empty(cap, dtype=np.int64)
-        log_side = np.empty(cap, dtype=np.int64)
-        log_xb = np.empty((cap, 4))
-        log_xa = np.empty((cap, 4))
-        log_ed = np.empty(cap)
-        code, t, h, n_log, n_samp = K.run(
-            t, x, ds, armed, h, t_end, p, breaks, coefs, fopt, iopt,
-            log_t, log_kind, log_side, log_xb, log_xa, log_ed, 0,
-            samp_t, samp_x, n_samp, counters)
-        chunks.append(EventLog(log_t[:n_log], log_kind[:n_log], log_side[:n_log],
-                               log_xb[:n_log], log_xa[:n_log], log_ed[:n_log]))
-        if code != K.LOG_FULL:
-            break
-    wall = time.perf_counter() - start
-    status = _STATUS[code]
-    message = _MESSAGES[status] + ("" if status == "ok" else f" at t = {t:.6g} s")
-    return SimulationResult(
-        status=status, message=message, t=float(t), x=x.copy(), events=EventLog.concatenate(chunks),
-        sample_t=samp_t[:n_samp], sample_x=samp_x[:n_samp], bell=bell, lr=float(lr), torque=torque,
-        schedule=schedule, x0=x0, options=options,
-        stats={"n_steps": int(counters[0]), "n_rejected": int(counters[1]), "wall_time": wall})
+    sim = Simulator(bell, lr=lr, torque=torque, schedule=schedule, x0=x0, sample_t=samp_t,
+                    options=options)
+    sim.advance(t_end)
+    return sim.result()

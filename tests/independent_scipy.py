@@ -28,6 +28,7 @@ import math
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 REFERENCE_BELL = dict(M=2633.0, m=57.4, B_b=1375.0, B_c=45.15, L=0.236, l=0.739,
                       l_c=-0.1, alpha=math.radians(30.65), D_c=4.539, D_b=26.68,
@@ -166,6 +167,80 @@ def _leaving_guard(g, direction, t0, y0, f0):
     return _event(h, direction)
 
 
+def _crossed(event, t, y):
+    """Whether ``event`` is past its zero in its firing direction at ``(t, y)``."""
+    return event(t, y) * event.direction > 0.0
+
+
+def _segment(rhs, t0, t_stop, y0, events, minima, rtol, atol):
+    """Integrate one smooth segment up to its first event.
+
+    ``solve_ivp`` only compares the signs of the guards at the ends of each
+    step, so a guard that crosses and re-crosses inside one step is missed.
+    Two such cases are repaired here on the dense output: a bounce (an impact
+    guard negative at its minimum, watched by the non-terminal events
+    `minima`) and a short excursion across a zone edge (always enclosing a
+    turning point ``w1 = 0``, which is a terminal event, so the zone state
+    is checked at the end of the segment).
+
+    Parameters
+    ----------
+    rhs : callable
+        Right-hand side ``rhs(t, y)``.
+    t0, t_stop : float
+        Start and latest end of the segment.
+    y0 : ndarray
+        State at `t0`.
+    events : list of callable
+        Terminal events (guards), with ``direction`` attributes.
+    minima : dict
+        ``{index in events: f(t, y)}``: ``f`` crosses zero upwards at a
+        minimum of that guard.
+    rtol, atol : float
+        Tolerances of DOP853.
+
+    Returns
+    -------
+    t : float
+        End of the segment.
+    y : ndarray
+        State at `t`.
+    index : int or None
+        Index in `events` of the event that ended the segment (None: `t_stop`).
+    """
+    watch = list(minima)
+    extra = [_event(minima[j], 1) for j in watch]
+    for ev in extra:
+        ev.terminal = False
+    sol = solve_ivp(rhs, (t0, t_stop), y0, method="DOP853", rtol=rtol, atol=atol,
+                    events=events + extra, dense_output=True)
+    if sol.status < 0:
+        raise RuntimeError(f"solve_ivp failed at t={sol.t[-1]}: {sol.message}")
+    fired = [i for i in range(len(events)) if len(sol.t_events[i])]
+    if fired:
+        index = fired[0]
+        t, y = float(sol.t_events[index][0]), sol.y_events[index][0]
+    else:
+        index, t, y = None, float(sol.t[-1]), sol.y[:, -1]
+
+    missed = []                                 # (time already past it, event index)
+    for k, j in enumerate(watch):
+        for tm, ym in zip(sol.t_events[len(events) + k], sol.y_events[len(events) + k]):
+            if tm > t0 and _crossed(events[j], tm, ym):
+                missed.append((float(tm), j))
+                break
+    for j, ev in enumerate(events):             # e.g. a zone edge crossed twice
+        if j != index and _crossed(ev, t, y):
+            missed.append((t, j))
+    if missed:
+        tc, index = min(missed)
+        ta = sol.t[np.searchsorted(sol.t, tc) - 1]   # start of the step holding tc
+        t = brentq(lambda tt: events[index](tt, sol.sol(tt)), ta, tc,
+                   xtol=4 * np.finfo(float).eps, rtol=4 * np.finfo(float).eps)
+        y = sol.sol(t)
+    return t, y, index
+
+
 def _sign(v):
     return 1.0 if v >= 0.0 else -1.0
 
@@ -268,23 +343,18 @@ def simulate_scipy(t_end, *, params=REFERENCE_BELL, lr=0.0, amplitude=229.6,
         names = list(guards)
         events = [_leaving_guard(g, d, t, y0, np.array(rhs(t, y0))) if name == restart
                   else _event(g, d) for name, (g, d) in guards.items()]
+        # Minima of the impact guards (turning points of r), to catch a bounce
+        # that starts and ends inside one step.
+        minima = {} if side else {names.index("impact+"): lambda tt, y: y[2] - y[3],
+                                  names.index("impact-"): lambda tt, y: y[3] - y[2]}
 
-        sol = solve_ivp(rhs, (t, t_stop), y0, method="DOP853", rtol=rtol, atol=atol,
-                        events=events)
+        t, y, i = _segment(rhs, t, t_stop, y0, events, minima, rtol, atol)
         n_segments += 1
-        if sol.status < 0:
-            raise RuntimeError(f"solve_ivp failed at t={sol.t[-1]}: {sol.message}")
-        fired = [i for i, te in enumerate(sol.t_events) if len(te)]
-        if not fired:                               # reached t_stop
-            t, y = float(sol.t[-1]), sol.y[:, -1]
-        else:
-            i = fired[0]
-            t, y = float(sol.t_events[i][0]), sol.y_events[i][0]
         if side == 0:
             x = tuple(float(v) for v in y)
         else:
             x = (float(y[0]), float(y[0]) + side * alpha, float(y[1]), float(y[1]))
-        if not fired:                               # the 120 s boundary or the end
+        if i is None:                               # the 120 s boundary or the end
             restart = None
             continue
 

@@ -1,0 +1,142 @@
+"""Unit tests of the simulator API, schedules and the event log."""
+import numpy as np
+import pytest
+
+from bellopt import (Constant, ParameterError, PiecewiseConstant, QuadraticLaunch,
+                     SimulationOptions, heart_of_lodz, simulate)
+from bellopt.events import EVENT_KINDS, TRANSITIONS
+from bellopt.model import MOTOR_ZONE
+from bellopt.simulate import Simulator
+
+
+def test_staged_advance_equals_one_call():
+    one = simulate(lr=0.1, torque=300.0, t_end=300.0)
+    sim = Simulator(lr=0.1, torque=300.0)
+    for t in (10.0, 55.5, 200.0, 300.0):
+        assert sim.advance(t) == "ok"
+    staged = sim.result()
+    assert len(staged.events) == len(one.events)
+    np.testing.assert_allclose(staged.events.t, one.events.t, atol=1e-8)
+    np.testing.assert_allclose(staged.x, one.x, atol=1e-7)
+
+
+def test_long_run_grows_the_log_without_loss():
+    # The log is allocated in chunks; a 2400 s run refills it several times.
+    res = simulate(t_end=2400.0)
+    assert res.ok and len(res.events) > 10_000
+    assert np.all(np.diff(res.events.t) >= 0)
+
+
+def test_every_event_sits_on_its_guard():
+    bell = heart_of_lodz()
+    res = simulate(bell, lr=0.2, torque=229.6, t_end=200.0)
+    ev = res.events
+    kinds = {k: EVENT_KINDS.index(k) for k in EVENT_KINDS}
+    for name in EVENT_KINDS:
+        assert name in {tr.kind for tr in TRANSITIONS}
+    r = ev.x_before[:, 1] - ev.x_before[:, 0]
+    imp = np.isin(ev.kind, [kinds["impact"], kinds["stick"]])
+    np.testing.assert_allclose(np.abs(r[imp]), bell.alpha, atol=1e-9)
+    zone = np.isin(ev.kind, [kinds["zone_enter"], kinds["zone_exit"]])
+    np.testing.assert_allclose(np.abs(ev.x_before[zone, 0]), MOTOR_ZONE, atol=1e-9)
+    turn = np.isin(ev.kind, [kinds["bell_turn"], kinds["motor_reverse"]])
+    np.testing.assert_allclose(ev.x_before[turn, 2], 0.0, atol=1e-9)
+    # The motor reverses only inside its zone.
+    rev = ev.kind == kinds["motor_reverse"]
+    assert np.all(np.abs(ev.x_before[rev, 0]) <= MOTOR_ZONE + 1e-9)
+    zero = ev.kind == kinds["clapper_zero"]
+    np.testing.assert_allclose(ev.x_before[zero, 1], 0.0, atol=1e-9)
+    ct = ev.kind == kinds["clapper_turn"]
+    np.testing.assert_allclose(ev.x_before[ct, 3], 0.0, atol=1e-9)
+    # Zone entries and exits alternate.
+    z = ev.kind[zone]
+    assert np.all(z[1:] != z[:-1])
+
+
+def test_samples_match_a_run_that_ends_there():
+    res = simulate(lr=0.0, torque=229.6, t_end=50.0, sample_rate=4.0, sample_from=30.0)
+    assert res.sample_t[0] == 30.0 and res.sample_t[-1] == 50.0 and len(res.sample_t) == 81
+    for k in (5, 37, 80):
+        other = simulate(lr=0.0, torque=229.6, t_end=float(res.sample_t[k]))
+        np.testing.assert_allclose(res.sample_x[k], other.x, atol=1e-8)
+
+
+def test_event_rate_bound_stops_with_status():
+    res = simulate(lr=0.2, torque=229.6, t_end=60.0, options=SimulationOptions(max_event_rate=3))
+    assert res.status == "event_rate_exceeded"
+    assert "events within one second" in res.message
+    assert res.t < 60.0
+
+
+def test_rest_start_convention_and_no_spurious_events():
+    res = simulate(t_end=5.0)
+    ev = res.events
+    # sgn(0) = +1: the bell leaves rest towards +phi1.
+    assert ev.t[0] > 0.05
+    fin = simulate(t_end=0.5)
+    assert fin.x[0] > 0 and fin.x[2] > 0
+
+
+def test_bad_input_is_refused_with_names():
+    with pytest.raises(ParameterError, match="x0"):
+        simulate(t_end=1.0, x0=[0, 0, 0])
+    with pytest.raises(ParameterError, match="clapper through the bell"):
+        simulate(t_end=1.0, x0=[0, 1.0, 0, 0])
+    with pytest.raises(ParameterError, match="t_end"):
+        simulate(t_end=-1.0)
+    with pytest.raises(ParameterError, match="torque"):
+        simulate(t_end=1.0, torque=float("nan"))
+    with pytest.raises(ParameterError, match="l_r"):
+        simulate(t_end=1.0, lr=0.3)
+    with pytest.raises(ParameterError, match="SimulationOptions.rtol"):
+        SimulationOptions(rtol=0)
+    with pytest.raises(ParameterError, match="launch"):
+        simulate(t_end=1.0, schedule=3)
+
+
+def test_schedules_pieces_and_amplitudes(tmp_path):
+    T, lr = 300.0, -0.5
+    q = QuadraticLaunch()
+    t = np.array([0.0, 60.0, 119.999, 120.0, 500.0])
+    a = q.amplitude(t, T, lr)
+    want = T * (1 + (T * abs(lr) / 200 - T * abs(lr) * t / 24000) ** 2)
+    want[t >= 120] = T
+    np.testing.assert_allclose(a, want, rtol=1e-12)
+    assert q.peak(T, lr) == pytest.approx(T * (1 + (T * 0.5 / 200) ** 2))
+    assert Constant().amplitude(7.0, T) == T
+    p = tmp_path / "launch.csv"
+    p.write_text("t_start,t_end,amplitude\n0,10,500\n20,30,-100\n")
+    s = PiecewiseConstant.from_csv(p)
+    np.testing.assert_allclose(s.amplitude([5, 15, 25, 35], T), [500, T, -100, T])
+    s.to_csv(tmp_path / "again.csv")
+    assert PiecewiseConstant.from_csv(tmp_path / "again.csv") == s
+    p.write_text("t_start,t_end,amplitude\n0,10,500\n5,30,1\n")
+    with pytest.raises(ParameterError, match="row 2"):
+        PiecewiseConstant.from_csv(p)
+    p.write_text("start,end\n0,1\n")
+    with pytest.raises(ParameterError, match="header"):
+        PiecewiseConstant.from_csv(p)
+    p.write_text("t_start,t_end,amplitude\n0,x,1\n")
+    with pytest.raises(ParameterError, match=r"launch.csv:2"):
+        PiecewiseConstant.from_csv(p)
+
+
+def test_table_schedule_drives_the_simulator():
+    # A table equal to the constant drive gives the constant run; a stronger
+    # first minute pumps the bell up sooner.
+    same = simulate(t_end=100.0, schedule=PiecewiseConstant(((0.0, 60.0, 229.6),)))
+    base = simulate(t_end=100.0)
+    np.testing.assert_allclose(same.impacts.t, base.impacts.t, atol=1e-9)
+    strong = simulate(t_end=100.0, schedule=PiecewiseConstant(((0.0, 60.0, 459.2),)))
+    assert strong.impacts.t[0] < base.impacts.t[0]
+
+
+def test_to_pandas_and_dict():
+    res = simulate(t_end=60.0)
+    df = res.to_pandas()
+    assert len(df) == len(res.events)
+    assert set(df.kind.unique()) <= set(EVENT_KINDS)
+    d = res.to_dict()
+    assert d["status"] == "ok" and len(d["impacts"]) == len(res.impacts)
+    assert {"t", "side", "w1_before", "w2_before", "w1_after", "w2_after",
+            "energy_dissipated"} <= set(d["impacts"][0])
