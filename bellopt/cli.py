@@ -150,7 +150,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, metavar="FIG.png",
                    help="output figure (format from the suffix: png, pdf, svg, ...)")
     p.set_defaults(func=cmd_plot_motion)
+    # Commands of the larger tasks live in their own modules; each adds its
+    # subcommands with ``register(sub)`` and imports its heavy parts lazily.
+    import importlib
+
+    for name in _COMMAND_MODULES:
+        try:
+            mod = importlib.import_module(name, __package__)
+        except ModuleNotFoundError as exc:
+            if exc.name != f"{__package__}{name}":
+                raise
+            continue
+        mod.register(sub)
     return parser
+
+
+#: Modules that contribute subcommands (relative to the package).
+_COMMAND_MODULES = (".cli_diagram", ".cli_optimize", ".cli_solve")
 
 
 # -- helpers ---------------------------------------------------------------
