@@ -275,6 +275,38 @@ def _gdot(x, ds, i):
 
 
 @njit(cache=True)
+def _contact_time(x, f, alpha):
+    """Time to the next contact predicted by the quadratic Taylor model of ``r``.
+
+    ``f`` is the state's rate (so ``f[2], f[3]`` are the accelerations). Used
+    to end a step soon after a predicted contact, so that a tiny bounce (a
+    rise and fall of the impact guard) never fits inside one step. inf if no
+    contact is predicted.
+    """
+    best = math.inf
+    r = x[1] - x[0]
+    v = x[3] - x[2]
+    a = f[3] - f[2]
+    for side in (1.0, -1.0):
+        g = alpha - side * r
+        gd = -side * v
+        gdd = -side * a
+        # smallest tau > 0 with g + gd tau + gdd tau^2 / 2 = 0
+        if gdd == 0.0:
+            if gd < 0.0:
+                best = min(best, -g / gd)
+            continue
+        disc = gd * gd - 2.0 * gdd * g
+        if disc < 0.0:
+            continue
+        sq = math.sqrt(disc)
+        for tau in ((-gd - sq) / gdd, (-gd + sq) / gdd):
+            if tau > 0.0:
+                best = min(best, tau)
+    return best
+
+
+@njit(cache=True)
 def _sgn(v):
     return 1 if v >= 0.0 else -1
 
@@ -406,6 +438,10 @@ def run(t, x, ds, armed, h, t_end, p, sched_t, sched_c, fopt, iopt,
         if k_int < n_int:
             h_lim = min(h_lim, sched_t[k_int + 1] - t)
         hh = min(h, h_lim)
+        if mode == 0:
+            tc = 1.5 * _contact_time(x, K[0], p[7])
+            if tc < hh:
+                hh = max(tc, 1e-9)
         rejected = False
         while True:
             if hh < 1e-14 * max(1.0, abs(t)):

@@ -142,7 +142,8 @@ def test_zeno_bounces_end_in_sticking_not_a_loop():
 
 @pytest.mark.parametrize("lr,torque", [(0.0, 229.6), (-1.2, 600.0), (0.2, 229.6)])
 def test_convergence_under_tighter_tolerances(lr, torque):
-    """Impact times move by less than 1e-8 s when the tolerances tighten 1000-fold.
+    """Impact times move by less than 1e-8 s when the tolerances tighten 1000-fold
+    (more only for grazing impacts, by the position error over the approach speed).
 
     (Some cells, e.g. lr = -0.6 m, T = 412.5 N m, have a chaotic transient in which
     any perturbation grows 15-fold every 9 s; they are not used here.)
@@ -151,4 +152,8 @@ def test_convergence_under_tighter_tolerances(lr, torque):
     b = simulate(lr=lr, torque=torque, t_end=120.0, options=SimulationOptions(rtol=1e-13, atol=1e-15))
     assert len(a.impacts) == len(b.impacts) > 5
     np.testing.assert_array_equal(a.impacts.kind, b.impacts.kind)
-    np.testing.assert_allclose(a.impacts.t, b.impacts.t, rtol=0, atol=1e-8)
+    # A grazing impact's time is ill-conditioned: a position error e moves it
+    # by e / (approach speed). Allow 1e-8 s plus 2e-12 rad of position error.
+    v = np.abs(b.impacts.x_before[:, 3] - b.impacts.x_before[:, 2])
+    assert np.all(np.abs(a.impacts.t - b.impacts.t) <= 1e-8 + 2e-12 / v)
+    assert np.max(np.abs(a.impacts.t - b.impacts.t)) < 1e-6
