@@ -1,0 +1,313 @@
+"""Design problems as TOML files: :func:`load_problem` -> :class:`Problem`.
+
+The format (every field, its unit and its default) is documented in the
+README, section "Design problems". Loading validates everything before any
+work starts; a :class:`ProblemError` names the file, the key and what is
+allowed.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+from .classify import SCHEMES
+from .params import Bell, ParameterError, heart_of_lodz, load_bell
+
+__all__ = ["Problem", "Range", "MotorLimits", "load_problem", "ProblemError", "OBJECTIVES"]
+
+#: What a problem can optimise, and the design-table column it sorts by.
+OBJECTIVES = {
+    "shortest_launch": "transient_best",
+    "smallest_motor": "T",
+    "largest_robustness": "robustness_score",
+    "smallest_impact_energy": "max_energy_dissipated",
+}
+
+
+class ProblemError(ParameterError):
+    """A problem file that cannot be used as it is (a user error)."""
+
+
+@dataclass(frozen=True)
+class Range:
+    """A design variable: a single value (``lo == hi``) or a grid ``lo, lo+step, ..., hi``.
+
+    Attributes
+    ----------
+    lo, hi : float
+        Bounds, in the variable's unit (m for ``l_r``, N m for ``T``).
+    step : float
+        Grid step, same unit; ignored for a single value.
+    """
+
+    lo: float
+    hi: float
+    step: float
+
+    @property
+    def fixed(self) -> bool:
+        return self.lo == self.hi
+
+    def values(self):
+        import numpy as np
+
+        if self.fixed:
+            return np.array([self.lo])
+        n = int(math.floor((self.hi - self.lo) / self.step + 1e-9)) + 1
+        return np.round(self.lo + self.step * np.arange(n), 10)
+
+
+@dataclass(frozen=True)
+class MotorLimits:
+    """Motor amplitude limits for launches, N m.
+
+    ``amax = None`` means the default ``max(2 T, peak of the quadratic launch)``.
+    """
+
+    amax: float | None = None
+    amin: float = 0.0
+    braking: bool = False
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A design problem (see the README for the file format).
+
+    Attributes
+    ----------
+    name : str
+    description : str
+    bell : Bell
+    lr : Range
+        Yoke offset, m.
+    torque : Range
+        Nominal motor torque ``T``, N m.
+    motor : MotorLimits
+    schemes : tuple of str
+        The wanted ringing scheme(s); with two or more, one yoke must give each
+        of them at some torque (switching by torque).
+    objective : str
+        One of :data:`OBJECTIVES`.
+    candidates : int
+        How many of the best designs get the launch comparison and optimisation.
+    optimise_launch : bool
+    settled_at, perceived_at : float
+        s; the diagram's judging times (38 min + 2 min recorded; 2 min).
+    figures : bool
+    source : str
+        The file's text (for provenance).
+    path : Path or None
+    """
+
+    name: str
+    bell: Bell
+    lr: Range
+    torque: Range
+    schemes: tuple
+    description: str = ""
+    motor: MotorLimits = field(default_factory=MotorLimits)
+    objective: str = "shortest_launch"
+    candidates: int = 3
+    optimise_launch: bool = True
+    settled_at: float = 2400.0
+    perceived_at: float = 120.0
+    figures: bool = True
+    source: str = ""
+    path: Path | None = None
+
+
+# -- schema ----------------------------------------------------------------
+_NUM = (int, float)
+_SCHEMA = {
+    "": {"name": str, "description": str},
+    "bell": None,  # Bell fields plus "file"; checked separately
+    "design": {"lr": (_NUM, list), "lr_step": _NUM, "torque": (_NUM, list), "torque_step": _NUM},
+    "motor": {"amax": _NUM, "amin": _NUM, "braking": bool},
+    "target": {"schemes": list},
+    "objective": {"minimise": str, "maximise": str, "candidates": int},
+    "outputs": {"optimise_launch": bool, "figures": bool, "settled_at": _NUM,
+                "perceived_at": _NUM},
+}
+_OBJECTIVE_WORDS = {("minimise", "launch_time"): "shortest_launch",
+                    ("minimise", "motor_torque"): "smallest_motor",
+                    ("minimise", "impact_energy"): "smallest_impact_energy",
+                    ("maximise", "robustness"): "largest_robustness"}
+
+
+def _type_name(t):
+    ts = t if isinstance(t, tuple) else (t,)
+    names = []
+    for x in ts:
+        if isinstance(x, tuple):
+            names.append("number")
+        else:
+            names.append({str: "string", bool: "true/false", int: "integer", list: "list",
+                          float: "number"}[x])
+    return " or ".join(dict.fromkeys(names))
+
+
+def _check_type(where, key, value, t):
+    ts = t if isinstance(t, tuple) else (t,)
+    flat = []
+    for x in ts:
+        flat.extend(x if isinstance(x, tuple) else (x,))
+    ok = isinstance(value, tuple(flat)) and not (isinstance(value, bool) and bool not in flat)
+    if not ok:
+        raise ProblemError(f"{where}: {key} must be a {_type_name(t)}, got {value!r}")
+
+
+def _range(where, key, value, step, default_step, lo_phys, hi_phys, unit):
+    if isinstance(value, list):
+        if len(value) != 2 or not all(isinstance(v, _NUM) and not isinstance(v, bool)
+                                      for v in value):
+            raise ProblemError(f"{where}: {key} must be a number or [low, high] in {unit}, "
+                               f"got {value!r}")
+        lo, hi = float(value[0]), float(value[1])
+    else:
+        lo = hi = float(value)
+    step = default_step if step is None else float(step)
+    for v in (lo, hi):
+        if not math.isfinite(v) or not lo_phys <= v < hi_phys:
+            raise ProblemError(f"{where}: {key} = {v!r} {unit} is outside the allowed range "
+                               f"[{lo_phys:g}, {hi_phys:g}) {unit}")
+    if hi < lo:
+        raise ProblemError(f"{where}: {key} = [{lo:g}, {hi:g}] is reversed (low > high)")
+    if not (math.isfinite(step) and step > 0):
+        raise ProblemError(f"{where}: {key}_step must be a positive number of {unit}, "
+                           f"got {step!r}")
+    return Range(lo, hi, step)
+
+
+def load_problem(path) -> Problem:
+    """Read and validate a problem file.
+
+    Raises
+    ------
+    ProblemError
+        Naming the file, the key and what is allowed.
+    """
+    path = Path(path)
+    where = str(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ProblemError(f"{where}: no such problem file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProblemError(f"{where}: cannot read ({exc})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemError(f"{where}: not valid TOML ({exc})") from None
+    return problem_from_dict(data, where=where, source=text, path=path)
+
+
+def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
+                      path: Path | None = None) -> Problem:
+    """Validate a problem given as a dict (the parsed TOML)."""
+    for key, value in data.items():
+        if key in _SCHEMA and key != "":
+            if not isinstance(value, dict):
+                raise ProblemError(f"{where}: [{key}] must be a table")
+        elif key not in _SCHEMA[""]:
+            allowed = sorted(set(_SCHEMA[""]) | {f"[{k}]" for k in _SCHEMA if k})
+            raise ProblemError(f"{where}: unknown key {key!r}; allowed: {', '.join(allowed)}")
+        else:
+            _check_type(where, key, value, _SCHEMA[""][key])
+    for table, spec in _SCHEMA.items():
+        if not table or spec is None:
+            continue
+        for key, value in data.get(table, {}).items():
+            if key not in spec:
+                raise ProblemError(f"{where}: unknown key {key!r} in [{table}]; allowed: "
+                                   f"{', '.join(spec)}")
+            _check_type(where, f"{table}.{key}", value, spec[key])
+
+    bell = _bell(data.get("bell", {}), where, path)
+    design = data.get("design", {})
+    if "lr" not in design or "torque" not in design:
+        raise ProblemError(f"{where}: [design] needs lr (m) and torque (N m)")
+    lr = _range(where, "design.lr", design["lr"], design.get("lr_step"), 0.01,
+                -10.0, bell.L, "m")
+    torque = _range(where, "design.torque", design["torque"], design.get("torque_step"), 12.5,
+                    0.0, math.inf, "N m")
+
+    motor = data.get("motor", {})
+    amax = motor.get("amax")
+    amin = float(motor.get("amin", 0.0))
+    braking = motor.get("braking", False)
+    if amax is not None and not (math.isfinite(amax) and amax > 0):
+        raise ProblemError(f"{where}: motor.amax must be a positive number of N m, got {amax!r}")
+    if not math.isfinite(amin) or (amin < 0 and not braking):
+        raise ProblemError(f"{where}: motor.amin = {amin!r} N m: negative amplitudes (braking) "
+                           "need motor.braking = true")
+    if amax is not None and amin >= amax:
+        raise ProblemError(f"{where}: motor.amin ({amin:g}) must be below motor.amax ({amax:g})")
+
+    target = data.get("target", {})
+    schemes = target.get("schemes")
+    if not schemes:
+        raise ProblemError(f"{where}: [target] needs schemes = [...], one or more of "
+                           f"{', '.join(SCHEMES)}")
+    for s in schemes:
+        if s not in SCHEMES or s in ("other",):
+            raise ProblemError(f"{where}: target.schemes: {s!r} is not a ringing scheme; "
+                               f"allowed: {', '.join(x for x in SCHEMES if x != 'other')}")
+    if len(set(schemes)) != len(schemes):
+        raise ProblemError(f"{where}: target.schemes lists a scheme twice")
+
+    obj = data.get("objective", {})
+    words = [(k, obj[k]) for k in ("minimise", "maximise") if k in obj]
+    if len(words) > 1:
+        raise ProblemError(f"{where}: [objective] takes one of minimise or maximise, not both")
+    objective = "shortest_launch"
+    if words:
+        objective = _OBJECTIVE_WORDS.get(words[0])
+        if objective is None:
+            allowed = [f"{k} = \"{v}\"" for k, v in _OBJECTIVE_WORDS]
+            raise ProblemError(f"{where}: objective.{words[0][0]} = {words[0][1]!r} is not "
+                               f"known; allowed: {', '.join(allowed)}")
+    candidates = obj.get("candidates", 3)
+    if not 1 <= candidates <= 50:
+        raise ProblemError(f"{where}: objective.candidates must be 1..50, got {candidates!r}")
+
+    out = data.get("outputs", {})
+    settled_at = float(out.get("settled_at", 2400.0))
+    perceived_at = float(out.get("perceived_at", 120.0))
+    for key, v in (("settled_at", settled_at), ("perceived_at", perceived_at)):
+        if not (math.isfinite(v) and 0 < v <= 36000):
+            raise ProblemError(f"{where}: outputs.{key} must be in (0, 36000] s, got {v!r}")
+
+    name = data.get("name") or (path.stem if path else "problem")
+    if not name.replace("_", "").replace("-", "").isalnum():
+        raise ProblemError(f"{where}: name {name!r} may hold only letters, digits, - and _")
+    return Problem(name=name, description=data.get("description", ""), bell=bell, lr=lr,
+                   torque=torque, motor=MotorLimits(amax=None if amax is None else float(amax),
+                                                    amin=amin, braking=braking),
+                   schemes=tuple(schemes), objective=objective, candidates=int(candidates),
+                   optimise_launch=out.get("optimise_launch", True), settled_at=settled_at,
+                   perceived_at=perceived_at, figures=out.get("figures", True),
+                   source=source, path=path)
+
+
+def _bell(table: dict, where: str, path: Path | None) -> Bell:
+    allowed = {f.name for f in fields(Bell)} | {"file"}
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise ProblemError(f"{where}: unknown key(s) {', '.join(unknown)} in [bell]; allowed: "
+                           f"file, {', '.join(f.name for f in fields(Bell))}")
+    base = heart_of_lodz()
+    if "file" in table:
+        f = Path(table["file"])
+        if not f.is_absolute() and path is not None:
+            f = path.parent / f
+        try:
+            base = load_bell(f)
+        except ParameterError as exc:
+            raise ProblemError(f"{where}: bell.file: {exc}") from None
+    overrides = {k: v for k, v in table.items() if k != "file"}
+    try:
+        return base.replace(**overrides) if overrides else base
+    except ParameterError as exc:
+        raise ProblemError(f"{where}: [bell]: {exc}") from None
