@@ -1,0 +1,96 @@
+"""Design tables: candidate designs, robustness margins, sorting by objective.
+
+Pure analysis on tables (pandas); no simulation and no plotting here.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["DesignTable", "robustness_margins", "DESIGN_COLUMNS"]
+
+#: Columns of a design table, in order (units in the README).
+DESIGN_COLUMNS = ("l_r", "T", "scheme", "scheme_2min", "scheme_38min", "robustness_margin_lr",
+                  "robustness_margin_T", "margin_is_lower_bound", "transient_constant",
+                  "transient_quadratic", "transient_optimised", "max_energy_dissipated",
+                  "peak_motor_torque")
+
+
+def robustness_margins(cells, lr0: float, T0: float, scheme: str, *, column="scheme_38min"):
+    """Distance from a design to the nearest grid cell of another scheme.
+
+    Along the ``l_r`` axis at the design's ``T``, and along ``T`` at its ``l_r``.
+
+    Parameters
+    ----------
+    cells : pandas.DataFrame
+        Diagram cells with columns ``lr`` (m), ``T`` (N m) and ``column``.
+    lr0, T0 : float
+        The design, m and N m; must be a cell of the grid.
+    scheme : str
+        The design's scheme.
+
+    Returns
+    -------
+    margin_lr, margin_T : float
+        m and N m. Where no other scheme lies in the grid along an axis, the
+        distance to the grid's farthest edge on that axis (a lower bound).
+    lower_bound : bool
+        True if either margin is such a lower bound.
+    """
+    out = []
+    lower = False
+    for axis, other, v0 in (("lr", "T", lr0), ("T", "lr", T0)):
+        fixed = T0 if axis == "lr" else lr0
+        line = cells[np.isclose(cells[other], fixed, rtol=0, atol=1e-9)]
+        diff = line[line[column] != scheme]
+        if len(diff):
+            out.append(float(np.min(np.abs(diff[axis].to_numpy() - v0))))
+        else:
+            lower = True
+            vals = line[axis].to_numpy()
+            out.append(float(max(vals.max() - v0, v0 - vals.min())) if len(vals) else 0.0)
+    return out[0], out[1], lower
+
+
+@dataclass(frozen=True)
+class DesignTable:
+    """Candidate designs, one row each, sorted by the problem's objective.
+
+    Attributes
+    ----------
+    frame : pandas.DataFrame
+        Columns :data:`DESIGN_COLUMNS`: ``l_r`` m, ``T`` N m, schemes, margins
+        (m, N m), transient times of the constant, quadratic and optimised
+        launches (s; NaN where not computed or not reached), largest energy
+        dissipated at one impact (J), peak motor amplitude of the best launch (N m).
+    objective : str
+    """
+
+    frame: object
+    objective: str
+
+    def to_pandas(self):
+        return self.frame.copy()
+
+    def to_csv(self, path) -> None:
+        self.frame.to_csv(path, index=False)
+
+    def to_markdown(self) -> str:
+        """A GitHub-flavoured Markdown table (no extra dependency)."""
+        cols = list(self.frame.columns)
+        lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+        for _, row in self.frame.iterrows():
+            cells = []
+            for c in cols:
+                v = row[c]
+                if isinstance(v, (float, np.floating)):
+                    cells.append("" if np.isnan(v) else f"{v:.4g}")
+                else:
+                    cells.append(str(v))
+            lines.append("| " + " | ".join(cells) + " |")
+        return "\n".join(lines) + "\n"
+
+    def __len__(self):
+        return len(self.frame)

@@ -1,0 +1,228 @@
+"""The NLP of a phase-wise hybrid trajectory: variables, constraints, IPOPT.
+
+:class:`NLPBuilder` collects decision variables (with bounds and a guess),
+constraints and the shooting intervals; :func:`add_phase_chain` states a
+sequence of phases (dynamics, guard equality at each phase end, guards not
+crossed at the nodes, reset maps linking phases) on top of any
+:class:`~bellopt.optimize.transcription.Transcription`. The launch problem
+(:mod:`bellopt.optimize.launch`) and the joint-design orbit both use it.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..model import MOTOR_ZONE, build_model
+from .phases import Phase, phase_guard, phase_reset, phase_rhs
+
+__all__ = ["NLPBuilder", "add_phase_chain", "PhaseChain", "IPOPT_HINTS", "solve_ipopt",
+           "integrate_phase"]
+
+INF = math.inf
+
+
+class NLPBuilder:
+    """Decision variables, constraints and deferred shooting intervals of one NLP."""
+
+    def __init__(self):
+        self.w, self.lbw, self.ubw, self.w0 = [], [], [], []
+        self.g, self.lbg, self.ubg = [], [], []
+        self._intervals = {}
+        self.objective = 0
+
+    def var(self, name: str, n: int, lb, ub, guess) -> ca.MX:
+        """A new column of ``n`` decision variables."""
+        v = ca.MX.sym(name, n)
+        self.w.append(v)
+        self.lbw += list(np.broadcast_to(np.asarray(lb, float), (n,)))
+        self.ubw += list(np.broadcast_to(np.asarray(ub, float), (n,)))
+        self.w0 += list(np.broadcast_to(np.asarray(guess, float), (n,)))
+        return v
+
+    def constrain(self, expr, lb=0.0, ub=0.0) -> None:
+        """``lb <= expr <= ub`` (equality by default)."""
+        expr = ca.vec(expr)
+        n = expr.shape[0]
+        self.g.append(expr)
+        self.lbg += list(np.broadcast_to(np.asarray(lb, float), (n,)))
+        self.ubg += list(np.broadcast_to(np.asarray(ub, float), (n,)))
+
+    def interval(self, fun: ca.Function, x, p, u, sigma, h, x_next) -> None:
+        """Defer ``x_next = fun(x, p, u, sigma, h)``; all intervals of one function
+        become one mapped call at :meth:`finalize` (fast to differentiate)."""
+        self._intervals.setdefault(fun, []).append((x, u, sigma, h, x_next, p))
+
+    def finalize(self):
+        """The continuity constraints of all deferred intervals."""
+        for fun, rows in self._intervals.items():
+            n = len(rows)
+            X = ca.horzcat(*[r[0] for r in rows])
+            U = ca.horzcat(*[r[1] for r in rows])
+            S = ca.horzcat(*[r[2] for r in rows])
+            H = ca.horzcat(*[r[3] for r in rows])
+            P = ca.horzcat(*[r[5] for r in rows])
+            Xn = ca.horzcat(*[r[4] for r in rows])
+            out = fun.map(n)(X, P, U, S, H)
+            self.constrain(out - Xn)
+        self._intervals = {}
+
+    def problem(self):
+        return {"x": ca.vertcat(*self.w), "f": self.objective, "g": ca.vertcat(*self.g)}
+
+
+def integrate_phase(fun: ca.Function, x0, p, u, sigma, duration, n):
+    """Node states of a phase by the transcription's own integrator, shape (n+1, 4)."""
+    xs = [np.asarray(x0, float)]
+    for _ in range(n):
+        xs.append(np.asarray(fun(xs[-1], p, u, sigma, duration / n)).ravel())
+    return np.array(xs)
+
+
+@dataclass
+class PhaseChain:
+    """What :func:`add_phase_chain` created: per phase the duration variable and
+    the node states (symbols), and the state after the last phase."""
+
+    durations: list = field(default_factory=list)
+    nodes: list = field(default_factory=list)
+    end: object = None
+    end_before: object = None
+
+
+def _node_bounds(ph: Phase):
+    lb, ub = [-INF] * 4, [INF] * 4
+    if ph.zone:
+        lb[0], ub[0] = -MOTOR_ZONE, MOTOR_ZONE
+        if ph.sign > 0:
+            lb[2] = 0.0
+        else:
+            ub[2] = 0.0
+    elif ph.bell_side > 0:
+        lb[0] = MOTOR_ZONE
+    else:
+        ub[0] = -MOTOR_ZONE
+    return lb, ub
+
+
+def add_phase_chain(b: NLPBuilder, tr, phases, x_start, p, amps, *, p_guess, amp_guess,
+                    name: str = "", duration_bounds=None, end_guard: bool = True,
+                    x_start_guess=None) -> PhaseChain:
+    """State a sequence of phases in the NLP.
+
+    Parameters
+    ----------
+    b : NLPBuilder
+    tr : Transcription
+    phases : list of Phase
+        With their guessed durations and start states (from a simulation).
+    x_start : casadi.MX, shape (4,)
+        State at the start of the first phase (expression or numbers).
+    p : casadi.MX, shape (13,)
+        Model parameters (``l_r`` may be a decision variable).
+    amps : list of casadi.MX
+        Amplitude of each push, N m (indexed by ``Phase.push``).
+    p_guess, amp_guess : array_like
+        Numbers for the guess.
+    duration_bounds : callable, optional
+        ``(phase) -> (lb, ub)`` in s; default ``(0.25 d, 2 d + 0.3)`` with ``d`` the
+        guessed duration.
+    end_guard : bool
+        Impose the guard equality at the end of the last phase (off when the
+        caller pins the end state, which implies it).
+    x_start_guess : array_like, optional
+        Guess of the first phase's start state (default ``phases[0].x0``).
+
+    Returns
+    -------
+    PhaseChain
+    """
+    m = build_model()
+    chain = PhaseChain()
+    x = x_start
+    xg = np.asarray(phases[0].x0 if x_start_guess is None else x_start_guess, float)
+    for i, ph in enumerate(phases):
+        fun = tr.interval_function(ph.mode)
+        d_g = max(ph.duration, 1e-4)
+        lb, ub = duration_bounds(ph) if duration_bounds else (0.25 * d_g, 2 * d_g + 0.3)
+        d = b.var(f"{name}d{i}", 1, lb, ub, d_g)
+        K = tr.n_intervals(d_g)
+        amp = amps[ph.push] if ph.push >= 0 else 0.0
+        ag = float(amp_guess[ph.push]) if ph.push >= 0 else 0.0
+        sig = float(ph.sigma)
+        guess = integrate_phase(fun, np.asarray(ph.x0, float) if i else xg, p_guess,
+                                ag * ph.sign * ph.zone, sig, d_g, K)
+        nlb, nub = _node_bounds(ph)
+        nodes = [x]
+        u = amp * ph.sign * ph.zone
+        for k in range(1, K + 1):
+            xk = b.var(f"{name}x{i}_{k}", 4, nlb, nub, guess[k])
+            b.interval(fun, nodes[-1], p, u, sig, d / K, xk)
+            nodes.append(xk)
+        # Guards that must not be crossed inside the phase (checked at the nodes).
+        for k, xk in enumerate(nodes[1:], start=1):
+            last = k == K
+            if ph.mode == "free":
+                g = m.guards(xk, p)
+                for side, gi in ((1, g[0]), (-1, g[1])):
+                    if not (last and ph.end in ("impact", "stick") and ph.end_side == side):
+                        b.constrain(gi, 0.0, INF)
+            elif not (last and ph.end == "release"):
+                b.constrain(m.stuck_rhs(xk, p, u, sig)[1], 0.0, INF)
+        if end_guard or i < len(phases) - 1:
+            b.constrain(phase_guard(ph, nodes[-1], p, amp))
+        chain.durations.append(d)
+        chain.nodes.append(nodes)
+        chain.end_before = nodes[-1]
+        x = phase_reset(ph, nodes[-1], p)
+    chain.end = x
+    return chain
+
+
+#: What to try when IPOPT stops without a solution (by its return status).
+IPOPT_HINTS = {
+    "Infeasible_Problem_Detected": "the target orbit cannot be reached with this phase sequence "
+                                   "and amplitude bounds: allow more passes or a larger A_max",
+    "Restoration_Failed": "IPOPT could not restore feasibility: the initial guess is too far from "
+                          "any feasible launch; try more passes or a larger A_max",
+    "Maximum_Iterations_Exceeded": "no convergence within the iteration limit: try more passes "
+                                   "or a finer transcription",
+    "Maximum_CpuTime_Exceeded": "the time limit was reached: raise time_limit",
+    "Maximum_WallTime_Exceeded": "the time limit was reached: raise time_limit",
+    "Invalid_Number_Detected": "the model returned NaN or inf at some iterate: tighten the "
+                               "duration bounds or use a finer transcription",
+    "Search_Direction_Becomes_Too_Small": "IPOPT stalled: the problem is badly scaled near the "
+                                          "solution; try another number of passes",
+}
+
+
+def solve_ipopt(b: NLPBuilder, *, time_limit: float, w0=None, print_level: int = 0,
+                max_iter: int = 500, tol: float = 1e-8):
+    """Solve the built NLP with IPOPT.
+
+    Returns
+    -------
+    dict
+        ``w`` (ndarray), ``f``, ``status`` (IPOPT's return status), ``success``,
+        ``iterations``, ``wall_time`` (s), ``n_variables``, ``n_constraints``,
+        ``g_violation`` (largest constraint violation).
+    """
+    prob = b.problem()
+    opts = {"ipopt.print_level": print_level, "print_time": False, "ipopt.sb": "yes",
+            "ipopt.max_iter": max_iter, "ipopt.tol": tol,
+            "ipopt.max_wall_time": max(1.0, float(time_limit)),
+            "ipopt.mu_strategy": "adaptive", "ipopt.acceptable_iter": 0}
+    start = time.perf_counter()
+    solver = ca.nlpsol("launch", "ipopt", prob, opts)
+    res = solver(x0=b.w0 if w0 is None else w0, lbx=b.lbw, ubx=b.ubw, lbg=b.lbg, ubg=b.ubg)
+    st = solver.stats()
+    w = np.asarray(res["x"]).ravel()
+    g = np.asarray(res["g"]).ravel()
+    viol = float(np.max(np.maximum(np.asarray(b.lbg) - g, g - np.asarray(b.ubg)), initial=0.0))
+    return {"w": w, "f": float(res["f"]), "status": st.get("return_status", "unknown"),
+            "success": bool(st.get("success", False)), "iterations": int(st.get("iter_count", -1)),
+            "wall_time": time.perf_counter() - start, "n_variables": int(prob["x"].shape[0]),
+            "n_constraints": int(prob["g"].shape[0]), "g_violation": viol}
