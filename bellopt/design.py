@@ -34,8 +34,9 @@ def robustness_margins(cells, lr0: float, T0: float, scheme: str, *, column="sch
     Returns
     -------
     margin_lr, margin_T : float
-        m and N m. Where no other scheme lies in the grid along an axis, the
-        distance to the grid's farthest edge on that axis (a lower bound).
+        m and N m: the distance to the nearest cell of another scheme along
+        the axis or, if a grid edge is nearer, the distance to that edge (a
+        lower bound: beyond the edge the scheme is not known).
     lower_bound : bool
         True if either margin is such a lower bound.
     """
@@ -44,13 +45,17 @@ def robustness_margins(cells, lr0: float, T0: float, scheme: str, *, column="sch
     for axis, other, v0 in (("lr", "T", lr0), ("T", "lr", T0)):
         fixed = T0 if axis == "lr" else lr0
         line = cells[np.isclose(cells[other], fixed, rtol=0, atol=1e-9)]
-        diff = line[line[column] != scheme]
-        if len(diff):
-            out.append(float(np.min(np.abs(diff[axis].to_numpy() - v0))))
-        else:
+        vals = line[axis].to_numpy()
+        diff = line[line[column] != scheme][axis].to_numpy()
+        d_other = float(np.min(np.abs(diff - v0))) if len(diff) else np.inf
+        # Beyond the grid's edges the scheme is unknown: an edge nearer than
+        # any other scheme only bounds the margin from below.
+        d_edge = float(min(vals.max() - v0, v0 - vals.min())) if len(vals) else 0.0
+        if d_edge < d_other:
             lower = True
-            vals = line[axis].to_numpy()
-            out.append(float(max(vals.max() - v0, v0 - vals.min())) if len(vals) else 0.0)
+            out.append(d_edge)
+        else:
+            out.append(d_other)
     return out[0], out[1], lower
 
 

@@ -1,0 +1,361 @@
+"""Solve a design problem end to end: :func:`solve` -> :class:`SolveResult`.
+
+Steps (each reusing what an earlier run of the same inputs left):
+
+1. the settled and the perceived diagram over the design range, widened by a
+   robustness window (the chunks live in ``results/NAME/diagrams/`` and resume);
+2. candidate designs: cells of the design range whose settled scheme is wanted
+   (with several wanted schemes, only yokes that give each of them at some torque);
+3. per candidate: the 2-minute scheme, robustness margins, the transient of
+   the constant drive (from the diagram) and of the quadratic launch;
+4. the best candidates by the objective get the launch comparison and the
+   launch optimiser (validated by simulation);
+5. the design table (CSV, Markdown), figures and ``summary.json``.
+
+Final files are written to temporary names and renamed, so ``results/NAME/``
+never holds a half-written table.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import platform
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .design import DESIGN_COLUMNS, DesignTable, robustness_margins
+from .problem import OBJECTIVES, Problem
+
+__all__ = ["solve", "SolveResult", "ROBUSTNESS_WINDOW"]
+
+#: How far the diagram reaches beyond the design range to find the nearest
+#: other scheme: (m, N m).
+ROBUSTNESS_WINDOW = (0.05, 50.0)
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """What :func:`solve` returns.
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"``, or ``"no_candidates"`` when no cell gives the wanted scheme(s).
+    message : str
+    problem : Problem
+    table : DesignTable
+    out_dir : Path
+    summary : dict
+        The content of ``summary.json``.
+    """
+
+    status: str
+    message: str
+    problem: Problem
+    table: DesignTable
+    out_dir: Path
+    summary: dict
+
+
+def _axis(name, rng, window, floor, ceil):
+    from .diagram import Axis
+
+    lo = max(floor, rng.lo - window)
+    hi = min(ceil, rng.hi + window)
+    step = rng.step
+    # Keep the design values on the grid: start a whole number of steps below.
+    lo = rng.lo - math.floor((rng.lo - lo) / step + 1e-9) * step
+    return Axis(name, round(lo, 10), round(hi, 10), step)
+
+
+def _grid(problem: Problem):
+    from .diagram import Grid
+
+    x = _axis("lr", problem.lr, ROBUSTNESS_WINDOW[0], -10.0, problem.bell.L - 1e-3)
+    y = _axis("torque", problem.torque, ROBUSTNESS_WINDOW[1], problem.torque.step, 1e6)
+    return Grid(x=x, y=y)
+
+
+def _in_range(values, rng):
+    return (values >= rng.lo - 1e-9) & (values <= rng.hi + 1e-9)
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _key(*parts) -> str:
+    return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+class _Cache:
+    """Results of expensive per-design steps, keyed by their inputs (JSON file)."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        try:
+            self.data = json.loads(path.read_text())
+        except (OSError, ValueError):
+            self.data = {}
+        self.hits = 0
+
+    def get(self, key):
+        v = self.data.get(key)
+        if v is not None:
+            self.hits += 1
+        return v
+
+    def put(self, key, value) -> None:
+        self.data[key] = value
+        _write_atomic(self.path, json.dumps(self.data, indent=1, default=float))
+
+
+def _quadratic_transient(problem: Problem, lr: float, T: float, scheme: str):
+    """Transient time (s) and peak amplitude (N m) of the quadratic launch; NaN if not reached."""
+    from .classify import classify
+    from .schedules import QuadraticLaunch
+    from .simulate import simulate
+
+    res = simulate(problem.bell, lr=lr, torque=T, t_end=problem.settled_at,
+                   schedule=QuadraticLaunch())
+    c = classify(res, judge="settled")
+    reached = res.ok and c.scheme == scheme
+    return (float(c.transient_time) if reached else math.nan,
+            float(QuadraticLaunch().peak(T, lr)))
+
+
+def _candidates(problem: Problem, settled, perceived):
+    """Rows of the design range with a wanted settled scheme."""
+    t = settled.table
+    inside = _in_range(t["lr"].to_numpy(), problem.lr) & _in_range(t["torque"].to_numpy(),
+                                                                     problem.torque)
+    cand = t[inside & t["scheme"].isin(problem.schemes)].copy()
+    if len(problem.schemes) > 1:
+        ok = [lr for lr, g in cand.groupby("lr") if set(problem.schemes) <= set(g["scheme"])]
+        cand = cand[cand["lr"].isin(ok)]
+    p = perceived.table.set_index("cell")["scheme"]
+    cand["scheme_2min"] = cand["cell"].map(p)
+    return cand
+
+
+def _sort(frame, objective: str):
+    col = OBJECTIVES[objective]
+    ascending = objective != "largest_robustness"
+    keys, asc = [col], [ascending]
+    if col != "transient_best":
+        keys.append("transient_best")
+        asc.append(True)
+    return frame.sort_values(keys, ascending=asc, na_position="last", kind="stable")
+
+
+def solve(problem: Problem, *, results_dir="results", workers: int | None = None,
+          progress: bool | None = None, time_limit: float = 60.0, log=None) -> SolveResult:
+    """Run a design problem and write ``results_dir/NAME/``.
+
+    Parameters
+    ----------
+    problem : Problem
+        From :func:`bellopt.problem.load_problem`.
+    results_dir : path
+        Parent of the problem's output folder.
+    workers : int, optional
+        Worker processes for the diagrams (default: all CPUs).
+    progress : bool, optional
+        Progress bars on stderr (default: when stderr is a terminal).
+    time_limit : float
+        Per launch optimisation, s.
+    log : callable, optional
+        ``log(str)`` for progress lines (default: silent).
+
+    Returns
+    -------
+    SolveResult
+    """
+    import casadi
+    import pandas as pd
+
+    from . import __version__
+    from .diagram import compute_diagram
+
+    say = log or (lambda msg: None)
+    out = Path(results_dir) / problem.name
+    out.mkdir(parents=True, exist_ok=True)
+    cache = _Cache(out / "cache.json")
+    timings = {}
+    grid = _grid(problem)
+
+    diagrams = {}
+    for judge, at in (("settled", problem.settled_at), ("perceived", problem.perceived_at)):
+        t0 = time.perf_counter()
+        say(f"{judge} diagram: {len(grid.x)} x {len(grid.y)} cells, judged at {at:g} s")
+        diagrams[judge] = compute_diagram(grid, judge=judge, at=at, bell=problem.bell,
+                                          workers=workers, out_dir=out / "diagrams" / judge,
+                                          progress=progress, overwrite=True)
+        timings[f"diagram_{judge}"] = time.perf_counter() - t0
+    settled, perceived = diagrams["settled"], diagrams["perceived"]
+
+    t0 = time.perf_counter()
+    cand = _candidates(problem, settled, perceived)
+    rows = []
+    for _, c in cand.iterrows():
+        lr, T, scheme = float(c["lr"]), float(c["torque"]), str(c["scheme"])
+        m_lr, m_T, lower = robustness_margins(settled.table.rename(columns={"torque": "T"}),
+                                              lr, T, scheme, column="scheme")
+        key = _key("quadratic", problem.bell, lr, T, scheme, problem.settled_at)
+        q = cache.get(key)
+        if q is None:
+            q = _quadratic_transient(problem, lr, T, scheme)
+            cache.put(key, list(q))
+        rows.append({"l_r": lr, "T": T, "scheme": scheme, "scheme_2min": c["scheme_2min"],
+                     "scheme_38min": scheme, "robustness_margin_lr": m_lr,
+                     "robustness_margin_T": m_T, "margin_is_lower_bound": lower,
+                     "transient_constant": float(c["transient_time"]),
+                     "transient_quadratic": q[0], "transient_optimised": math.nan,
+                     "max_energy_dissipated": float(c["max_energy_dissipated"]),
+                     "peak_motor_torque": q[1] if math.isfinite(q[0]) else T,
+                     "_launch": "quadratic" if math.isfinite(q[0]) else "constant"})
+    timings["candidates"] = time.perf_counter() - t0
+    frame = pd.DataFrame(rows, columns=list(DESIGN_COLUMNS) + ["_launch"])
+    steps = (problem.lr.step, problem.torque.step)
+    frame["robustness_score"] = np.minimum(frame["robustness_margin_lr"] / steps[0],
+                                           frame["robustness_margin_T"] / steps[1])
+    frame["transient_best"] = frame[["transient_constant", "transient_quadratic"]].min(axis=1)
+    frame = _sort(frame, problem.objective)
+
+    launches = []
+    if problem.optimise_launch and len(frame):
+        t0 = time.perf_counter()
+        top = frame.head(problem.candidates).index
+        for idx in top:
+            r = frame.loc[idx]
+            lr, T, scheme = float(r["l_r"]), float(r["T"]), str(r["scheme"])
+            say(f"launch optimisation at l_r = {lr:g} m, T = {T:g} N m ({scheme})")
+            comp = _launch(problem, lr, T, scheme, cache, time_limit, out)
+            launches.append(comp)
+            if comp["status"] == "ok":
+                frame.loc[idx, "transient_optimised"] = comp["transient_time"]
+                if comp["transient_time"] < frame.loc[idx, "transient_best"]:
+                    frame.loc[idx, "transient_best"] = comp["transient_time"]
+                    frame.loc[idx, "peak_motor_torque"] = comp["peak_torque"]
+                    frame.loc[idx, "_launch"] = "optimised"
+        timings["launch_optimisation"] = time.perf_counter() - t0
+        frame = _sort(frame, problem.objective)
+
+    table = DesignTable(frame[list(DESIGN_COLUMNS)].reset_index(drop=True), problem.objective)
+    status = "ok" if len(table) else "no_candidates"
+    message = (f"{len(table)} candidate design(s)" if len(table) else
+               f"no cell of the design range gives {' and '.join(problem.schemes)}")
+    _write_atomic(out / "design_table.csv", table.frame.to_csv(index=False))
+    _write_atomic(out / "design_table.md", _markdown_report(problem, table, message))
+    figures = _figures(problem, settled, perceived, table, out) if problem.figures else []
+    summary = {
+        "status": status, "message": message, "problem": problem.name,
+        "objective": problem.objective, "schemes": list(problem.schemes),
+        "best": table.frame.iloc[0].to_dict() if len(table) else None,
+        "n_candidates": len(table), "launches": launches, "figures": figures,
+        "grid": {"lr": grid.x.to_dict(), "torque": grid.y.to_dict()},
+        "timings_s": timings, "cache_hits": cache.hits,
+        "provenance": {"bellopt": __version__, "casadi": casadi.__version__,
+                       "ipopt": _ipopt_version(), "numpy": np.__version__,
+                       "python": platform.python_version(),
+                       "problem_file": str(problem.path) if problem.path else None,
+                       "problem_source": problem.source},
+    }
+    _write_atomic(out / "summary.json", json.dumps(summary, indent=2, default=_json_default))
+    return SolveResult(status, message, problem, table, out, summary)
+
+
+def _json_default(v):
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return str(v)
+
+
+def _ipopt_version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return f"bundled with casadi {version('casadi')}"
+    except Exception:  # noqa: BLE001 - provenance only
+        return "unknown"
+
+
+def _launch(problem, lr, T, scheme, cache, time_limit, out):
+    """The launch comparison (constant, quadratic, energy pumping, optimised), cached."""
+    key = _key("launch", problem.bell, lr, T, scheme, problem.motor, time_limit)
+    hit = cache.get(key)
+    if hit is not None:
+        return hit
+    from .optimize.compare import compare_launches
+
+    comp = compare_launches(problem.bell, lr=lr, torque=T, target=scheme,
+                            amax=problem.motor.amax, time_limit=time_limit,
+                            t_settle=problem.settled_at)
+    opt = comp["optimisation"]
+    rows = {r["launch"]: r for r in comp["rows"]}
+    best = rows.get("optimised", {})
+    entry = {"l_r": lr, "T": T, "scheme": scheme, "status": opt.status, "message": opt.message,
+             "transient_time": float(opt.transient_time) if opt.ok else math.nan,
+             "peak_torque": float(best.get("peak_torque", math.nan)),
+             "launches": [{k: r[k] for k in ("launch", "transient_time", "scheme_2min",
+                                             "scheme_settled", "reaches_target", "peak_torque",
+                                             "motor_energy")} for r in comp["rows"]],
+             "solver": opt.solver, "bound": opt.bound, "validation": opt.validation}
+    if opt.ok and opt.schedule is not None:
+        sched = out / "launches" / f"lr{lr:+.3f}_T{T:g}_schedule.csv"
+        sched.parent.mkdir(parents=True, exist_ok=True)
+        opt.schedule.to_csv(sched)
+        entry["schedule_file"] = str(sched.relative_to(out))
+        if problem.figures:
+            try:
+                from .plot_optimize import plot_comparison
+
+                fig = plot_comparison(comp)
+                png = sched.with_name(sched.name.replace("_schedule.csv", "_launches.png"))
+                fig.savefig(png, dpi=120)
+                entry["figure"] = str(png.relative_to(out))
+            except ImportError:
+                pass
+    cache.put(key, json.loads(json.dumps(entry, default=_json_default)))
+    return entry
+
+
+def _markdown_report(problem: Problem, table: DesignTable, message: str) -> str:
+    head = [f"# {problem.name}", "", problem.description, "",
+            f"Bell: {problem.bell.name}; wanted: {', '.join(problem.schemes)}; objective: "
+            f"{problem.objective}. {message}.", "",
+            "Units: l_r m, T N m, margins m and N m (a margin marked as lower bound found no "
+            "other scheme within the diagram), transient times s, energy J.", ""]
+    return "\n".join(head) + (table.to_markdown() if len(table) else "(no candidate)\n")
+
+
+def _figures(problem, settled, perceived, table, out):
+    from .plot_diagram import plot_diagram
+
+    files = []
+    for name, d in (("diagram_settled.png", settled), ("diagram_perceived.png", perceived)):
+        fig = plot_diagram(d, title=f"{problem.name}: {d.judge} at {d.at:g} s")
+        ax = fig.axes[0]
+        if len(table):
+            f = table.frame
+            ax.plot(f["l_r"], f["T"], "o", mfc="none", mec="magenta", ms=7, mew=1.5,
+                    label="candidates")
+            ax.plot(f["l_r"].iloc[:1], f["T"].iloc[:1], "*", color="magenta", ms=16,
+                    label="best")
+        path = out / name
+        tmp = path.with_name(f".{name}.tmp-{os.getpid()}.png")
+        fig.savefig(tmp, dpi=120)
+        os.replace(tmp, path)
+        files.append(name)
+    return files

@@ -1,0 +1,85 @@
+"""Problem files: every shipped problem loads; bad input names file, key and what is allowed."""
+import glob
+from pathlib import Path
+
+import pytest
+
+from bellopt.cli import main
+from bellopt.design import robustness_margins
+from bellopt.problem import ProblemError, load_problem
+
+ROOT = Path(__file__).resolve().parents[1]
+GOOD = """
+name = "t"
+[design]
+lr = [0.0, 0.02]
+torque = 229.6
+[target]
+schemes = ["falling_2"]
+"""
+
+
+@pytest.mark.parametrize("path", sorted(glob.glob(str(ROOT / "problems" / "*.toml"))))
+def test_shipped_problems_load(path):
+    p = load_problem(path)
+    assert p.schemes and len(p.lr.values()) >= 1 and len(p.torque.values()) >= 1
+
+
+def test_shipped_problems_cover_the_required_cases():
+    probs = {Path(f).stem: load_problem(f) for f in glob.glob(str(ROOT / "problems" / "*.toml"))}
+    assert probs["reference"].lr.fixed and probs["reference"].torque.fixed
+    assert "flying_2" in probs["flying_redesign"].schemes
+    assert len(probs["two_schemes"].schemes) == 2
+    assert probs["small_bell"].bell.name != "Heart of Lodz"
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "p.toml"
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize("text,pattern", [
+    (GOOD + "colour = 'red'\n", r"p.toml: unknown key 'colour'"),
+    (GOOD.replace("[target]", "[design2]\nx=1\n[target]"), r"unknown key 'design2'"),
+    (GOOD.replace("torque = 229.6", "torque = 229.6\ntorq_step = 1"), r"unknown key 'torq_step' in \[design\]"),
+    (GOOD.replace("torque = 229.6", 'torque = "big"'), r"design.torque must be a number"),
+    (GOOD.replace("[0.0, 0.02]", "[0.02, 0.0]"), r"design.lr = \[0.02, 0\] is reversed"),
+    (GOOD.replace("[0.0, 0.02]", "0.3"), r"design.lr = 0.3 m is outside"),
+    (GOOD.replace("[0.0, 0.02]", "[0.0, 0.02]\nlr_step = 0"), r"lr_step must be a positive"),
+    (GOOD.replace('["falling_2"]', '["falling_3"]'), r"'falling_3' is not a ringing scheme; allowed: falling_2"),
+    (GOOD + "[objective]\nminimise = 'cost'\n", r"objective.minimise = 'cost' is not known"),
+    (GOOD + "[motor]\namin = -5.0\n", r"motor.amin = -5.0 N m: .* need motor.braking = true"),
+    (GOOD + "[bell]\nmass = 3\n", r"unknown key\(s\) mass in \[bell\]"),
+    (GOOD + "[bell]\nk = 3.0\n", r"\[bell\]: Bell.k must lie in \[0, 1\]"),
+    (GOOD + "[bell]\nfile = 'nowhere.toml'\n", r"bell.file: .*nowhere.toml: no such bell file"),
+    ("[design\n", r"not valid TOML"),
+])
+def test_bad_problem_is_refused(tmp_path, text, pattern):
+    with pytest.raises(ProblemError, match=pattern):
+        load_problem(_write(tmp_path, text))
+
+
+def test_cli_bad_problem_exit_2_and_nothing_written(tmp_path, capsys):
+    p = _write(tmp_path, GOOD + "colour = 'red'\n")
+    results = tmp_path / "results"
+    assert main(["solve", str(p), "--results", str(results)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "unknown key 'colour'" in err and "Traceback" not in err
+    assert not results.exists()
+    assert main(["solve", str(tmp_path / "missing.toml"), "--results", str(results)]) == 2
+    assert "no such problem file" in capsys.readouterr().err
+
+
+def test_robustness_margins():
+    import pandas as pd
+
+    lr = [-0.02, -0.01, 0.0, 0.01, 0.02, 0.03]
+    cells = pd.DataFrame({"lr": lr * 2, "T": [100.0] * 6 + [200.0] * 6,
+                          "s": ["a", "b", "a", "a", "a", "a"] + ["a"] * 6})
+    m_lr, m_T, lower = robustness_margins(cells, 0.02, 100.0, "a", column="s")
+    assert m_lr == pytest.approx(0.01) and lower  # the grid edge at 0.03 is nearer than 'b'
+    m_lr, m_T, lower = robustness_margins(cells, 0.0, 100.0, "a", column="s")
+    assert m_lr == pytest.approx(0.01) and m_T == 0.0 and lower
+    m_lr, _, _ = robustness_margins(cells, 0.01, 100.0, "a", column="s")
+    assert m_lr == pytest.approx(0.02)

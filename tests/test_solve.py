@@ -1,0 +1,76 @@
+"""`bellopt solve` end to end on a small problem: outputs, provenance, reuse."""
+import json
+
+import pandas as pd
+import pytest
+
+from bellopt.cli import main
+from bellopt.design import DESIGN_COLUMNS
+from bellopt.problem import load_problem
+from bellopt.solve import solve
+
+SMALL = """
+name = "small"
+description = "test"
+[design]
+lr = [0.0, 0.02]
+lr_step = 0.02
+torque = [225.0, 250.0]
+torque_step = 25.0
+[target]
+schemes = ["falling_2"]
+[objective]
+minimise = "impact_energy"
+[outputs]
+optimise_launch = false
+settled_at = 900.0
+"""
+
+
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory):
+    d = tmp_path_factory.mktemp("solve")
+    (d / "small.toml").write_text(SMALL)
+    res = solve(load_problem(d / "small.toml"), results_dir=d / "results", workers=1,
+                progress=False)
+    return d, res
+
+
+def test_outputs_and_table(solved):
+    d, res = solved
+    out = d / "results" / "small"
+    assert res.status == "ok" and res.out_dir == out
+    for f in ("design_table.csv", "design_table.md", "summary.json", "diagram_settled.png",
+              "diagram_perceived.png"):
+        assert (out / f).stat().st_size > 0
+    t = pd.read_csv(out / "design_table.csv")
+    assert tuple(t.columns) == DESIGN_COLUMNS
+    assert len(t) >= 2 and set(t["scheme_38min"]) == {"falling_2"}
+    # sorted by the objective: smallest impact energy first
+    assert t["max_energy_dissipated"].is_monotonic_increasing
+    assert (t["robustness_margin_lr"] >= 0).all() and (t["robustness_margin_T"] >= 0).all()
+    assert t["transient_constant"].between(0, 900).all()
+    s = json.loads((out / "summary.json").read_text())
+    prov = s["provenance"]
+    assert prov["bellopt"] and prov["casadi"] and "ipopt" in prov
+    assert "optimise_launch = false" in prov["problem_source"]
+    assert set(s["timings_s"]) >= {"diagram_settled", "diagram_perceived", "candidates"}
+
+
+def test_rerun_reuses_and_gives_the_same_table(solved):
+    d, first = solved
+    again = solve(load_problem(d / "small.toml"), results_dir=d / "results", workers=1,
+                  progress=False)
+    pd.testing.assert_frame_equal(again.table.frame, first.table.frame)
+    assert again.summary["cache_hits"] >= len(first.table)
+    assert again.summary["timings_s"]["diagram_settled"] < first.summary["timings_s"]["diagram_settled"]
+
+
+def test_cli_solve(solved, capsys):
+    d, _ = solved
+    code = main(["solve", str(d / "small.toml"), "--results", str(d / "cli"), "--quiet",
+                 "--workers", "1"])
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "small: ok" in out and "best: l_r" in out
+    assert (d / "cli" / "small" / "design_table.md").exists()
