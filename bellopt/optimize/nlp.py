@@ -23,12 +23,15 @@ __all__ = ["NLPBuilder", "add_phase_chain", "PhaseChain", "IPOPT_HINTS", "solve_
            "integrate_phase"]
 
 INF = math.inf
+#: Smallest relative speed ``|w2 - w1|`` before an impact in the NLP, rad/s.
+APPROACH_SPEED = 0.05
 
 
 class NLPBuilder:
     """Decision variables, constraints and deferred shooting intervals of one NLP."""
 
-    def __init__(self):
+    def __init__(self, alpha: float = math.inf):
+        self.alpha = alpha  # contact angle, rad: bound on phi2 - phi1 between nodes
         self.w, self.lbw, self.ubw, self.w0 = [], [], [], []
         self.g, self.lbg, self.ubg = [], [], []
         self._intervals = {}
@@ -66,8 +69,10 @@ class NLPBuilder:
             H = ca.horzcat(*[r[3] for r in rows])
             P = ca.horzcat(*[r[5] for r in rows])
             Xn = ca.horzcat(*[r[4] for r in rows])
-            out = fun.map(n)(X, P, U, S, H)
+            out, r_sub = fun.map(n)(X, P, U, S, H)
             self.constrain(out - Xn)
+            if fun.name().startswith("interval_free") and r_sub.numel() and math.isfinite(self.alpha):
+                self.constrain(r_sub, -self.alpha, self.alpha)
         self._intervals = {}
 
     def problem(self):
@@ -78,7 +83,7 @@ def integrate_phase(fun: ca.Function, x0, p, u, sigma, duration, n):
     """Node states of a phase by the transcription's own integrator, shape (n+1, 4)."""
     xs = [np.asarray(x0, float)]
     for _ in range(n):
-        xs.append(np.asarray(fun(xs[-1], p, u, sigma, duration / n)).ravel())
+        xs.append(np.asarray(fun(xs[-1], p, u, sigma, duration / n)[0]).ravel())
     return np.array(xs)
 
 
@@ -174,6 +179,17 @@ def add_phase_chain(b: NLPBuilder, tr, phases, x_start, p, amps, *, p_guess, amp
                 b.constrain(m.stuck_rhs(xk, p, u, sig)[1], 0.0, INF)
         if end_guard or i < len(phases) - 1:
             b.constrain(phase_guard(ph, nodes[-1], p, amp))
+        # The event is a crossing *into* the guard, with an approach speed of at least
+        # APPROACH_SPEED at impacts: a trajectory that crossed the guard between nodes
+        # cannot end on its way back out, and no impact is grazing (a grazing impact
+        # is where the phase sequence changes: replays would not follow it).
+        xe = nodes[-1]
+        if ph.end == "impact":
+            b.constrain(ph.end_side * (xe[3] - xe[2]), APPROACH_SPEED, INF)
+        elif ph.end == "stick":
+            b.constrain(ph.end_side * (xe[3] - xe[2]), 0.0, INF)
+        elif ph.end == "zone_enter":
+            b.constrain(-ph.end_side * xe[2], 0.0, INF)
         chain.durations.append(d)
         chain.nodes.append(nodes)
         chain.end_before = nodes[-1]
@@ -200,7 +216,7 @@ IPOPT_HINTS = {
 
 
 def solve_ipopt(b: NLPBuilder, *, time_limit: float, w0=None, print_level: int = 0,
-                max_iter: int = 500, tol: float = 1e-8):
+                max_iter: int = 200, tol: float = 1e-8):
     """Solve the built NLP with IPOPT.
 
     Returns

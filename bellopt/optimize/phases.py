@@ -24,7 +24,7 @@ from ..events import EVENT_KINDS
 from ..model import MOTOR_ZONE, build_model
 
 __all__ = ["Phase", "phases_from_events", "phase_rhs", "phase_guard", "phase_reset",
-           "PHASE_EVENTS", "count_passes"]
+           "PHASE_EVENTS", "count_passes", "renumber", "append_orbit"]
 
 #: Event kinds that end a phase (the others are recorded only).
 PHASE_EVENTS = ("impact", "stick", "release", "zone_enter", "zone_exit", "motor_reverse")
@@ -176,6 +176,30 @@ def renumber(phases, first: int = 0):
         if ph.push >= 0 and ph.push not in mapping:
             mapping[ph.push] = first + len(mapping)
         out.append(replace(ph, push=mapping.get(ph.push, -1)))
+    return out
+
+
+def append_orbit(head, orbit_phases, periods: int = 1):
+    """``head`` followed by ``periods`` periods of the orbit's phases (a launch guess
+    whose last passes already have the target's event pattern).
+
+    ``head`` must end at a zone exit; the orbit's phases are rotated to start
+    just after its zone exit on the same edge. Pushes are renumbered, start
+    times shifted; the orbit's states are the guess there.
+    """
+    e = head[-1].end_side
+    k = next(i for i, ph in enumerate(orbit_phases) if ph.end == "zone_exit" and ph.end_side == e)
+    period = list(orbit_phases[k + 1:]) + list(orbit_phases[:k + 1])
+    out = list(head)
+    first = max((ph.push for ph in head), default=-1) + 1
+    for _ in range(periods):
+        t = out[-1].t0 + out[-1].duration
+        tail = []
+        for ph in period:
+            tail.append(replace(ph, t0=t))
+            t += ph.duration
+        out += renumber(tail, first)
+        first = max(ph.push for ph in out) + 1
     return out
 
 

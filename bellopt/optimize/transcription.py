@@ -48,7 +48,9 @@ class Transcription:
 
 @functools.lru_cache(maxsize=None)
 def _interval_function(mode: str, method: str, substeps: int, jit: bool) -> ca.Function:
-    """``(x[4], p[13], u, sigma, h) -> x_next[4]``: ``substeps`` steps over length ``h``."""
+    """``(x[4], p[13], u, sigma, h) -> (x_next[4], r_sub[substeps-1])``: ``substeps`` steps
+    over length ``h``; ``r_sub`` is ``phi2 - phi1`` after each inner step (so the
+    impact guards can be kept between the nodes too)."""
     m = build_model()
     x = ca.SX.sym("x", 4)
     p = ca.SX.sym("p", 13)
@@ -62,7 +64,10 @@ def _interval_function(mode: str, method: str, substeps: int, jit: bool) -> ca.F
     A, b = _TABLEAUS[method], _WEIGHTS[method]
     dt = h / substeps
     z = x
-    for _ in range(substeps):
+    r_sub = []
+    for i in range(substeps):
+        if i:
+            r_sub.append(z[1] - z[0])
         ks = []
         for row in A:
             zi = z
@@ -74,8 +79,9 @@ def _interval_function(mode: str, method: str, substeps: int, jit: bool) -> ca.F
     opts = {}
     if jit and shutil.which("gcc"):
         opts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}}
-    return ca.Function(f"interval_{mode}_{method}_{substeps}", [x, p, u, sigma, h], [z],
-                       ["x", "p", "u", "sigma", "h"], ["x_next"], opts)
+    return ca.Function(f"interval_{mode}_{method}_{substeps}", [x, p, u, sigma, h],
+                       [z, ca.vertcat(*r_sub) if r_sub else ca.SX(0, 1)],
+                       ["x", "p", "u", "sigma", "h"], ["x_next", "r_sub"], opts)
 
 
 @dataclass(frozen=True)
@@ -118,7 +124,8 @@ class MultipleShooting(Transcription):
         return max(int(self.min_intervals), int(math.ceil(duration_guess / self.node_dt - 1e-9)))
 
     def interval_function(self, mode: str) -> ca.Function:
-        """One interval: ``(x[4], p[13], u, sigma, h) -> x_next[4]`` for ``mode`` free/stuck."""
+        """One interval: ``(x[4], p[13], u, sigma, h) -> (x_next[4], r_sub)`` for ``mode``
+        free/stuck (``r_sub``: relative angle after each inner step, rad)."""
         try:
             return _interval_function(mode, self.method, int(self.substeps), bool(self.jit))
         except Exception:  # noqa: BLE001 - jit may fail (no compiler, headers): interpret

@@ -1,0 +1,125 @@
+"""Compare launches: constant ``T``, quadratic, energy pumping, optimised.
+
+Each launch is simulated from rest (``t_settle`` s) and judged by the
+classifier; the table gives the transient time, the scheme at 2 minutes and
+when settled, the peak torque amplitude and the energy the motor spends
+until the transient is over (the integral of ``M_t w1``, from dense samples
+at ``SAMPLE_RATE`` Hz). All non-constant launches share the amplitude bound
+``A_max`` (the quadratic launch keeps its own formula, which is within it by
+the default ``A_max = max(2 T, peak of the quadratic launch)``).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model import MOTOR_ZONE, MOTOR_WAVENUMBER
+from ..params import heart_of_lodz
+from ..schedules import Constant, QuadraticLaunch
+from ..simulate import simulate
+from .launch import default_amax, optimize_launch
+from .orbit import find_orbit
+from .schedules import energy_pumping
+from .validate import replay
+
+__all__ = ["compare_launches", "motor_energy", "LAUNCH_NAMES", "SAMPLE_RATE"]
+
+LAUNCH_NAMES = ("constant", "quadratic", "energy_pumping", "optimised")
+#: Samples per second for the motor-energy integral.
+SAMPLE_RATE = 200.0
+
+
+def motor_energy(bell, *, lr, torque, schedule, t_end: float) -> float:
+    """Work done by the motor on the bell from 0 to ``t_end``, J (trapezoid on dense samples).
+
+    The motor torque ``A(t) sgn(w1) cos(7.5 phi1)`` inside the zone is
+    reconstructed from the samples (``sgn(w1)`` of the sample).
+    """
+    if not (t_end > 0 and math.isfinite(t_end)):
+        return math.nan
+    r = simulate(bell, lr=lr, torque=torque, t_end=t_end, schedule=schedule,
+                 sample_rate=SAMPLE_RATE)
+    t, x = r.sample_t, r.sample_x
+    A = schedule.amplitude(t, torque, lr)
+    inside = np.abs(x[:, 0]) <= MOTOR_ZONE
+    power = np.where(inside, A * np.abs(x[:, 2]) * np.cos(MOTOR_WAVENUMBER * x[:, 0]), 0.0)
+    return float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
+
+
+def _row(bell, name, schedule, *, lr, torque, target, t_settle):
+    r = replay(bell, lr=lr, torque=torque, schedule=schedule, t_settle=t_settle)
+    ttr = r["transient_time"]
+    res = r["result"]
+    turns = res.events.select("bell_turn", "motor_reverse")
+    return {"launch": name, "transient_time": ttr, "scheme_2min": r["scheme_2min"],
+            "scheme_settled": r["scheme_settled"],
+            "reaches_target": r["scheme_settled"] == target,
+            "peak_torque": float(schedule.peak(torque, lr)),
+            "motor_energy": motor_energy(bell, lr=lr, torque=torque, schedule=schedule,
+                                         t_end=ttr) if math.isfinite(ttr) else math.nan,
+            "schedule": schedule,
+            "turn_t": turns.t, "turn_amplitude": np.abs(turns.x_before[:, 0])}
+
+
+def compare_launches(bell=None, *, lr: float, torque: float, target: str | None = None,
+                     amax: float | None = None, time_limit: float = 60.0,
+                     t_settle: float = 2400.0, optimised=None, robustness: bool = True,
+                     passes: int | None = None) -> dict:
+    """Simulate the four launches and tabulate them.
+
+    Parameters
+    ----------
+    bell : Bell, optional
+    lr, torque : float
+        m, N m.
+    target : str, optional
+        Target scheme (default: the attractor at ``T`` from rest).
+    amax : float, optional
+        Amplitude bound of the energy-pumping and optimised launches, N m
+        (default :func:`~bellopt.optimize.launch.default_amax`).
+    time_limit : float
+        For the optimiser, s.
+    t_settle : float
+        Length of each run, s.
+    optimised : LaunchResult, optional
+        Use this result instead of optimising.
+    robustness : bool
+        Run the optimiser's +-5 % robustness replays.
+    passes : int, optional
+        Passed to :func:`~bellopt.optimize.launch.optimize_launch`.
+
+    Returns
+    -------
+    dict
+        ``rows`` (one dict per launch: ``launch, transient_time, scheme_2min,
+        scheme_settled, reaches_target, peak_torque, motor_energy, schedule,
+        turn_t, turn_amplitude``), ``optimisation`` (the LaunchResult),
+        ``target``, ``amax``, ``lr``, ``torque``, ``ratios`` (optimised over
+        quadratic and over energy pumping, and over the bound).
+    """
+    bell = heart_of_lodz() if bell is None else bell
+    amax = default_amax(torque, lr) if amax is None else float(amax)
+    orbit = find_orbit(bell, lr=lr, torque=torque, target=target)
+    target = orbit.scheme
+    pump, _ = energy_pumping(bell, lr=lr, torque=torque, amax=amax, orbit=orbit)
+    kw = dict(lr=lr, torque=torque, target=target, t_settle=t_settle)
+    rows = [_row(bell, "constant", Constant(), **kw), _row(bell, "quadratic", QuadraticLaunch(), **kw),
+            _row(bell, "energy_pumping", pump, **kw)]
+    if optimised is None:
+        optimised = optimize_launch(bell, lr=lr, torque=torque, target=target, amax=amax,
+                                    time_limit=time_limit, robustness=robustness, passes=passes)
+    if optimised.ok:
+        rows.append(_row(bell, "optimised", optimised.schedule, **dict(kw, lr=optimised.lr)))
+    else:
+        rows.append({"launch": "optimised", "transient_time": math.nan, "scheme_2min": None,
+                     "scheme_settled": None, "reaches_target": False, "peak_torque": math.nan,
+                     "motor_energy": math.nan, "schedule": None, "turn_t": np.zeros(0),
+                     "turn_amplitude": np.zeros(0), "note": optimised.message})
+    t = {r["launch"]: r["transient_time"] for r in rows}
+    bound = optimised.bound.get("time", math.nan) if optimised.bound else math.nan
+    ratios = {"optimised_over_quadratic": t["optimised"] / t["quadratic"],
+              "optimised_over_energy_pumping": t["optimised"] / t["energy_pumping"],
+              "optimised_over_bound": t["optimised"] / bound if bound and bound > 0 else math.nan}
+    return {"lr": lr, "torque": torque, "target": target, "amax": amax, "rows": rows,
+            "optimisation": optimised, "ratios": ratios, "bound": optimised.bound}

@@ -1,0 +1,443 @@
+"""The launch optimiser: shortest torque schedule from rest onto the target orbit.
+
+Problem (per fixed phase sequence): minimise the launch time ``sum(d_i)``
+over the phase durations ``d_i``, the shooting-node states and one torque
+amplitude per push ``A_min <= A_j <= A_max``, subject to the dynamics of
+each phase, the guard equality at each phase end, the guards not crossed at
+the nodes, the reset maps, rest at ``t = 0`` and, at the launch's last zone
+exit, the state of the target orbit at that zone exit (after which the
+motor runs at ``T`` and the bell stays on the orbit). With ``free_lr`` the
+yoke offset is a decision variable and the orbit's periodicity conditions
+are part of the NLP.
+
+Outer search: the phase sequences come from the energy-pumping launch
+(``A_max`` until the target energy, then ``T``) cut after ``N`` zone exits,
+optionally ending with 1-3 periods of the target orbit's own phase
+sequence; ``N`` is searched upwards from the pumping launch's count to the
+first solution, then downwards while solutions are found. A solution is replayed by the simulator; if the
+replay's events differ from the NLP's (a guard crossed between nodes), the
+replay's sequence is the next guess. The accepted schedule is validated
+(:mod:`bellopt.optimize.validate`).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..params import Bell, ParameterError, heart_of_lodz
+from ..schedules import PiecewiseConstant, QuadraticLaunch
+from ..simulate import simulate
+from .bounds import launch_time_bound
+from .nlp import IPOPT_HINTS, NLPBuilder, add_phase_chain, solve_ipopt
+from .orbit import PeriodicOrbit, find_orbit
+from .phases import append_orbit, phases_from_events
+from .schedules import energy_pumping, push_amplitudes, schedule_from_pushes
+from .transcription import MultipleShooting
+from .validate import validate_schedule
+
+__all__ = ["optimize_launch", "LaunchResult", "default_amax", "solve_launch_nlp"]
+
+#: Largest distance (max-norm, rad and rad/s) between the replay's state at the
+#: launch's last zone exit and the target orbit's for the replay to count as
+#: following the NLP.
+REPLAY_TOL = 1e-3
+#: Guess variants tried per pass count: the energy-pumping launch alone (0), or
+#: ending with this many periods of the target orbit's own phase sequence.
+GUESS_TAILS = (0, 1, 2, 3)
+#: Step of the upward search over the number of passes.
+SEARCH_STEP = 2
+#: Wall-time cap of one IPOPT solve inside the search, s.
+SOLVE_LIMIT = 15.0
+
+
+def default_amax(torque: float, lr: float) -> float:
+    """``max(2 T, peak of the quadratic launch)``, N m (the benchmark's bound)."""
+    return max(2.0 * float(torque), QuadraticLaunch().peak(torque, lr))
+
+
+@dataclass
+class LaunchResult:
+    """Outcome of :func:`optimize_launch`.
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"`` (validated), ``"failed_validation"``, ``"solver_failed"``,
+        ``"unreachable"``.
+    message : str
+    schedule : PiecewiseConstant or None
+        The amplitude time table (amplitude ``T`` after the last row); None
+        unless ``status == "ok"``.
+    objective : float
+        The NLP's launch time (rest to the target orbit), s.
+    transient_time : float
+        Validated transient time of the replay (classifier), s.
+    lr : float
+        Yoke offset used (optimised if ``free_lr``), m.
+    passes : int
+        Zone exits of the launch.
+    amplitudes : ndarray
+        Amplitude per push, N m.
+    validation : dict
+    solver : dict
+        IPOPT status and statistics of the accepted solve; ``attempts`` lists all.
+    orbit : dict
+    bound : dict
+        :func:`~bellopt.optimize.bounds.launch_time_bound`; ``ratio`` = transient
+        time / bound.
+    settings : dict
+    wall_time : float
+    """
+
+    status: str
+    message: str
+    schedule: PiecewiseConstant | None = None
+    objective: float = math.nan
+    transient_time: float = math.nan
+    lr: float = math.nan
+    torque: float = math.nan
+    target: str = ""
+    passes: int = 0
+    amplitudes: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    validation: dict = field(default_factory=dict)
+    solver: dict = field(default_factory=dict)
+    orbit: dict = field(default_factory=dict)
+    bound: dict = field(default_factory=dict)
+    settings: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def to_dict(self) -> dict:
+        return {"status": self.status, "message": self.message, "objective": self.objective,
+                "transient_time": self.transient_time, "lr": self.lr, "torque": self.torque,
+                "target": self.target, "passes": self.passes,
+                "amplitudes": [float(a) for a in self.amplitudes],
+                "schedule": [list(r) for r in self.schedule.rows] if self.schedule else None,
+                "validation": self.validation, "solver": self.solver, "orbit": self.orbit,
+                "bound": self.bound, "settings": self.settings, "wall_time": self.wall_time}
+
+
+def _pick_mirror(orbit, guess, n_pump):
+    """The orbit or its mirror image, whichever the guess's late passes resemble
+    (an asymmetric scheme has two mirror-image orbits; either is the target)."""
+    if orbit.symmetric:
+        return orbit
+    ph = phases_from_events(guess.events, n_passes=n_pump + 12)
+    seen = []
+    for i, p in enumerate(ph):
+        if p.end == "zone_exit" and i > len(ph) // 2:
+            nxt = []
+            for q in ph[i + 1:]:
+                if q.end == "zone_exit":
+                    seen.append((p.end_side, tuple(nxt)))
+                    break
+                if q.end in ("impact", "stick"):
+                    nxt.append(q.end_side)
+    mirror = orbit.mirrored()
+    score = [sum(o.impacts_after_exit(e) == sig for e, sig in seen) for o in (orbit, mirror)]
+    return mirror if score[1] > score[0] else orbit
+
+
+def _signature(phases):
+    return [(ph.end, ph.end_side, ph.mode) for ph in phases]
+
+
+def solve_launch_nlp(bell: Bell, *, lr: float, torque: float, phases, orbit: PeriodicOrbit,
+                     amp_guess, amin: float, amax: float, transcription, free_lr=None,
+                     time_limit: float = 60.0, print_level: int = 0) -> dict:
+    """One NLP for a fixed phase sequence (see the module docstring).
+
+    Returns
+    -------
+    dict
+        The :func:`~bellopt.optimize.nlp.solve_ipopt` statistics plus
+        ``durations`` (s), ``amplitudes`` (N m), ``lr`` (m), ``objective`` (s).
+    """
+    b = NLPBuilder(alpha=bell.alpha)
+    p_num = bell.vector(lr)
+    if free_lr is not None:
+        lo, hi = free_lr
+        lr_var = b.var("lr", 1, lo, hi, lr)
+        p = ca.vertcat(ca.DM(p_num[:-1]), lr_var)
+    else:
+        lr_var = ca.DM(lr)
+        p = ca.DM(p_num)
+    n_push = max(ph.push for ph in phases) + 1
+    lb = np.full(n_push, amin / amax)
+    lb[0] = max(lb[0], 0.01)  # the first push starts the bell in +phi1 (sgn(0) = +1)
+    a = b.var("a", n_push, lb, 1.0, np.clip(np.asarray(amp_guess) / amax, lb, 1.0))
+    amps = [amax * a[j] for j in range(n_push)]
+    chain = add_phase_chain(b, transcription, phases, ca.DM.zeros(4), p, amps, p_guess=p_num,
+                            amp_guess=amp_guess, end_guard=False)
+    side = phases[-1].end_side
+    if free_lr is not None:
+        Y0 = b.var("orbit_x0", 4, -math.inf, math.inf, orbit.states[0])
+        n_op = max(ph.push for ph in orbit.phases) + 1
+        och = add_phase_chain(b, transcription, orbit.phases, Y0, p, [torque] * n_op,
+                              p_guess=p_num, amp_guess=[torque] * n_op, name="o",
+                              x_start_guess=orbit.states[0])
+        b.constrain(och.end - Y0)
+        k = [i for i, ph in enumerate(orbit.phases)
+             if ph.end == "zone_exit" and ph.end_side == side][0]
+        b.constrain(chain.end_before - och.nodes[k][-1])
+    else:
+        b.constrain(chain.end_before - ca.DM(orbit.zone_exits[side]))
+    b.objective = sum(chain.durations)
+    b.finalize()
+    sol = solve_ipopt(b, time_limit=time_limit, print_level=print_level)
+    w = ca.vertcat(*b.w)
+    out = ca.Function("out", [w], [ca.vertcat(*chain.durations), ca.vertcat(*amps), lr_var])
+    d, A, lr_opt = (np.asarray(v).ravel() for v in out(sol["w"]))
+    sol.update(durations=d, amplitudes=A, lr=float(lr_opt[0]), objective=float(d.sum()))
+    return sol
+
+
+def _attempt(bell, lr, torque, phases, orbit, amp_guess, amin, amax, tr, free_lr, deadline,
+             print_level, log):
+    """Solve, replay, re-solve on the replay's sequence until they agree (at most 3 rounds)."""
+    for _ in range(3):
+        remaining = deadline - time.perf_counter()
+        if remaining < 1.0:
+            log.append({"passes": sum(ph.end == "zone_exit" for ph in phases),
+                        "status": "time_limit"})
+            return None
+        sol = solve_launch_nlp(bell, lr=lr, torque=torque, phases=phases, orbit=orbit,
+                               amp_guess=amp_guess, amin=amin, amax=amax, transcription=tr,
+                               free_lr=free_lr, time_limit=min(remaining, SOLVE_LIMIT),
+                               print_level=print_level)
+        n_pass = sum(ph.end == "zone_exit" for ph in phases)
+        entry = {k: sol[k] for k in ("status", "iterations", "wall_time", "n_variables",
+                                     "n_constraints", "g_violation", "objective")}
+        entry["passes"] = n_pass
+        log.append(entry)
+        entry["success"] = bool(sol["success"])
+        if not sol["success"]:
+            return None
+        # IPOPT may exceed a bound by its relaxation (~1e-8 relative): the schedule keeps it.
+        sol["amplitudes"] = np.clip(sol["amplitudes"], amin, amax)
+        t0 = np.concatenate([[0.0], np.cumsum(sol["durations"])[:-1]])
+        sched = schedule_from_pushes(phases, t0, sol["durations"], sol["amplitudes"])
+        lr_s = sol["lr"]
+        rep = simulate(bell, lr=lr_s, torque=torque, t_end=sol["objective"] + 2.0, schedule=sched)
+        rph = phases_from_events(rep.events, n_passes=n_pass)
+        ok_seq = _signature(rph) == _signature(phases)
+        x_end = np.asarray(rph[-1].x1) if rph else np.full(4, np.nan)
+        if free_lr is None:
+            err = float(np.max(np.abs(x_end - orbit.zone_exits[phases[-1].end_side])))
+        else:
+            err = 0.0 if ok_seq else math.inf  # the moved orbit is checked by validation
+        entry["replay_matches"] = bool(ok_seq)
+        entry["replay_end_error"] = err
+        if ok_seq and err < REPLAY_TOL:
+            return sol, sched, phases
+        if sum(ph.end == "zone_exit" for ph in rph) < n_pass:
+            return None
+        phases = rph
+        amp_guess = push_amplitudes(phases, sched, torque, lr_s)
+    return None
+
+
+def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
+                    target: str | None = None, amax: float | None = None, amin: float = 0.0,
+                    braking: bool = False, free_lr=None, transcription=None,
+                    time_limit: float = 60.0, passes: int | None = None,
+                    max_extra_passes: int = 10, robustness: bool = True,
+                    print_level: int = 0) -> LaunchResult:
+    """Time-optimal launch from rest onto the target ringing scheme.
+
+    Parameters
+    ----------
+    bell : Bell, optional
+        Default: the reference bell.
+    lr : float
+        Yoke offset, m (the start value if ``free_lr``).
+    torque : float
+        Nominal torque ``T`` after the launch, N m.
+    target : str, optional
+        Target scheme; default the attractor at ``T`` from rest.
+    amax : float, optional
+        Largest amplitude per push, N m; default :func:`default_amax`.
+    amin : float
+        Smallest amplitude, N m (>= 0 unless ``braking``).
+    braking : bool
+        Allow ``A < 0`` (down to ``-amax`` when ``amin`` is 0).
+    free_lr : (float, float), optional
+        Bounds of ``l_r`` (m) to make it a design variable.
+    transcription : Transcription, optional
+        Default :class:`~bellopt.optimize.transcription.MultipleShooting`.
+    time_limit : float
+        Wall-time budget for all solves, s.
+    passes : int, optional
+        Try only this number of zone exits (no search).
+    max_extra_passes : int
+        How far above the energy-pumping launch's pass count the search goes.
+    robustness : bool
+        Run the +-5 % robustness replays.
+    print_level : int
+        IPOPT's print level.
+
+    Returns
+    -------
+    LaunchResult
+
+    Raises
+    ------
+    ParameterError
+        Bad arguments; :class:`~bellopt.optimize.orbit.TargetError` for an
+        unusable target (unstable, sticking, not the attractor).
+    """
+    start = time.perf_counter()
+    bell = heart_of_lodz() if bell is None else bell
+    lr = bell.check_lr(lr, where="lr")
+    torque = _positive(torque, "torque")
+    amax = default_amax(torque, lr) if amax is None else _positive(amax, "amax")
+    amin = float(amin)
+    if braking and amin == 0.0:
+        amin = -amax
+    if amin < 0 and not braking:
+        raise ParameterError(f"amin = {amin:g} N m < 0 is braking: pass braking=True to allow it")
+    if not amin < amax:
+        raise ParameterError(f"need amin < amax, got amin = {amin:g}, amax = {amax:g} N m")
+    if free_lr is not None:
+        lo, hi = (bell.check_lr(v, where="free_lr") for v in free_lr)
+        if not lo <= lr <= hi:
+            raise ParameterError(f"lr = {lr:g} m must lie within free_lr = ({lo:g}, {hi:g})")
+        free_lr = (lo, hi)
+    tr = MultipleShooting() if transcription is None else transcription
+    settings = {"amax": amax, "amin": amin, "braking": braking, "free_lr": free_lr,
+                "transcription": tr.describe(), "time_limit": time_limit}
+    deadline = start + float(time_limit)
+    orbit = find_orbit(bell, lr=lr, torque=torque, target=target)
+    p = bell.vector(lr)
+    bound = launch_time_bound(orbit, max(abs(amin), amax), p)
+    base = dict(lr=lr, torque=torque, target=orbit.scheme, orbit=orbit.to_dict(), bound=bound,
+                settings=settings)
+    pump, t_sw = energy_pumping(bell, lr=lr, torque=torque, amax=amax, orbit=orbit)
+    if not math.isfinite(t_sw):
+        return LaunchResult(status="unreachable", wall_time=time.perf_counter() - start,
+                            message=f"A_max = {amax:g} N m never brings the bell to the target "
+                                    f"orbit's energy: raise amax", **base)
+    guess = simulate(bell, lr=lr, torque=torque, t_end=t_sw + 120.0, schedule=pump)
+    n_pump = int(np.count_nonzero(guess.events.select("zone_exit").t <= t_sw + 1e-9))
+    orbit = _pick_mirror(orbit, guess, n_pump)
+    log, tried = [], {}
+
+    def attempt(n, periods):
+        """Solution (replay-checked) with ``n`` passes, the guess ending with ``periods``
+        orbit periods; None if none. Memoised."""
+        if (n, periods) in tried:
+            return tried[n, periods]
+        tried[n, periods] = None
+        head = n - 2 * periods
+        if head < 1 or time.perf_counter() > deadline - 1.0:
+            return None
+        phases = phases_from_events(guess.events, n_passes=head)
+        if sum(ph.end == "zone_exit" for ph in phases) < head:
+            return None
+        if periods:
+            phases = append_orbit(phases, orbit.phases, periods)
+        amp_guess = push_amplitudes(phases, pump, torque, lr)
+        n_log = len(log)
+        got = _attempt(bell, lr, torque, phases, orbit, amp_guess, amin, amax, tr, None,
+                       deadline, print_level, log)
+        for e in log[n_log:]:
+            e["guess"] = f"energy pumping, {head} passes" + (
+                f" + {periods} orbit period(s)" if periods else "")
+        tried[n, periods] = None if got is None else (got[0], got[1], n, got[2])
+        return tried[n, periods]
+
+    best = None
+    if passes is not None:
+        for periods in GUESS_TAILS:
+            best = attempt(passes, periods)
+            if best is not None:
+                break
+    else:
+        # Upwards from the energy-pumping launch's pass count in steps of SEARCH_STEP
+        # (each count with every guess variant) to the first solution, then downwards
+        # one pass at a time while solutions are found.
+        def first_of(n):
+            for periods in GUESS_TAILS:
+                got = attempt(n, periods)
+                if got is not None:
+                    return got
+            return None
+
+        n = n_pump
+        while best is None and n <= n_pump + max_extra_passes:
+            if time.perf_counter() > deadline - 1.0:
+                break
+            best = first_of(n)
+            n += SEARCH_STEP
+        while best is not None and best[2] > 1 and time.perf_counter() < deadline - 1.0:
+            got = first_of(best[2] - 1)
+            if got is None:
+                break
+            best = got
+    if best is not None and free_lr is not None:
+        # Joint design: from the best fixed-l_r launch, l_r free and the orbit in the NLP.
+        n_log = len(log)
+        got = _attempt(bell, lr, torque, best[3], orbit,
+                       push_amplitudes(best[3], best[1], torque, lr), amin, amax, tr, free_lr,
+                       deadline, print_level, log)
+        for e in log[n_log:]:
+            e["guess"] = "best fixed-l_r launch, l_r free"
+        if got is not None and got[0]["objective"] <= best[0]["objective"]:
+            best = (got[0], got[1], best[2], got[2])
+        else:
+            log.append({"passes": best[2], "status": "kept the fixed-l_r launch",
+                        "note": "the free-l_r solve failed or was not shorter"})
+    solver = {"attempts": log}
+    if best is None:
+        last = next((e for e in reversed(log) if "status" in e), {"status": "not_run"})
+        st = last["status"]
+        hint = IPOPT_HINTS.get(st, "try other amplitude bounds or more passes")
+        return LaunchResult(status="solver_failed", solver=solver,
+                            wall_time=time.perf_counter() - start,
+                            message=f"no launch found (IPOPT status {st}): {hint}", **base)
+    sol, sched, n, _ = best
+    lr_opt = sol["lr"]
+    solver.update({k: sol[k] for k in ("status", "iterations", "wall_time", "n_variables",
+                                       "n_constraints", "g_violation")})
+    val = validate_schedule(bell, lr=lr_opt, torque=torque, schedule=sched, target=orbit.scheme,
+                            robustness=robustness)
+    base.update(lr=lr_opt)
+    if free_lr is not None:
+        try:
+            moved = find_orbit(bell, lr=lr_opt, torque=torque, target=orbit.scheme)
+            base["orbit"] = moved.to_dict()
+            base["bound"] = launch_time_bound(moved, max(abs(amin), amax), bell.vector(lr_opt))
+        except ParameterError as exc:
+            val["passed"] = False
+            val["reasons"].append(f"at the optimised l_r: {exc}")
+    ttr = val["transient_time"]
+    base["bound"] = dict(base["bound"], ratio=ttr / base["bound"]["time"]
+                         if base["bound"]["time"] > 0 else math.nan)
+    common = dict(objective=sol["objective"], transient_time=ttr, passes=n,
+                  amplitudes=sol["amplitudes"], validation=val, solver=solver,
+                  wall_time=time.perf_counter() - start, **base)
+    if not val["passed"]:
+        return LaunchResult(status="failed_validation", schedule=None,
+                            message="the optimised schedule failed validation: "
+                                    + "; ".join(val["reasons"]), **common)
+    return LaunchResult(status="ok", schedule=sched,
+                        message=f"launch of {n} passes onto {orbit.scheme} in "
+                                f"{sol['objective']:.4g} s (simulated transient {ttr:.4g} s)",
+                        **common)
+
+
+def _positive(v, name):
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {v!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise ParameterError(f"{name} must be a positive number, got {v!r}")
+    return v

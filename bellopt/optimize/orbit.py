@@ -1,0 +1,340 @@
+"""The target: a periodic orbit of the driven bell and its Floquet multipliers.
+
+The orbit's phase sequence (impacts, zone entries and exits of one period)
+comes from a long forward simulation at constant torque ``T``; the orbit is
+then found by Newton's method on the Poincaré map whose section is a zone
+exit (``phi1 = +-pi/15``), written in multiple-shooting form: the unknowns
+are the state at the start of each phase and each phase's duration, the
+equations are continuity through each phase's reset map and the guard
+equality at each phase end. All equations are the CasADi model's.
+
+Stability: the monodromy matrix is the product over the phases of the flow's
+Jacobian ``Phi_i`` and the saltation matrix ``S_i`` of the event ending the
+phase,
+
+    S = DR + (f+ - DR f-) grad(h)^T / (grad(h)^T f-),
+
+with ``h`` the guard, ``R`` the reset, ``f-``/``f+`` the vector fields before
+and after. One eigenvalue is 1 (along the flow); the other three are the
+Floquet multipliers; the orbit is stable when all have modulus below 1.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import casadi as ca
+import numpy as np
+
+from ..classify import classify
+from ..model import build_model
+from ..params import Bell, ParameterError, heart_of_lodz
+from ..simulate import simulate
+from .phases import Phase, phase_guard, phase_reset, phase_rhs, phases_from_events
+from .transcription import _interval_function
+
+__all__ = ["PeriodicOrbit", "TargetError", "find_orbit", "orbit_from_run", "monodromy",
+           "saltation", "flow_jacobian"]
+
+#: Integrator step for the orbit (RK4), s: residuals ~1e-12.
+ORBIT_STEP = 2e-3
+_SUB = 8  # RK4 steps per call of the interval function
+
+
+class TargetError(ParameterError):
+    """The requested target cannot be used (not reached, unstable, unsupported)."""
+
+
+@dataclass
+class PeriodicOrbit:
+    """A periodic orbit of the bell at constant torque.
+
+    Attributes
+    ----------
+    scheme : str
+        Ringing scheme (from the classifier).
+    lr, torque : float
+        Yoke offset (m) and torque amplitude ``T`` (N m).
+    phases : list of Phase
+        One period, starting just after a zone exit and ending at a zone exit.
+    states : ndarray, shape (n, 4)
+        State at the start of each phase.
+    durations : ndarray, shape (n,)
+        Phase durations, s.
+    period : float
+        s.
+    multipliers : ndarray of complex, shape (3,)
+        Floquet multipliers, by decreasing modulus.
+    stable : bool
+    residual : float
+        Max-norm of the Newton residual at the solution.
+    iterations : int
+        Newton iterations.
+    monodromy : ndarray, shape (4, 4)
+        At the start of phase 0.
+    zone_exits : dict
+        ``{side: state}``: the state (before the event) at the orbit's zone
+        exit on edge ``side`` (+1/-1); the launch ends on one of them.
+    energy : tuple of float
+        Smallest and largest total energy at the phase ends, J.
+    """
+
+    scheme: str
+    lr: float
+    torque: float
+    phases: list
+    states: np.ndarray
+    durations: np.ndarray
+    period: float
+    multipliers: np.ndarray
+    stable: bool
+    residual: float
+    iterations: int
+    monodromy: np.ndarray
+    zone_exits: dict = field(default_factory=dict)
+    energy: tuple = (math.nan, math.nan)
+
+    @property
+    def symmetric(self) -> bool:
+        """True if the orbit is its own mirror image (``phi -> -phi``)."""
+        a, b = self.zone_exits.get(1), self.zone_exits.get(-1)
+        return a is not None and b is not None and bool(np.allclose(a, -b, atol=1e-6))
+
+    def mirrored(self) -> "PeriodicOrbit":
+        """The mirror image (``phi -> -phi``): the same scheme, impacts on the other sides.
+        The model is mirror-symmetric, so it is an orbit with the same multipliers."""
+        flip = lambda ph: replace(ph, sigma=-ph.sigma, sign=-ph.sign, bell_side=-ph.bell_side,
+                                  end_side=-ph.end_side, x0=tuple(-v for v in ph.x0),
+                                  x1=tuple(-v for v in ph.x1))  # noqa: E731
+        return replace(self, phases=[flip(ph) for ph in self.phases], states=-self.states,
+                       zone_exits={-k: -v for k, v in self.zone_exits.items()})
+
+    def impacts_after_exit(self, side: int) -> tuple:
+        """Contact sides of the impacts between the zone exit on edge ``side`` and the next exit."""
+        n = len(self.phases)
+        k = next(i for i, ph in enumerate(self.phases) if ph.end == "zone_exit" and ph.end_side == side)
+        out = []
+        for j in range(1, n + 1):
+            ph = self.phases[(k + j) % n]
+            if ph.end == "zone_exit":
+                break
+            if ph.end in ("impact", "stick"):
+                out.append(ph.end_side)
+        return tuple(out)
+
+    def to_dict(self) -> dict:
+        return {"scheme": self.scheme, "lr": self.lr, "torque": self.torque,
+                "period": self.period, "n_phases": len(self.phases),
+                "events": [ph.end for ph in self.phases],
+                "multipliers": [[float(m.real), float(m.imag)] for m in self.multipliers],
+                "multiplier_moduli": [float(abs(m)) for m in self.multipliers],
+                "stable": bool(self.stable), "newton_residual": self.residual,
+                "newton_iterations": self.iterations,
+                "zone_exit_states": {str(k): [float(v) for v in x] for k, x in self.zone_exits.items()},
+                "energy_range": list(self.energy)}
+
+
+def _flow(ph: Phase, x, p, amp, d, n_calls: int):
+    fun = _interval_function(ph.mode, "rk4", _SUB, False)
+    u = amp * ph.sign * ph.zone
+    for _ in range(n_calls):
+        x = fun(x, p, u, float(ph.sigma), d / n_calls)[0]
+    return x
+
+
+def _calls(d: float) -> int:
+    return max(1, int(math.ceil(d / (_SUB * ORBIT_STEP))))
+
+
+def _newton(phases, p, amp, Y0, d0, tol=1e-11, max_iter=30):
+    n = len(phases)
+    Y = ca.MX.sym("Y", 4, n)
+    D = ca.MX.sym("D", n)
+    res = []
+    for i, ph in enumerate(phases):
+        xe = _flow(ph, Y[:, i], p, amp, D[i], _calls(d0[i]))
+        res.append(phase_reset(ph, xe, p) - Y[:, (i + 1) % n])
+        res.append(phase_guard(ph, xe, p, amp))
+    z = ca.vertcat(ca.vec(Y), D)
+    r = ca.vertcat(*res)
+    F = ca.Function("orbit_residual", [z], [r, ca.jacobian(r, z)])
+    zk = np.concatenate([np.asarray(Y0, float).ravel(), np.asarray(d0, float)])
+    err, it = math.inf, 0
+    for it in range(1, max_iter + 1):
+        rv, J = F(zk)
+        rv, J = np.asarray(rv).ravel(), np.asarray(J)
+        err = float(np.max(np.abs(rv)))
+        if err < tol:
+            break
+        zk = zk - np.linalg.lstsq(J, rv, rcond=None)[0]
+    rv = np.asarray(F(zk)[0]).ravel()
+    err = float(np.max(np.abs(rv)))
+    return zk[:4 * n].reshape(n, 4), zk[4 * n:], err, it
+
+
+def flow_jacobian(ph: Phase, x0, duration: float, p, amp: float):
+    """End state and Jacobian ``d x(end) / d x0`` of phase ``ph``'s flow over ``duration`` s.
+
+    Returns
+    -------
+    x_end : ndarray, shape (4,)
+    Phi : ndarray, shape (4, 4)
+    """
+    xs = ca.SX.sym("x", 4)
+    xe = _flow(ph, xs, p, amp, duration, _calls(duration))
+    x_end, J = ca.Function("phi", [xs], [xe, ca.jacobian(xe, xs)])(x0)
+    return np.asarray(x_end).ravel(), np.asarray(J)
+
+
+def saltation(ph: Phase, nxt: Phase, x_end, p, amp: float):
+    """Saltation matrix (4, 4) of the event ending ``ph`` at state ``x_end`` (before it);
+    ``nxt`` is the phase after the event. Also returns the state after the reset.
+
+    ``S = DR + (f+ - DR f-) grad(h)^T / (grad(h)^T f-)``.
+    """
+    xs = ca.SX.sym("x", 4)
+    R = phase_reset(ph, xs, p)
+    DR = np.asarray(ca.Function("dr", [xs], [ca.jacobian(R, xs)])(x_end))
+    xp = np.asarray(ca.Function("r", [xs], [R])(x_end)).ravel()
+    fm = np.asarray(ca.Function("f", [xs], [phase_rhs(ph, xs, p, amp)])(x_end)).ravel()
+    fp = np.asarray(ca.Function("f", [xs], [phase_rhs(nxt, xs, p, amp)])(xp)).ravel()
+    h = phase_guard(ph, xs, p, amp)
+    gh = np.asarray(ca.Function("gh", [xs], [ca.jacobian(h, xs)])(x_end)).ravel()
+    return DR + np.outer(fp - DR @ fm, gh) / float(gh @ fm), xp
+
+
+def monodromy(phases, states, durations, p, amp):
+    """Monodromy matrix (4, 4) at the start of phase 0, saltation matrices included.
+
+    Parameters
+    ----------
+    phases : list of Phase
+    states : ndarray, shape (n, 4)
+        Start state of each phase.
+    durations : ndarray, shape (n,)
+        s.
+    p : ndarray, shape (13,)
+    amp : float
+        Torque amplitude of every push, N m.
+    """
+    n = len(phases)
+    M = np.eye(4)
+    for i, ph in enumerate(phases):
+        x_end, J = flow_jacobian(ph, states[i], durations[i], p, amp)
+        S, _ = saltation(ph, phases[(i + 1) % n], x_end, p, amp)
+        M = S @ J @ M
+    return M
+
+
+def _multipliers(M, f0):
+    """The three non-trivial eigenvalues (drop the one whose eigenvector is the flow)."""
+    vals, vecs = np.linalg.eig(M)
+    f0 = f0 / np.linalg.norm(f0)
+    align = [abs(np.vdot(vecs[:, j] / np.linalg.norm(vecs[:, j]), f0)) for j in range(4)]
+    j = int(np.argmax(np.array(align) - 10 * np.abs(vals - 1.0)))
+    rest = np.delete(vals, j)
+    return rest[np.argsort(-np.abs(rest))]
+
+
+def orbit_from_run(run, *, scheme: str | None = None) -> PeriodicOrbit:
+    """The periodic orbit at the end of a long constant-torque run (Newton-refined).
+
+    Parameters
+    ----------
+    run : SimulationResult
+        Settled on a periodic attractor at constant amplitude ``run.torque``.
+    scheme : str, optional
+        Classification to report (default: classify ``run``).
+
+    Raises
+    ------
+    TargetError
+        If the end of the run is not periodic, sticks, or Newton fails.
+    """
+    c = classify(run)
+    scheme = c.scheme if scheme is None else scheme
+    if not math.isfinite(c.period):
+        raise TargetError(f"the motion at l_r = {run.lr:g} m, T = {run.torque:g} N m does not "
+                          f"settle on a periodic orbit ({c.scheme}: {c.message})")
+    if c.scheme == "sticking" or run.events.window(run.t - c.period - 1, run.t).count("stick"):
+        raise TargetError("sticking targets are not supported by the optimiser (the clapper "
+                          "rests on the bell on the attractor)")
+    ex = run.events.select("zone_exit")
+    if len(ex) < 4:
+        raise TargetError("the bell never leaves the motor zone on the attractor: no orbit to aim at")
+    t_end = float(ex.t[-1])
+    k = int(np.argmin(np.abs(ex.t - (t_end - c.period))))
+    t_start = float(ex.t[k])
+    state = dict(mode="free", sigma=0, zone=0, sign=0)
+    phases = phases_from_events(run.events, t_from=t_start, x_from=ex.x_after[k],
+                                t_until=t_end + 1e-9, state=state)
+    p = run.bell.vector(run.lr)
+    amp = float(run.torque)
+    Y0 = np.array([ph.x0 for ph in phases])
+    d0 = np.array([ph.duration for ph in phases])
+    Y, D, err, it = _newton(phases, p, amp, Y0, d0)
+    if not err < 1e-8:
+        raise TargetError(f"Newton's method on the Poincaré map did not converge "
+                          f"(residual {err:.3g}) for the {scheme} orbit")
+    M = monodromy(phases, Y, D, p, amp)
+    xs = ca.SX.sym("x", 4)
+    f0 = np.asarray(ca.Function("f", [xs], [phase_rhs(phases[0], xs, p, amp)])(Y[0])).ravel()
+    mult = _multipliers(M, f0)
+    mdl = build_model()
+    zone_exits = {}
+    energies = []
+    for i, ph in enumerate(phases):
+        if ph.end == "zone_exit":  # no reset: the next phase starts where this one ends
+            zone_exits[ph.end_side] = Y[(i + 1) % len(phases)].copy()
+        Tk, V = mdl.energy(Y[i], p)
+        energies.append(float(Tk + V))
+    return PeriodicOrbit(scheme=scheme, lr=float(run.lr), torque=amp, phases=phases, states=Y,
+                         durations=D, period=float(D.sum()), multipliers=mult,
+                         stable=bool(np.max(np.abs(mult)) < 1.0), residual=err, iterations=it,
+                         monodromy=M, zone_exits=zone_exits,
+                         energy=(float(min(energies)), float(max(energies))))
+
+
+def find_orbit(bell: Bell | None = None, *, lr: float, torque: float, target: str | None = None,
+               t_settle: float = 2400.0, require_stable: bool = True) -> PeriodicOrbit:
+    """The target orbit: the attractor reached from rest at constant ``torque``.
+
+    Parameters
+    ----------
+    bell : Bell, optional
+    lr : float
+        Yoke offset, m.
+    torque : float
+        ``T``, N m.
+    target : str, optional
+        Required scheme; if the constant-torque run from rest settles elsewhere,
+        the quadratic launch's attractor is tried too.
+    t_settle : float
+        Length of the settling run, s (38 min + 2 min by default).
+    require_stable : bool
+        Refuse an unstable orbit (:class:`TargetError`).
+
+    Raises
+    ------
+    TargetError
+    """
+    bell = heart_of_lodz() if bell is None else bell
+    found = []
+    for sched in ("constant", "quadratic"):
+        run = simulate(bell, lr=lr, torque=torque, t_end=t_settle, schedule=sched)
+        if run.status != "ok":
+            found.append(f"{sched}: run stopped ({run.status})")
+            continue
+        c = classify(run)
+        found.append(f"{sched} launch settles in {c.scheme}")
+        if target is None or c.scheme == target:
+            orbit = orbit_from_run(run, scheme=c.scheme)
+            if require_stable and not orbit.stable:
+                raise TargetError(
+                    f"the {orbit.scheme} orbit at l_r = {lr:g} m, T = {torque:g} N m is unstable "
+                    f"(largest Floquet multiplier modulus {np.max(np.abs(orbit.multipliers)):.4g}"
+                    " >= 1): refused as a target")
+            return orbit
+    raise TargetError(f"target {target!r} is not the attractor at l_r = {lr:g} m, "
+                      f"T = {torque:g} N m ({'; '.join(found)}); choose (l_r, T) in the "
+                      f"{target} cell of the scheme diagram or omit the target")
