@@ -1,6 +1,6 @@
 """Benchmark of the launch optimiser on the launch problems of the benchmark.
 
-For each problem (bellopt.optimize.problems.LAUNCH_BENCHMARK) prints the
+For each problem (problems/launch_*.toml) prints the
 validated transient times (classifier, 2400 s runs from rest) of the
 constant, quadratic, energy-pumping and optimised launches, the optimiser's
 wall time, the physical lower bound and the ratios the issue asks for:
@@ -28,7 +28,17 @@ from independent_scipy import simulate_scipy  # noqa: E402
 
 from bellopt import heart_of_lodz, simulate  # noqa: E402
 from bellopt.optimize.compare import compare_launches  # noqa: E402
-from bellopt.optimize.problems import LAUNCH_BENCHMARK  # noqa: E402
+from bellopt.problem import load_problem  # noqa: E402
+
+PROBLEMS = Path(__file__).resolve().parents[1] / "problems"
+
+
+def launch_problems():
+    """The launch problems of the benchmark: problems/launch_*.toml (fixed l_r, T, one target)."""
+    for path in sorted(PROBLEMS.glob("launch_*.toml")):
+        p = load_problem(path)
+        yield dict(name=p.name.removeprefix("launch_"), lr=p.lr.lo, torque=p.torque.lo,
+                   target=p.schemes[0], amax=p.motor.amax, bell=p.bell)
 
 
 def _scipy_ratio(res, bell):
@@ -54,10 +64,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     bell = heart_of_lodz()
     rows, ok_all = [], True
-    for pb in LAUNCH_BENCHMARK:
+    for pb in launch_problems():
         if args.problem and pb["name"] != args.problem:
             continue
-        c = compare_launches(bell, lr=pb["lr"], torque=pb["torque"], target=pb["target"],
+        c = compare_launches(pb["bell"], lr=pb["lr"], torque=pb["torque"], target=pb["target"],
                              amax=pb["amax"])
         res = c["optimisation"]
         t = {r["launch"]: r["transient_time"] for r in c["rows"]}

@@ -207,12 +207,14 @@ def test_bad_arguments_raise_parameter_errors():
 @pytest.mark.parametrize("name", ["falling_2_reference", "flying_2_low_lr", "double_kiss",
                                   "falling_1"])
 def test_benchmark_problem_meets_the_targets(name):
-    from bellopt.optimize.compare import compare_launches
-    from bellopt.optimize.problems import problem
+    from pathlib import Path
 
-    pb = problem(name)
-    c = compare_launches(BELL, lr=pb["lr"], torque=pb["torque"], target=pb["target"],
-                         amax=pb["amax"], robustness=False)
+    from bellopt.optimize.compare import compare_launches
+    from bellopt.problem import load_problem
+
+    pb = load_problem(Path(__file__).resolve().parents[1] / "problems" / f"launch_{name}.toml")
+    c = compare_launches(pb.bell, lr=pb.lr.lo, torque=pb.torque.lo, target=pb.schemes[0],
+                         amax=pb.motor.amax, robustness=False)
     assert c["optimisation"].ok, c["optimisation"].message
     assert c["ratios"]["optimised_over_quadratic"] <= 0.5
     assert c["ratios"]["optimised_over_energy_pumping"] <= 1.0

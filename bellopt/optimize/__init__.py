@@ -5,7 +5,8 @@ Floquet multipliers), ``phases`` (phase sequences), ``transcription``
 (multiple shooting), ``nlp`` (NLP builder, IPOPT), ``launch`` (problem and
 outer search), ``schedules`` (energy pumping, push tables), ``validate``
 (replay by the simulator), ``compare`` (compare-launch), ``bounds``
-(lower bound on the launch time), ``problems`` (the benchmark's problems).
+(lower bound on the launch time). The benchmark's launch problems are the
+files ``problems/launch_*.toml``.
 
 Importing this package does not import matplotlib.
 """
