@@ -104,8 +104,9 @@ class EventLog:
 
     def select(self, *kinds: str) -> "EventLog":
         """The rows of the given kinds."""
-        codes = [EVENT_KINDS.index(k) for k in kinds]
-        mask = np.isin(self.kind, codes)
+        mask = np.zeros(len(self.kind), dtype=bool)
+        for k in kinds:  # cheaper than np.isin for a few kinds (hot in the diagrams)
+            mask |= self.kind == EVENT_KINDS.index(k)
         return EventLog(self.t[mask], self.kind[mask], self.side[mask], self.x_before[mask],
                         self.x_after[mask], self.energy_dissipated[mask])
 

@@ -240,6 +240,36 @@ class Simulator:
             self._chunks = [self._events]
         return self._events
 
+    def set_recording(self, *, turns: bool, zero_passages: bool) -> None:
+        """Log the turning points / ``phi2 = 0`` passages from now on (or stop logging them).
+
+        Lets a long run record them only where they are analysed (they cost
+        time, see :class:`SimulationOptions`). The signs their guards watch
+        are re-read from the current state, so no spurious event fires.
+        """
+        x, ds, armed = self.x, self._ds, self._armed
+        if turns and not self._iopt[K.O_TURNS]:
+            if ds[2] == 0:  # outside the motor zone the bell's direction was not tracked
+                ds[3] = 1 if x[2] >= 0.0 else -1
+                armed[K.G_BELL_DIR] = int(ds[3] * x[2] > 0.0)
+            ds[5] = 1 if x[3] >= 0.0 else -1
+            armed[K.G_CLAPPER_DIR] = int(ds[5] * x[3] > 0.0)
+        if zero_passages and not self._iopt[K.O_ZERO]:
+            ds[4] = 1 if x[1] >= 0.0 else -1
+            armed[K.G_CLAPPER_ZERO] = int(ds[4] * x[1] > 0.0)
+        self._iopt[K.O_TURNS], self._iopt[K.O_ZERO] = int(turns), int(zero_passages)
+
+    def events_since(self, t0: float) -> EventLog:
+        """Events with ``t >= t0`` (s). Unlike :attr:`events` it does not merge the
+        whole log, so looking at a recent window while the run goes on stays cheap."""
+        parts = []
+        for chunk in reversed(self._chunks):
+            if len(chunk):
+                parts.append(chunk)
+                if chunk.t[0] < t0:
+                    break
+        return EventLog.concatenate(parts[::-1]).window(t0)
+
     def advance(self, t_end: float) -> str:
         """Integrate on to ``t_end`` (s); returns the status (``"ok"`` or why it stopped)."""
         try:

@@ -1,0 +1,269 @@
+"""``bellopt diagram``, ``bellopt diagram-1d`` and ``bellopt diagram-diff``.
+
+Registered by :mod:`bellopt.cli` through :func:`register`. Heavy modules
+(the simulator, pandas, matplotlib) are imported only when a command runs.
+
+::
+
+    bellopt diagram    [--lr START STOP STEP | --lr LR] [--torque START STOP STEP | --torque T]
+                       [--param NAME START STOP STEP] [--at S] [--judge settled|perceived]
+                       [--launch constant|quadratic|FILE.csv] [--bell BELL.toml]
+                       [--workers N | --scheduler ADDRESS] [--no-early-stop] --out DIR
+    bellopt diagram-1d --torque T --lr START STOP STEP [--at S] --out DIR
+    bellopt diagram-diff A B --out FIG.png [--csv CHANGED.csv]
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+from .cli import EXIT_INCOMPLETE, EXIT_OK, PROG, UsageError, _number, _positive
+
+__all__ = ["register"]
+
+
+def _range_option(values, option: str):
+    """``[START, STOP, STEP]`` or ``[VALUE]`` -> ``(start, stop, step)`` or a float."""
+    if len(values) == 1:
+        return values[0]
+    if len(values) != 3:
+        raise UsageError(f"{option}: give START STOP STEP (or one value), got "
+                         f"{len(values)} numbers")
+    return tuple(values)
+
+
+def _axes(args, defaults):
+    """The grid from --lr/--torque/--param: exactly ``n`` ranges, the rest fixed values."""
+    from .diagram_grid import Axis, Grid
+
+    lr = _range_option(args.lr, "--lr") if args.lr is not None else None
+    torque = _range_option(args.torque, "--torque") if args.torque is not None else None
+    params = []
+    for name, *vals in args.param or []:
+        try:
+            nums = [float(v) for v in vals]
+        except ValueError:
+            raise UsageError(f"--param {name}: START STOP STEP must be numbers, got "
+                             f"{' '.join(vals)}") from None
+        Axis(name, *nums)  # an unknown name or a bad range fails here, first
+        params.append((name, tuple(nums)))
+    if params:  # a bell parameter is swept: unset lr / torque are fixed values
+        lr = defaults["lr_fixed"] if lr is None else lr
+        torque = defaults["torque_fixed"] if torque is None else torque
+    else:
+        lr = defaults["lr"] if lr is None else lr
+        torque = defaults["torque"] if torque is None else torque
+    ranges = [("lr", lr), ("torque", torque)] + params
+    swept = [(n, r) for n, r in ranges if isinstance(r, tuple)]
+    if len(swept) != defaults["n_axes"]:
+        names = ", ".join(n for n, _ in swept) or "none"
+        raise UsageError(f"this diagram sweeps {defaults['n_axes']} parameter(s); got "
+                         f"{len(swept)} ranges ({names}): give the others as one value")
+    axes = [Axis(n, *r) for n, r in swept]
+    fixed = {n: r for n, r in ranges[:2] if not isinstance(r, tuple)}
+    return Grid(x=axes[0], y=axes[1] if len(axes) > 1 else None,
+                lr=fixed.get("lr", 0.0), torque=fixed.get("torque", 229.6))
+
+
+def _common(p, *, at_help):
+    p.add_argument("--at", type=_positive, default=None, metavar="S", help=at_help)
+    p.add_argument("--judge", choices=("settled", "perceived"), default="settled",
+                   help="settled: strictly periodic attractor (120 s window); perceived: what "
+                        "a listener calls proper (40 s window); default settled")
+    p.add_argument("--launch", default="constant", metavar="LAUNCH",
+                   help="torque amplitude schedule: constant (default), quadratic (SPEC "
+                        "section 4) or a CSV file t_start,t_end,amplitude")
+    p.add_argument("--bell", type=Path, default=None, metavar="BELL.toml",
+                   help="bell parameters (TOML); default the reference bell")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="local worker processes (default: all CPUs; 1 = this process)")
+    g.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on a Dask cluster: its scheduler address, tcp://host:port "
+                        "(needs pip install 'bellopt[distributed]')")
+    p.add_argument("--chunk-size", type=int, default=None, metavar="N",
+                   help="cells per chunk written to DIR/chunks (default about cells/128, at "
+                        "most 128); part of the run's identity for resuming")
+    p.add_argument("--overwrite", action="store_true",
+                   help="discard the chunks of a different run found in DIR")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="output directory (created); a rerun of the same command there "
+                        "resumes a killed run")
+
+
+def register(sub) -> None:
+    """Add the diagram subcommands to ``bellopt``'s subparsers ``sub``."""
+    p = sub.add_parser(
+        "diagram", help="two-parameter ringing-scheme diagram (l_r by T by default)",
+        description="Classify the ringing scheme of every cell of a grid, each run from rest; "
+                    "write DIR/diagram.csv (one row per cell), DIR/diagram.png and "
+                    "DIR/diagram.json. Defaults: l_r -1.3..0.23 step 0.01 by T 100..625 step "
+                    "12.5 (6622 cells). Settled after 38 minutes: --at 2400 (default); "
+                    "perceived after 2 minutes: --judge perceived (--at 120 by default).")
+    p.add_argument("--lr", type=_number, nargs="+", default=None, metavar="X",
+                   help="yoke offset l_r, m: START STOP STEP (swept) or one value (fixed); "
+                        "default -1.3 0.23 0.01")
+    p.add_argument("--torque", type=_number, nargs="+", default=None, metavar="X",
+                   help="motor torque T, N m: START STOP STEP or one value; default "
+                        "100 625 12.5")
+    p.add_argument("--param", nargs=4, action="append", default=None,
+                   metavar=("NAME", "START", "STOP", "STEP"),
+                   help="sweep a bell parameter (a field of bellopt.Bell, e.g. k, D_b, m) "
+                        "instead of l_r or T; then --lr defaults to 0 and --torque to 229.6, "
+                        "and one of them may be a range")
+    _common(p, at_help="judging time, s: the scheme is judged on the window before it "
+                       "(default 2400 for settled = 38 min + 120 s, 120 for perceived)")
+    p.add_argument("--no-early-stop", action="store_true",
+                   help="run every cell to --at (default: a settled cell stops once its "
+                        "motion is periodic to 1e-5)")
+    p.set_defaults(func=cmd_diagram)
+
+    p = sub.add_parser(
+        "diagram-1d", help="one-parameter diagram: scheme and indicators against l_r",
+        description="Run each l_r from rest to --at (default 2400 s) and record, over the "
+                    "last window (120 s settled), |w2| at phi2 = 0, w2 after each impact and "
+                    "the energy dissipated at each impact; write DIR/diagram_1d.csv (one row "
+                    "per cell), DIR/diagram_1d_indicators.csv (one row per value) and "
+                    "DIR/diagram_1d.png.")
+    p.add_argument("--torque", type=_number, nargs="+", default=None, metavar="X",
+                   help="motor torque T, N m (default 412.5), or START STOP STEP to sweep T "
+                        "at a fixed --lr")
+    p.add_argument("--lr", type=_number, nargs="+", default=None, metavar="X",
+                   help="l_r, m: START STOP STEP (default -1.3 0.23 0.01) or one value")
+    p.add_argument("--param", nargs=4, action="append", default=None,
+                   metavar=("NAME", "START", "STOP", "STEP"),
+                   help="sweep a bell parameter instead")
+    _common(p, at_help="end of each run, s (default 2400 settled, 120 perceived); the "
+                       "indicators are recorded over the window before it")
+    p.add_argument("--early-stop", action="store_true",
+                   help="stop a cell once settled (default: every cell runs to --at)")
+    p.set_defaults(func=cmd_diagram_1d)
+
+    p = sub.add_parser(
+        "diagram-diff", help="which cells changed between two diagrams",
+        description="Compare two diagrams on the same grid (e.g. 2 minutes vs 38 minutes, or "
+                    "with vs without a launch): a figure of both and of the changed cells, "
+                    "and optionally a CSV of every cell with both schemes.")
+    p.add_argument("a", type=Path, metavar="A", help="first diagram (its directory or CSV)")
+    p.add_argument("b", type=Path, metavar="B", help="second diagram")
+    p.add_argument("--out", type=Path, required=True, metavar="FIG.png", help="output figure")
+    p.add_argument("--csv", type=Path, default=None, metavar="CHANGES.csv",
+                   help="write cell, parameters, scheme_a, scheme_b, changed")
+    p.add_argument("--label-a", default=None, help="title of A (default: its judge and time)")
+    p.add_argument("--label-b", default=None, help="title of B")
+    p.set_defaults(func=cmd_diagram_diff)
+
+
+def _setup(args):
+    from .cli import _setup as model_setup
+
+    class _A:  # the model part of bellopt.cli's options
+        bell, launch, lr = args.bell, args.launch, 0.0
+
+    bell, _, schedule = model_setup(_A)
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if args.chunk_size is not None and args.chunk_size < 1:
+        raise UsageError(f"--chunk-size must be >= 1, got {args.chunk_size}")
+    return bell, schedule
+
+
+def _check_out(out: Path):
+    from .cli import _prepare_output
+
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} exists and is not a directory")
+    _prepare_output(out / "diagram.csv", "--out")
+
+
+def _summary(d, wall):
+    n = len(d)
+    done = d.stats.get("cells_computed", n)
+    rate = done / wall if wall > 0 else math.inf
+    counts = ", ".join(f"{k} {v}" for k, v in d.counts().items() if v)
+    print(f"{n} cells ({d.stats.get('cells_resumed', 0)} resumed from earlier chunks), "
+          f"{wall:.1f} s, {rate:.0f} cells/s; stopped early: {int(d.table.stopped_early.sum())}")
+    print(f"schemes: {counts}")
+
+
+def _failed(d) -> int:
+    bad = d.table[d.table["status"] != "ok"]
+    if len(bad) == 0:
+        return EXIT_OK
+    first = bad.iloc[0]
+    print(f"{PROG}: warning: {len(bad)} cell(s) did not finish (status "
+          f"{', '.join(sorted(set(bad['status'])))}); e.g. cell {int(first['cell'])}: "
+          f"{first['message']}", file=sys.stderr)
+    return EXIT_INCOMPLETE
+
+
+def cmd_diagram(args) -> int:
+    bell, schedule = _setup(args)
+    grid = _axes(args, {"lr": (-1.3, 0.23, 0.01), "torque": (100.0, 625.0, 12.5),
+                        "lr_fixed": 0.0, "torque_fixed": 229.6, "n_axes": 2})
+    _check_out(args.out)
+    from .diagram import compute_diagram
+    from .plot_diagram import plot_diagram
+
+    start = time.perf_counter()
+    d = compute_diagram(grid, judge=args.judge, at=args.at, schedule=schedule, bell=bell,
+                        early_stop=not args.no_early_stop, workers=args.workers,
+                        scheduler=args.scheduler, out_dir=args.out, chunk_size=args.chunk_size,
+                        progress=False if args.quiet else None, overwrite=args.overwrite)
+    wall = time.perf_counter() - start
+    fig = plot_diagram(d)
+    fig.savefig(args.out / "diagram.png", dpi=150)
+    _summary(d, wall)
+    print(f"wrote {args.out / 'diagram.csv'}, {args.out / 'diagram.png'}")
+    return _failed(d)
+
+
+def cmd_diagram_1d(args) -> int:
+    bell, schedule = _setup(args)
+    grid = _axes(args, {"lr": (-1.3, 0.23, 0.01), "torque": 412.5, "lr_fixed": 0.0,
+                        "torque_fixed": 412.5, "n_axes": 1})
+    _check_out(args.out)
+    from .diagram import compute_diagram_1d
+    from .plot_diagram import plot_diagram_1d
+
+    start = time.perf_counter()
+    d = compute_diagram_1d(grid.x, torque=grid.torque, lr=grid.lr, judge=args.judge, at=args.at,
+                           schedule=schedule, bell=bell, early_stop=args.early_stop or None,
+                           workers=args.workers, scheduler=args.scheduler, out_dir=args.out,
+                           chunk_size=args.chunk_size, progress=False if args.quiet else None,
+                           overwrite=args.overwrite)
+    wall = time.perf_counter() - start
+    plot_diagram_1d(d).savefig(args.out / "diagram_1d.png", dpi=150)
+    _summary(d, wall)
+    print(f"wrote {args.out / 'diagram_1d.csv'}, {args.out / 'diagram_1d_indicators.csv'}, "
+          f"{args.out / 'diagram_1d.png'}")
+    return _failed(d)
+
+
+def cmd_diagram_diff(args) -> int:
+    from .cli import _prepare_output
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    _prepare_output(args.out, "--out", suffixes=set(FigureCanvasAgg.get_supported_filetypes()))
+    if args.csv is not None:
+        _prepare_output(args.csv, "--csv")
+    from .diagram import compare_diagrams, read_diagram
+    from .plot_diagram import plot_difference
+
+    diff = compare_diagrams(read_diagram(args.a), read_diagram(args.b))
+    plot_difference(diff, label_a=args.label_a, label_b=args.label_b).savefig(args.out, dpi=150)
+    if args.csv is not None:
+        diff.to_csv(args.csv)
+    n = len(diff.table)
+    print(f"{diff.n_changed} of {n} cells changed ({100 * diff.n_changed / n:.1f} %)")
+    for (a, b), k in sorted(diff.transitions().items(), key=lambda kv: -kv[1])[:8]:
+        print(f"  {a} -> {b}: {k}")
+    print(f"wrote {args.out}" + (f", {args.csv}" if args.csv is not None else ""))
+    return EXIT_OK

@@ -1,0 +1,348 @@
+"""One cell of a diagram: simulate from rest, stop early once settled, classify.
+
+This module is what the worker processes run. :class:`CellSpec` holds
+everything a cell needs except its grid index (it is pickled once per chunk
+of cells); :func:`run_chunk` runs a list of cells and returns one row (a
+plain dict) per cell. A cell that raises is recorded as a row with status
+``"error"`` and the exception's message, and the chunk goes on.
+
+Early stop
+----------
+A cell judged at ``at`` seconds is classified over the analysis window
+``[at - W, at]``. Once the drive is constant (after the schedule's last
+breakpoint) the motion is autonomous, so if a whole window is already
+periodic -- every reference event (impact, stick, or the bell's turning
+point) repeats the same-phase event of the last period to within
+``EarlyStop.tol`` of the amplitude scale -- the cell has reached its attractor
+and running on only repeats it. The cell then stops and the *same*
+classifier, with the same judge and window length, is applied to the last
+``W`` seconds before the stop instead of ``[at - W, at]``.
+
+The test is the classifier's own settled test: it must find a period with a
+periodicity error of at most ``EarlyStop.tol`` (1e-5 by default, 100 times
+tighter than the classifier's 1e-3). Checks run every ``W / 2`` seconds of
+model time; a cheap look at the last two periods of the (lightly logged) run
+comes first, and only when it passes is the next window logged in full and
+tested. Agreement with full runs is tested (``tests/test_diagram_earlystop.py``)
+and measured by ``benchmarks/bench_diagram.py``.
+
+Logging
+-------
+Turning points (and, for one-parameter diagrams, ``phi2 = 0`` passages) are
+logged only over the windows that are analysed
+(:meth:`~bellopt.simulate.Simulator.set_recording`); elsewhere the log holds
+only the events that change the dynamics, which makes a run about 25 % faster.
+"""
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numba import njit
+
+from .classify import ClassifierOptions, classify, transient_time
+from .events import EVENT_KINDS, EventLog
+from .params import Bell
+from .schedules import Schedule
+from .simulate import SimulationOptions, Simulator
+
+__all__ = ["EarlyStop", "CellSpec", "run_cell", "run_chunk", "INDICATORS", "ROW_COLUMNS"]
+
+#: The three indicators of SPEC section 2 recorded by a one-parameter diagram.
+INDICATORS = {
+    "w2_at_phi2_zero": "|w2| when the clapper passes phi2 = 0, rad/s",
+    "w2_after_impact": "w2 just after an impact, rad/s",
+    "energy_dissipated": "energy dissipated at an impact, J",
+}
+
+#: Columns of a cell's row after the grid's parameter columns, in table order.
+ROW_COLUMNS = ("scheme", "impacts_per_period", "period", "transient_time",
+               "max_energy_dissipated", "bell_amplitude", "clapper_amplitude",
+               "periodicity_error", "sides", "courses", "t_end", "stopped_early",
+               "status", "message")
+
+_IMPACTS = (EVENT_KINDS.index("impact"), EVENT_KINDS.index("stick"))
+_ZERO = EVENT_KINDS.index("clapper_zero")
+
+
+@dataclass(frozen=True)
+class EarlyStop:
+    """When a cell may stop before ``at`` (see the module notes).
+
+    Attributes
+    ----------
+    tol : float
+        Largest deviation of the window's events from its last period,
+        relative to the amplitude scale (as ``ClassifierOptions.settled_tol``).
+    every : float or None
+        Model time between checks, s; default (None): half the analysis window.
+    """
+
+    tol: float = 1e-5
+    every: float | None = None
+
+    def __post_init__(self):
+        if not (isinstance(self.tol, (int, float)) and 0 < self.tol < 1):
+            raise ValueError(f"EarlyStop.tol must lie in (0, 1), got {self.tol!r}")
+        if self.every is not None and not (isinstance(self.every, (int, float))
+                                           and 0 < self.every < math.inf):
+            raise ValueError(f"EarlyStop.every must be a positive number of seconds, "
+                             f"got {self.every!r}")
+
+
+@dataclass(frozen=True)
+class CellSpec:
+    """Everything a cell needs but its index.
+
+    Attributes
+    ----------
+    bell : Bell
+        Bell of every cell (swept bell fields replaced per cell).
+    grid : Grid
+    judge : {"settled", "perceived"}
+    at : float
+        Model time at which the scheme is judged, s.
+    window : float
+        Analysis window, s (the last ``window`` seconds before ``at``).
+    schedule : Schedule
+    early_stop : EarlyStop or None
+        None: always simulate to ``at``.
+    simulation : SimulationOptions
+        Its ``record_turns``, ``record_zero_passages`` say what to log in the
+        analysed windows (outside them neither is logged).
+    classifier : ClassifierOptions
+        Its ``window`` is ``window``; also used (judge settled) for the early-stop test.
+    indicators : bool
+        Also return the SPEC section 2 indicators over the window (one-parameter
+        diagrams; needs ``simulation.record_zero_passages``).
+    """
+
+    bell: Bell
+    grid: object
+    judge: str
+    at: float
+    window: float
+    schedule: Schedule
+    early_stop: EarlyStop | None
+    simulation: SimulationOptions
+    classifier: ClassifierOptions
+    indicators: bool = False
+
+
+class _Window:
+    """The bit of a :class:`SimulationResult` the classifier reads: a recent window."""
+
+    status = "ok"
+
+    def __init__(self, events, t):
+        self.events, self.t = events, t
+
+
+@njit(cache=True)
+def _pretest(kind, side, xb, tol, max_n, stick, impact, section):
+    """Compiled body of :func:`_maybe_periodic` (arrays of an event log)."""
+    n_all = kind.shape[0]
+    has_stick = False
+    has_impact = False
+    for i in range(n_all):
+        if kind[i] == stick:
+            has_stick = True
+        elif kind[i] == impact:
+            has_impact = True
+    idx = np.empty(n_all, np.int64)
+    m = 0
+    for i in range(n_all):
+        k = kind[i]
+        if has_stick:
+            ok = k == stick
+        elif has_impact:
+            ok = k == impact or k == stick
+        else:
+            ok = False
+            for s in section:
+                if k == s:
+                    ok = True
+        if ok:
+            idx[m] = i
+            m += 1
+    if m == 0:
+        return False
+    scale = 1e-12
+    for i in range(n_all):
+        scale = max(scale, abs(xb[i, 0]))
+    for q in range(m):
+        scale = max(scale, abs(xb[idx[q], 2]), abs(xb[idx[q], 3]))
+    lim = tol * scale
+    for n in range(1, max_n + 1):
+        if m < 3 * n + 1:
+            break
+        good = True
+        for j in range(n):
+            a = idx[m - 1 - j]
+            b = idx[m - 1 - j - n]
+            if side[a] != side[b] or kind[a] != kind[b]:
+                good = False
+                break
+            for c in range(4):
+                d = xb[a, c] - xb[b, c]
+                if c < 2:  # angles modulo 2 pi
+                    d = (d + math.pi) % (2.0 * math.pi) - math.pi
+                if abs(d) > lim:
+                    good = False
+                    break
+            if not good:
+                break
+        if good:
+            return True
+    return False
+
+
+_SECTION = np.array([EVENT_KINDS.index(k) for k in ("zone_enter", "zone_exit", "motor_reverse",
+                                                     "bell_turn")], dtype=np.int64)
+
+
+def _maybe_periodic(ev, tol: float, max_n: int) -> bool:
+    """Cheap pre-test on a window logged without turning points: do the last two
+    periods of events agree (side, kind and state before the event, to ``tol``
+    of the amplitude scale) for some n? The events are the sticks, else the
+    impacts, else the motor's zone crossings and reversals (a Poincare section
+    that every swing crosses)."""
+    return bool(_pretest(ev.kind, ev.side, ev.x_before, float(tol), int(max_n),
+                         EVENT_KINDS.index("stick"), EVENT_KINDS.index("impact"), _SECTION))
+
+
+def _settled(sim: Simulator, spec: CellSpec) -> bool:
+    """True if the settled classifier finds the last window periodic with an error
+    of at most ``spec.early_stop.tol``."""
+    c = classify(_Window(sim.events_since(sim.t - spec.window), sim.t), judge="settled",
+                 options=spec.classifier)
+    found = c.impacts_per_period > 0 or (c.scheme == "no_impact" and math.isfinite(c.period))
+    return found and c.periodicity_error <= spec.early_stop.tol
+
+
+def _cell_parameters(spec: CellSpec, i: int):
+    vals = spec.grid.cell(i)
+    lr, torque = vals.pop("lr"), vals.pop("torque")
+    bell = spec.bell.replace(**vals) if vals else spec.bell
+    return bell, lr, torque
+
+
+def _run(spec: CellSpec, bell, lr, torque):
+    """Simulate one cell; returns ``(result, stopped_early)``.
+
+    The turning points and ``phi2 = 0`` passages (as ``spec.simulation`` asks)
+    are logged only over windows that are analysed: the final window and the
+    window that confirms an early stop. Elsewhere only the events that change
+    the dynamics are logged, which is faster.
+    """
+    opts = spec.simulation
+    record = dict(turns=opts.record_turns, zero_passages=opts.record_zero_passages)
+    sim = Simulator(bell, lr=lr, torque=torque, schedule=spec.schedule,
+                    options=replace(opts, record_turns=False, record_zero_passages=False))
+    W, at = spec.window, spec.at
+    rec_from = None  # time from which the run is being recorded
+    es = spec.early_stop
+    if es is not None:
+        breaks, _ = spec.schedule.pieces(torque, lr)
+        every = es.every if es.every is not None else W / 2
+        t = float(breaks[-1]) + W
+        while t + W < at - 1e-9:
+            if sim.advance(t) != "ok":
+                break
+            if rec_from is not None:  # [t - W, t] is fully recorded: the real test
+                if _settled(sim, spec):
+                    return sim.result(), True
+                sim.set_recording(turns=False, zero_passages=False)
+                rec_from = None
+            elif _maybe_periodic(sim.events_since(t - W), es.tol,
+                                 spec.classifier.max_impacts_per_period):
+                sim.set_recording(**record)
+                rec_from = t
+                t += W
+                continue
+            t += every
+    if rec_from is None or rec_from > at - W:
+        sim.advance(at - W)
+        sim.set_recording(**record)
+    sim.advance(at)
+    return sim.result(), False
+
+
+def _section_transient(res, spec: CellSpec) -> float:
+    """Transient time of a motion without impacts, measured on the motor zone's
+    crossings and reversals (always logged) instead of the bell's turning points
+    (logged only in the analysed windows): the classifier's
+    :func:`~bellopt.classify.transient_time` applied to those events."""
+    ev = res.events
+    sec = ev.select(*(EVENT_KINDS[k] for k in _SECTION[:3]))  # always logged
+    imp = ev.select("impact", "stick")
+    kind = np.concatenate([imp.kind, np.full(len(sec), EVENT_KINDS.index("bell_turn"))])
+    log = EventLog.concatenate([imp, sec])
+    order = np.argsort(log.t, kind="stable")
+    log = EventLog(log.t[order], kind[order], log.side[order], log.x_before[order],
+                   log.x_after[order], log.energy_dissipated[order])
+    return transient_time(_Window(log, res.t), options=spec.classifier)
+
+
+def _indicators(res, window: float) -> dict:
+    ev = res.events.window(res.t - window, res.t)
+    zero = ev.kind == _ZERO
+    imp = np.isin(ev.kind, _IMPACTS)
+    return {"w2_at_phi2_zero": (ev.t[zero], np.abs(ev.x_before[zero, 3])),
+            "w2_after_impact": (ev.t[imp], ev.x_after[imp, 3]),
+            "energy_dissipated": (ev.t[imp], ev.energy_dissipated[imp])}
+
+
+def run_cell(spec: CellSpec, i: int) -> dict:
+    """Row of cell ``i``: its parameters, classification and run status.
+
+    Returns
+    -------
+    dict
+        ``cell`` and the grid's parameter columns, then :data:`ROW_COLUMNS`;
+        with ``spec.indicators`` also ``"indicators"``: ``{name: (t, value)}``
+        lists over the analysis window. Never raises for a failing cell: an
+        exception becomes ``status = "error"``, ``scheme = "failed"``.
+    """
+    row = {"cell": int(i)}
+    row.update(spec.grid.cell(i))
+    try:
+        bell, lr, torque = _cell_parameters(spec, i)
+        res, stopped = _run(spec, bell, lr, torque)
+        c = classify(res, judge=spec.judge, options=spec.classifier)
+        t_tr = c.transient_time
+        if c.scheme == "no_impact":
+            t_tr = _section_transient(res, spec)
+    except Exception as exc:  # noqa: BLE001 -- a failing cell must not stop the run
+        tb = traceback.extract_tb(exc.__traceback__)
+        where = f" (at {tb[-1].filename.rsplit('/', 1)[-1]}:{tb[-1].lineno})" if tb else ""
+        row.update({k: math.nan for k in ROW_COLUMNS})
+        row.update(scheme="failed", impacts_per_period=0, sides="", courses="",
+                   stopped_early=False, status="error",
+                   message=f"{type(exc).__name__}: {exc}{where}")
+        if spec.indicators:
+            row["indicators"] = {k: ([], []) for k in INDICATORS}
+        return row
+    row.update(scheme=c.scheme, impacts_per_period=int(c.impacts_per_period),
+               period=float(c.period), transient_time=float(t_tr),
+               max_energy_dissipated=float(c.max_energy_dissipated),
+               bell_amplitude=float(c.bell_amplitude),
+               clapper_amplitude=float(c.clapper_amplitude),
+               periodicity_error=float(c.periodicity_error),
+               sides=" ".join(f"{s:+d}" for s in c.sides), courses=" ".join(c.courses),
+               t_end=float(res.t), stopped_early=bool(stopped), status=res.status,
+               message=c.message if res.status == "ok" else res.message)
+    if spec.indicators:
+        row["indicators"] = {k: (t.tolist(), v.tolist())
+                             for k, (t, v) in _indicators(res, spec.window).items()}
+    return row
+
+
+def run_chunk(spec: CellSpec, cells) -> tuple:
+    """Rows of ``cells`` (grid indices) and the wall time spent, s."""
+    start = time.perf_counter()
+    rows = [run_cell(spec, int(i)) for i in cells]
+    return rows, time.perf_counter() - start

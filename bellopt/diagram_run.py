@@ -1,0 +1,246 @@
+"""Running the cells of a diagram: chunks, worker processes or Dask, resume.
+
+The cells are cut into chunks (chunk ``k`` of ``K`` holds cells ``k, k + K,
+k + 2K, ...``, so every chunk samples the whole grid and costs about the
+same). Chunks run in worker processes (local) or on a Dask cluster; each
+finished chunk is written to ``out_dir/chunks/chunk-NNNNN.json`` at once
+(written to a temporary name, then renamed, so a killed run leaves no half
+chunk). ``out_dir/run.json`` describes the run; a second run with the same
+description resumes: chunks already on disk are not recomputed. Both a fresh
+and a resumed run assemble the final table from the chunk files' decoded
+JSON (Python's JSON keeps floats exactly), so the two give identical tables.
+"""
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing
+import os
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from pathlib import Path
+
+from .params import ParameterError
+
+__all__ = ["run_cells", "default_chunk_size"]
+
+MANIFEST = "run.json"
+#: How long to wait for a Dask scheduler given by address.
+CONNECT_TIMEOUT = "10s"
+
+
+def default_chunk_size(n_cells: int) -> int:
+    """About 128 chunks (at most 128 cells each): enough to balance the load over
+    the workers (the last chunk to finish keeps one busy alone) and to lose
+    little work when a run is killed."""
+    return max(1, min(128, math.ceil(n_cells / 128)))
+
+
+def _chunks(n_cells: int, chunk_size: int) -> list:
+    k = math.ceil(n_cells / chunk_size)
+    return [list(range(j, n_cells, k)) for j in range(k)]
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _open_out_dir(out_dir: Path, manifest: dict, overwrite: bool) -> Path:
+    """Create ``out_dir``/chunks; check a run already there is this run."""
+    try:
+        (out_dir / "chunks").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ParameterError(f"cannot create output directory {out_dir} "
+                             f"({exc.strerror or exc})") from None
+    if not os.access(out_dir, os.W_OK):
+        raise ParameterError(f"output directory {out_dir} is not writable")
+    path = out_dir / MANIFEST
+    if path.exists():
+        try:
+            old = json.loads(path.read_text())
+        except (OSError, ValueError):
+            old = None
+        if old != manifest:
+            if not overwrite:
+                diff = sorted(k for k in set(manifest) | set(old or {})
+                              if (old or {}).get(k) != manifest.get(k))
+                raise ParameterError(
+                    f"{out_dir} holds the chunks of a different run (it differs in: "
+                    f"{', '.join(diff) or 'unreadable run.json'}); use another output "
+                    f"directory, or overwrite=True (--overwrite) to start afresh")
+            for f in (out_dir / "chunks").glob("chunk-*.json"):
+                f.unlink()
+    _write_atomic(path, json.dumps(manifest, indent=1, sort_keys=True))
+    for f in (out_dir / "chunks").glob("*.tmp*"):  # left by a killed run
+        f.unlink(missing_ok=True)
+    return out_dir / "chunks"
+
+
+def _load_done(chunk_dir: Path, n_chunks: int) -> dict:
+    done = {}
+    for k in range(n_chunks):
+        f = chunk_dir / f"chunk-{k:05d}.json"
+        if f.exists():
+            try:
+                done[k] = json.loads(f.read_text())["rows"]
+            except (OSError, ValueError, KeyError):
+                f.unlink(missing_ok=True)  # unreadable: recompute it
+    return done
+
+
+def _progress(total: int, initial: int, enabled):
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    # "cells: 37%|###   | 2450/6622 [00:31<00:52, 79.0 cells/s]": done, rate, time left
+    return tqdm(total=total, initial=initial, unit=" cells", desc="cells", file=sys.stderr,
+                smoothing=0.05, dynamic_ncols=True)
+
+
+def _warm_up():
+    """Load the compiled kernel before forking, so workers inherit it."""
+    from .simulate import simulate
+
+    simulate(t_end=0.01)
+
+
+def _local_executor(workers: int):
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+    if ctx.get_start_method() == "fork":
+        _warm_up()
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+
+
+def _submit_local(fn, spec, todo, workers):
+    """Start the chunks on local worker processes; ``(iterator of (k, result), stop)``."""
+    if workers == 1:
+        return ((k, fn(spec, cells)) for k, cells in todo), lambda: None
+    ex = _local_executor(workers)
+    futures = {ex.submit(fn, spec, cells): k for k, cells in todo}
+
+    def results():
+        pending = set(futures)
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in finished:
+                yield futures[f], f.result()
+
+    return results(), lambda: ex.shutdown(wait=True, cancel_futures=True)
+
+
+def _submit_dask(fn, spec, todo, client):
+    """Start the chunks on a Dask cluster; ``(iterator of (k, result), stop)``."""
+    from distributed import as_completed
+
+    futures = client.map(fn, [spec] * len(todo), [cells for _, cells in todo], pure=False)
+    index = {f.key: k for f, (k, _) in zip(futures, todo)}
+
+    def results():
+        for f in as_completed(futures):
+            yield index[f.key], f.result()
+
+    return results(), lambda: client.cancel(futures)
+
+
+def run_cells(fn, spec, n_cells: int, *, manifest: dict, out_dir=None, workers=None,
+              client=None, scheduler=None, chunk_size=None, progress=None, overwrite=False):
+    """Run ``fn(spec, cells) -> (rows, wall)`` over all cells, chunk by chunk.
+
+    Parameters
+    ----------
+    fn : callable
+        Picklable (a module-level function); rows are JSON-ready dicts.
+    spec : object
+        Passed to every call (picklable).
+    n_cells : int
+    manifest : dict
+        JSON-ready description of the run; a run in ``out_dir`` resumes only
+        if its manifest is equal.
+    out_dir : path, optional
+        Where chunks go (None: keep everything in memory, no resume).
+    workers : int, optional
+        Local worker processes (default: the number of CPUs; 1 runs in this
+        process). Ignored with ``client``/``scheduler``.
+    client : dask.distributed.Client, optional
+    scheduler : str, optional
+        Address of a Dask scheduler (``tcp://host:port``); a client is opened
+        and closed here.
+    chunk_size : int, optional
+        Cells per chunk (default :func:`default_chunk_size`).
+    progress : bool, optional
+        tqdm progress bar on stderr (default: if stderr is a terminal).
+    overwrite : bool
+        Discard the chunks of a different run found in ``out_dir``.
+
+    Returns
+    -------
+    rows : list of dict
+        One per cell, in cell order.
+    stats : dict
+        ``wall`` (s), ``compute`` (s summed over chunks computed now),
+        ``cells_computed``, ``cells_resumed``, ``chunks``.
+    """
+    start = time.perf_counter()
+    chunk_size = default_chunk_size(n_cells) if chunk_size is None else int(chunk_size)
+    if chunk_size < 1:
+        raise ParameterError(f"chunk_size must be >= 1, got {chunk_size}")
+    if workers is not None and (isinstance(workers, bool) or int(workers) != workers
+                                or workers < 1):
+        raise ParameterError(f"workers must be an integer >= 1, got {workers!r}")
+    workers = int(workers) if workers is not None else (os.cpu_count() or 1)
+    chunks = _chunks(n_cells, chunk_size)
+    manifest = dict(manifest, chunk_size=chunk_size, n_chunks=len(chunks))
+    chunk_dir = None
+    done = {}
+    if out_dir is not None:
+        chunk_dir = _open_out_dir(Path(out_dir), manifest, overwrite)
+        done = _load_done(chunk_dir, len(chunks))
+    todo = [(k, cells) for k, cells in enumerate(chunks) if k not in done]
+    resumed = sum(len(chunks[k]) for k in done)
+    own_client = None
+    if client is None and scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ParameterError("running on a Dask scheduler needs dask.distributed: "
+                                 "pip install 'bellopt[distributed]'") from None
+        try:
+            own_client = client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ParameterError(f"cannot connect to the Dask scheduler at {scheduler} "
+                                 f"({exc})") from None
+    compute = 0.0
+    bar, stop = None, (lambda: None)
+    try:
+        it, stop = (_submit_dask(fn, spec, todo, client) if client is not None
+                    else _submit_local(fn, spec, todo, min(workers, max(1, len(todo)))))
+        bar = _progress(n_cells, resumed, progress)  # after the fork: tqdm starts a thread
+        for k, (rows, wall) in it:
+            text = json.dumps({"chunk": k, "cells": chunks[k], "rows": rows})
+            if chunk_dir is not None:
+                _write_atomic(chunk_dir / f"chunk-{k:05d}.json", text)
+            done[k] = json.loads(text)["rows"]
+            compute += wall
+            if bar is not None:
+                bar.update(len(rows))
+    finally:
+        stop()
+        if bar is not None:
+            bar.close()
+        if own_client is not None:
+            own_client.close()
+    rows = [None] * n_cells
+    for k, cells in enumerate(chunks):
+        for i, row in zip(cells, done[k]):
+            rows[i] = row
+    stats = {"wall": time.perf_counter() - start, "compute": compute,
+             "cells_computed": n_cells - resumed, "cells_resumed": resumed,
+             "chunks": len(chunks)}
+    return rows, stats

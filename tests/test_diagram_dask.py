@@ -1,0 +1,33 @@
+"""A diagram on a Dask cluster equals the local run (needs the distributed extra)."""
+import pandas as pd
+import pytest
+
+distributed = pytest.importorskip("distributed")
+
+from bellopt.diagram import Axis, Grid, compute_diagram  # noqa: E402
+
+GRID = Grid(x=Axis("lr", -1.0, 0.2, 0.3), y=Axis("torque", 150, 550, 200))  # 5 x 3
+
+
+def test_local_cluster_gives_the_local_table(tmp_path):
+    local = compute_diagram(GRID, judge="perceived", schedule="quadratic", workers=1)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = compute_diagram(GRID, judge="perceived", schedule="quadratic", client=client,
+                                 chunk_size=2, out_dir=tmp_path)
+        # the scheduler-address form opens (and closes) its own client
+        by_address = compute_diagram(GRID, judge="perceived", schedule="quadratic",
+                                     scheduler=cluster.scheduler_address, chunk_size=3)
+    pd.testing.assert_frame_equal(remote.table, local.table)
+    pd.testing.assert_frame_equal(by_address.table, local.table)
+    assert len(list((tmp_path / "chunks").glob("chunk-*.json"))) == 8
+
+
+def test_unreachable_scheduler_is_a_clear_error(monkeypatch):
+    from bellopt import ParameterError
+    import bellopt.diagram_run as run
+
+    monkeypatch.setattr(run, "CONNECT_TIMEOUT", "1s")
+    with pytest.raises(ParameterError, match="Dask scheduler"):
+        compute_diagram(GRID, judge="perceived", scheduler="tcp://127.0.0.1:9")
