@@ -283,12 +283,13 @@ def _json_default(v):
 
 
 def _ipopt_version() -> str:
-    try:
-        from importlib.metadata import version
+    """IPOPT's version, read off the library CasADi ships (``libipopt.so.X.Y.Z``)."""
+    import casadi
 
-        return f"bundled with casadi {version('casadi')}"
-    except Exception:  # noqa: BLE001 - provenance only
-        return "unknown"
+    libs = sorted(Path(casadi.__file__).parent.glob("libipopt.so.*.*.*"))
+    if libs:
+        return libs[-1].name.removeprefix("libipopt.so.")
+    return f"unknown (bundled with casadi {casadi.__version__})"
 
 
 def _launch(problem, lr, T, scheme, cache, time_limit, out):
