@@ -321,11 +321,14 @@ def run(t, x, ds, armed, h, t_end, p, sched_t, sched_c, fopt, iopt,
             return LOG_FULL, t, h, n_log, n_samp
         while k_int < n_int and t >= sched_t[k_int + 1]:
             k_int += 1
+            # The amplitude may jump here: f and the guards at t change.
+            need_f = True
         c = sched_c[k_int]
         gate = float(ds[2] * ds[3])
         mode, sigma = ds[0], ds[1]
         if need_f:
             _rhs(x, p, _amp(t, c) * gate, mode, sigma, K[0])
+            _guards(x, p, _amp(t, c) * gate, ds, iopt, g0)
             need_f = False
         # Step size: controller's, clipped to hmax, schedule breakpoints and t_end.
         h_lim = min(hmax, t_end - t)
@@ -363,7 +366,6 @@ def run(t, x, ds, armed, h, t_end, p, sched_t, sched_c, fopt, iopt,
         # Events: earliest guard to turn negative inside (0, hh], located on
         # the interpolant, then the state there from a fresh step of that length.
         _guards(xnew, p, _amp(t + hh, c) * gate, ds, iopt, g1)
-        _guards(x, p, _amp(t, c) * gate, ds, iopt, g0)
         # A guard may dip below zero and come back inside one step (the bell
         # turning just past the zone edge, a grazing clapper): where its rate
         # goes from falling to rising, look at its minimum too.
@@ -476,6 +478,7 @@ def run(t, x, ds, armed, h, t_end, p, sched_t, sched_c, fopt, iopt,
             for j in range(4):
                 K[0, j] = K[12, j]
             for i in range(N_GUARDS):
+                g0[i] = g1[i]
                 if g1[i] > 0.0:
                     armed[i] = 1
             h = h_next

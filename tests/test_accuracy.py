@@ -38,3 +38,16 @@ def test_quadratic_launch_agrees_with_scipy():
     t_ref = np.array([d["t"] for d in ref["impacts"]])
     assert len(ours.impacts) == len(t_ref) > 5
     np.testing.assert_allclose(ours.impacts.t, t_ref, rtol=0, atol=1e-6)
+
+
+def test_amplitude_table_with_a_jump_agrees_with_scipy():
+    """A table whose amplitude jumps (at 120 s, where the reference restarts too)."""
+    from bellopt import PiecewiseConstant
+
+    lr, torque = 0.0, 229.6
+    table = PiecewiseConstant(((0.0, 120.0, 400.0),))
+    ours = simulate(lr=lr, torque=torque, t_end=200.0, schedule=table)
+    ref = simulate_scipy(200.0, lr=lr, amplitude=lambda t: 400.0 if t < 120.0 else torque)
+    t_ref = np.array([d["t"] for d in ref["impacts"]])
+    assert len(ours.impacts) == len(t_ref) > 20
+    np.testing.assert_allclose(ours.impacts.t, t_ref, rtol=0, atol=1e-6)
