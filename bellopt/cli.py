@@ -150,35 +150,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, metavar="FIG.png",
                    help="output figure (format from the suffix: png, pdf, svg, ...)")
     p.set_defaults(func=cmd_plot_motion)
-    # Commands of the larger tasks live in their own modules; each adds its
-    # subcommands with ``register(sub)`` and imports its heavy parts lazily.
-    import importlib
+    # The larger tasks' commands live in their own modules (heavy imports lazy).
+    from . import cli_diagram, cli_optimize, cli_solve
 
-    for name in _COMMAND_MODULES:
-        try:
-            mod = importlib.import_module(name, __package__)
-        except ModuleNotFoundError as exc:
-            if exc.name != f"{__package__}{name}":
-                raise
-            continue
+    for mod in (cli_diagram, cli_optimize, cli_solve):
         mod.register(sub)
     return parser
 
 
-#: Modules that contribute subcommands (relative to the package).
-_COMMAND_MODULES = (".cli_diagram", ".cli_optimize", ".cli_solve")
-
-
 # -- helpers ---------------------------------------------------------------
-def _setup(args):
-    """Bell, yoke offset and schedule from the common options (validated)."""
+def bell_option(path):
+    """The bell of a ``--bell BELL.toml`` option (None: the reference bell)."""
     from .params import heart_of_lodz, load_bell
-    from .schedules import as_schedule
 
     try:
-        bell = heart_of_lodz() if args.bell is None else load_bell(args.bell)
+        return heart_of_lodz() if path is None else load_bell(path)
     except ParameterError as exc:
         raise UsageError(f"--bell: {exc}") from None
+
+
+def _setup(args):
+    """Bell, yoke offset and schedule from the common options (validated)."""
+    from .schedules import as_schedule
+
+    bell = bell_option(args.bell)
     lr = bell.check_lr(args.lr, where="--lr")
     launch = args.launch
     if launch not in ("constant", "quadratic") and not Path(launch).is_file():

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from .cli import (EXIT_INCOMPLETE, EXIT_OK, UsageError, _json_safe, _number, _positive,
                   _print_json)
-from .params import REFERENCE_TORQUE, ParameterError
+from .params import REFERENCE_TORQUE
 
 __all__ = ["register"]
 
@@ -80,12 +80,9 @@ def register(sub) -> None:
 
 
 def _bell(args):
-    from .params import heart_of_lodz, load_bell
+    from .cli import bell_option
 
-    try:
-        bell = heart_of_lodz() if args.bell is None else load_bell(args.bell)
-    except ParameterError as exc:
-        raise UsageError(f"--bell: {exc}") from None
+    bell = bell_option(args.bell)
     bell.check_lr(args.lr, where="--lr")
     if args.target is not None:
         from .classify import SCHEMES

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from .classify import JUDGES, SCHEMES, ClassifierOptions
-from .diagram_cell import INDICATORS, ROW_COLUMNS, CellSpec, EarlyStop, run_chunk
+from .diagram_cell import ROW_COLUMNS, CellSpec, EarlyStop, run_chunk
 from .diagram_grid import DEFAULT_LR, DEFAULT_TORQUE, Axis, Grid
 from .diagram_run import run_cells
 from .params import Bell, ParameterError, heart_of_lodz

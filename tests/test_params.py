@@ -1,7 +1,6 @@
 """Bell parameters: validation, the yoke transform, TOML round trip."""
 import math
 
-import numpy as np
 import pytest
 
 from bellopt import Bell, ParameterError, heart_of_lodz, load_bell, save_bell
