@@ -253,7 +253,10 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     message = (f"{len(table)} candidate design(s)" if len(table) else
                f"no cell of the design range gives {' and '.join(problem.schemes)}")
     _write_atomic(out / "design_table.csv", table.frame.to_csv(index=False))
-    _write_atomic(out / "design_table.md", _markdown_report(problem, table, message))
+    yokes = _yoke_summary(table, problem.schemes) if len(problem.schemes) > 1 else None
+    if yokes is not None:
+        _write_atomic(out / "yokes.csv", yokes.to_csv(index=False))
+    _write_atomic(out / "design_table.md", _markdown_report(problem, table, message, yokes))
     figures = _figures(problem, settled, perceived, table, out) if problem.figures else []
     summary = {
         "status": status, "message": message, "problem": problem.name,
@@ -332,13 +335,38 @@ def _launch(problem, lr, T, scheme, cache, time_limit, out):
     return entry
 
 
-def _markdown_report(problem: Problem, table: DesignTable, message: str) -> str:
+def _yoke_summary(table: DesignTable, schemes):
+    """One row per yoke of a several-scheme problem: where each scheme lies in T.
+
+    Columns ``l_r`` (m), then per scheme ``T_min_<s>``, ``T_max_<s>`` (N m) and
+    ``cells_<s>``; in the order the yokes first appear in the sorted table.
+    """
+    import pandas as pd
+
+    f = table.frame
+    rows = []
+    for lr in dict.fromkeys(f["l_r"]):
+        g = f[f["l_r"] == lr]
+        row = {"l_r": lr}
+        for s in schemes:
+            T = g.loc[g["scheme"] == s, "T"]
+            row.update({f"T_min_{s}": T.min(), f"T_max_{s}": T.max(), f"cells_{s}": len(T)})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _markdown_report(problem: Problem, table: DesignTable, message: str, yokes=None) -> str:
     head = [f"# {problem.name}", "", problem.description, "",
             f"Bell: {problem.bell.name}; wanted: {', '.join(problem.schemes)}; objective: "
             f"{problem.objective}. {message}.", "",
             "Units: l_r m, T N m, margins m and N m (a margin marked as lower bound found no "
             "other scheme within the diagram), transient times s, energy J.", ""]
-    return "\n".join(head) + (table.to_markdown() if len(table) else "(no candidate)\n")
+    text = "\n".join(head) + (table.to_markdown() if len(table) else "(no candidate)\n")
+    if yokes is not None and len(yokes):
+        text += ("\n## Yokes that give every wanted scheme\n\nThe torque range (N m) of each "
+                 "scheme at each yoke offset (m); switch schemes by the motor torque.\n\n"
+                 + DesignTable(yokes, problem.objective).to_markdown())
+    return text
 
 
 def _figures(problem, settled, perceived, table, out):

@@ -74,3 +74,20 @@ def test_cli_solve(solved, capsys):
     out = capsys.readouterr().out
     assert "small: ok" in out and "best: l_r" in out
     assert (d / "cli" / "small" / "design_table.md").exists()
+
+
+def test_two_schemes_by_torque_gives_a_yoke_summary(tmp_path):
+    text = SMALL.replace('name = "small"', 'name = "two"').replace(
+        'schemes = ["falling_2"]', 'schemes = ["falling_1", "falling_2"]').replace(
+        "torque = [225.0, 250.0]", "torque = [150.0, 275.0]")
+    (tmp_path / "two.toml").write_text(text)
+    res = solve(load_problem(tmp_path / "two.toml"), results_dir=tmp_path, workers=1,
+                progress=False)
+    assert res.status == "ok"
+    yokes = pd.read_csv(tmp_path / "two" / "yokes.csv")
+    assert len(yokes) >= 1
+    # every listed yoke gives both schemes, falling_1 below falling_2 in torque
+    assert (yokes["cells_falling_1"] > 0).all() and (yokes["cells_falling_2"] > 0).all()
+    assert (yokes["T_min_falling_1"] < yokes["T_max_falling_2"]).all()
+    assert set(res.table.frame["scheme"]) == {"falling_1", "falling_2"}
+    assert "Yokes that give every wanted scheme" in (tmp_path / "two" / "design_table.md").read_text()
