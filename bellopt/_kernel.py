@@ -40,6 +40,8 @@ ZONE = math.pi / 15
 INACTIVE = 1.0
 
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
+# Stages that enter the error estimate (the others have zero weight in both estimators).
+_E_IDX = np.flatnonzero((_E5 != 0.0) | (_E3 != 0.0)).astype(np.int64)
 
 
 @njit(cache=True)
@@ -119,7 +121,8 @@ def _error_norm(K, h, x, xnew, rtol, atol):
         sc = atol + rtol * max(abs(x[j]), abs(xnew[j]))
         a5 = 0.0
         a3 = 0.0
-        for m in range(13):
+        for q in range(_E_IDX.shape[0]):
+            m = _E_IDX[q]
             a5 += _E5[m] * K[m, j]
             a3 += _E3[m] * K[m, j]
         e5 += (a5 / sc) ** 2
