@@ -80,10 +80,13 @@ def register(sub) -> None:
 
 
 def _bell(args):
+    """The bell of the common options, after checking them (before any work)."""
     from .cli import bell_option
 
     bell = bell_option(args.bell)
     bell.check_lr(args.lr, where="--lr")
+    if args.passes is not None and args.passes < 1:
+        raise UsageError(f"--passes must be >= 1, got {args.passes}")
     if args.target is not None:
         from .classify import SCHEMES
 
@@ -161,8 +164,6 @@ def cmd_optimize(args) -> int:
 
     bell = _bell(args)
     out = _outdir(args.out)
-    if args.passes is not None and args.passes < 1:
-        raise UsageError(f"--passes must be >= 1, got {args.passes}")
     res = optimize_launch(bell, lr=args.lr, torque=args.torque, target=args.target,
                           amax=args.amax, amin=args.amin, braking=args.braking,
                           free_lr=tuple(args.free_lr) if args.free_lr else None,
@@ -187,8 +188,6 @@ def cmd_compare(args) -> int:
 
     bell = _bell(args)
     out = _outdir(args.out)
-    if args.passes is not None and args.passes < 1:
-        raise UsageError(f"--passes must be >= 1, got {args.passes}")
     cmp = compare_launches(bell, lr=args.lr, torque=args.torque, target=args.target,
                            amax=args.amax, time_limit=args.time_limit, passes=args.passes)
     res = cmp["optimisation"]

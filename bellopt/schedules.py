@@ -160,8 +160,6 @@ class PiecewiseConstant(Schedule):
             coefs.append([amp, 0.0, 0.0])
             breaks.append(b)
         coefs.append([T, 0.0, 0.0])
-        if breaks[0] == 0.0 and len(breaks) > 1 and breaks[1] == 0.0:
-            breaks, coefs = breaks[1:], coefs[1:]
         return np.array(breaks), np.array(coefs)
 
 

@@ -204,10 +204,10 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     t0 = time.perf_counter()
     cand = _candidates(problem, settled, perceived)
     rows = []
+    cells = settled.table.rename(columns={"torque": "T"})
     for _, c in cand.iterrows():
         lr, T, scheme = float(c["lr"]), float(c["torque"]), str(c["scheme"])
-        m_lr, m_T, lower = robustness_margins(settled.table.rename(columns={"torque": "T"}),
-                                              lr, T, scheme, column="scheme")
+        m_lr, m_T, lower = robustness_margins(cells, lr, T, scheme, column="scheme")
         key = _key("quadratic", problem.bell, lr, T, scheme, problem.settled_at)
         q = cache.get(key)
         if q is None:
