@@ -5,8 +5,8 @@ Public API::
     from bellopt import simulate, classify, heart_of_lodz, Bell
 """
 from .params import Bell, ParameterError, heart_of_lodz, load_bell, save_bell, REFERENCE_TORQUE
-from .schedules import Constant, PiecewiseConstant, QuadraticLaunch, Schedule
-from .simulate import SimulationOptions, SimulationResult, simulate
+from .sim.schedules import Constant, PiecewiseConstant, QuadraticLaunch, Schedule
+from .sim.simulator import SimulationOptions, SimulationResult, simulate
 from .classify import SCHEMES, Classification, ClassifierOptions, classify, transient_time
 
 __version__ = "0.1.0"

@@ -26,14 +26,29 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .events import EventLog
+from .sim.events import EventLog
 
 __all__ = ["SCHEMES", "JUDGES", "ClassifierOptions", "Classification", "classify", "transient_time"]
 
 SCHEMES = ("falling_2", "falling_1", "flying_2", "flying_1", "double_kiss", "sticking",
            "no_impact", "other")
 JUDGES = ("settled", "perceived")
-_DEFAULT_WINDOW = {"settled": 120.0, "perceived": 40.0}
+#: Length of the analysed window of each judge, s.
+DEFAULT_WINDOW = {"settled": 120.0, "perceived": 40.0}
+#: Default judging time of each judge, s: "settled after 38 minutes" (2280 s of
+#: transient, then the 120 s window) and "perceived after 2 minutes".
+DEFAULT_AT = {"settled": 2400.0, "perceived": 120.0}
+#: Human names of the ringing schemes, for titles and reports.
+SCHEME_NAMES = {
+    "falling_2": "falling clapper, 2 impacts/period",
+    "falling_1": "falling clapper, 1 impact/period",
+    "flying_2": "flying clapper, 2 impacts/period",
+    "flying_1": "flying clapper, 1 impact/period",
+    "double_kiss": "double kiss",
+    "sticking": "sticking clapper",
+    "no_impact": "no impacts",
+    "other": "other motion",
+}
 _TURNS = ("bell_turn", "motor_reverse")  # both are turning points of the bell (w1 = 0)
 _MIN_REPEATS = 3
 
@@ -260,7 +275,7 @@ def _analyse(result, judge: str, opts: ClassifierOptions):
         raise ValueError(f"judge must be one of {JUDGES}, got {judge!r}")
     ev = result.events
     t1 = float(result.t)
-    width = opts.window if opts.window is not None else _DEFAULT_WINDOW[judge]
+    width = opts.window if opts.window is not None else DEFAULT_WINDOW[judge]
     t0 = max(0.0, t1 - width)
     win = ev.window(t0, t1)
     bell_amp = float(np.abs(win.x_before[:, 0]).max()) if len(win) else 0.0

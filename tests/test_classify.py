@@ -10,7 +10,7 @@ import pytest
 import bellopt
 from bellopt.classify import (SCHEMES, Classification, ClassifierOptions, classify,
                               transient_time)
-from bellopt.events import EVENT_KINDS, EventLog
+from bellopt.sim.events import EVENT_KINDS, EventLog
 
 ALPHA = 0.5349
 T_SETTLED = 2400.0  # 38 min of transient + 2 min recorded, as in the paper

@@ -93,7 +93,7 @@ def test_simulate_events_csv_and_summary(capsys, tmp_path):
     assert {"t", "kind", "side"} | IMPACT_KEYS <= set(rows[0])
     kinds = [r["kind"] for r in rows]
     assert kinds.count("impact") == ref.events.count("impact")
-    assert set(kinds) <= set(bellopt.events.EVENT_KINDS)
+    assert set(kinds) <= set(bellopt.sim.EVENT_KINDS)
     # human summary
     assert "status: ok" in out
     assert f"impacts: {ref.events.count('impact')} " in out
@@ -155,7 +155,7 @@ def test_plot_motion_writes_png(capsys, tmp_path):
 
 def test_plot_motion_function():
     pytest.importorskip("matplotlib")
-    from bellopt.plotting import plot_motion
+    from bellopt.sim.plot import plot_motion
 
     res = bellopt.simulate(lr=0.2, torque=300, t_end=200.0, sample_rate=100)  # sticks and releases
     fig = plot_motion(res, window=15.0)
@@ -263,7 +263,7 @@ def test_console_script_user_error_has_no_traceback(bad_files, argv, fragment):
 
 def test_incomplete_simulation_exits_1_but_writes_output(capsys, monkeypatch):
     """A run that stops early (here: a forced event-rate limit) still prints its JSON, exit 1."""
-    sim_mod = sys.modules["bellopt.simulate"]
+    sim_mod = sys.modules["bellopt.sim.simulator"]
     real = sim_mod.simulate
 
     def strict(*a, **kw):

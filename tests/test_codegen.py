@@ -3,9 +3,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from bellopt import _generated as G
-from bellopt import codegen, heart_of_lodz
-from bellopt.model import build_model
+from bellopt.sim import _generated as G
+from bellopt import heart_of_lodz
+from bellopt.sim import _codegen as codegen
+from bellopt.sim.model import build_model
 
 RNG = np.random.default_rng(20261212)
 
@@ -43,7 +44,7 @@ def test_generated_module_is_up_to_date():
     text = open(G.__file__).read()
     if f"# casadi {ca.__version__};" not in text:
         pytest.skip("generated with another CasADi version; the numerical test above still applies")
-    assert text == codegen.generate_module(), "run `python -m bellopt.codegen`"
+    assert text == codegen.generate_module(), "run `python -m bellopt.sim._codegen`"
 
 
 def test_unknown_operation_is_refused():

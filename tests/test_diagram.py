@@ -80,7 +80,7 @@ def test_quadratic_launch_changes_the_two_minute_diagram(small_perceived):
 
 
 def test_a_failing_cell_is_recorded_and_the_run_goes_on(monkeypatch):
-    import bellopt.diagram_cell as dc
+    import bellopt.diagram._cell as dc
 
     real = dc._run
 
@@ -195,7 +195,7 @@ def test_one_parameter_diagram_indicators():
 
 
 def test_figures_are_drawn_from_results(small_perceived, tmp_path):
-    from bellopt.plot_diagram import plot_diagram, plot_diagram_1d, plot_difference
+    from bellopt.diagram.plot import plot_diagram, plot_diagram_1d, plot_difference
 
     fig = plot_diagram(small_perceived)
     texts = [t.get_text() for t in fig.legends[0].get_texts()]
@@ -210,10 +210,15 @@ def test_figures_are_drawn_from_results(small_perceived, tmp_path):
 
 
 def test_analysis_modules_do_not_import_matplotlib():
-    code = ("import sys, bellopt.diagram, bellopt.diagram_run, bellopt.diagram_cell, "
-            "bellopt.cli_diagram; print('matplotlib' in sys.modules)")
+    # Every module but the plotting ones (named ``plot``) and the CLI, which draws figures.
+    code = ("import sys, pkgutil, importlib, bellopt\n"
+            "names = [m.name for m in pkgutil.walk_packages(bellopt.__path__, 'bellopt.')\n"
+            "         if m.name.rsplit('.', 1)[-1] != 'plot' and m.name != 'bellopt.__main__'\n"
+            "         and not m.name.endswith('__main__')]\n"
+            "for n in names: importlib.import_module(n)\n"
+            "print(len(names) > 20 and 'matplotlib' not in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    assert out.stdout.strip() == "True"
 
 
 # -- command line ------------------------------------------------------------
@@ -313,7 +318,7 @@ def test_killed_run_resumes_to_the_identical_table(tmp_path):
 
 # -- the Simulator additions the diagrams use ----------------------------------
 def test_recording_switched_on_mid_run_logs_what_a_full_run_logs():
-    from bellopt.simulate import Simulator
+    from bellopt.sim.simulator import Simulator
 
     full = bellopt.simulate(lr=0.0, torque=300.0, t_end=200.0)
     sim = Simulator(lr=0.0, torque=300.0,

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from bellopt import ParameterError, heart_of_lodz
-from bellopt.diagram_grid import DEFAULT_LR, DEFAULT_TORQUE, Axis, Grid
+from bellopt.diagram.grid import DEFAULT_LR, DEFAULT_TORQUE, Axis, Grid
 
 
 def test_default_grid_is_the_papers():

@@ -14,8 +14,8 @@ from bellopt.optimize.bounds import launch_time_bound, linear_half_period
 from bellopt.optimize.launch import default_amax, solve_launch_nlp
 from bellopt.optimize.orbit import _flow, _calls, flow_jacobian, saltation
 from bellopt.optimize.phases import phases_from_events, append_orbit
-from bellopt.optimize.schedules import energy_pumping, push_amplitudes
-from bellopt.schedules import QuadraticLaunch
+from bellopt.optimize.launches import energy_pumping, push_amplitudes
+from bellopt.sim.schedules import QuadraticLaunch
 
 BELL = heart_of_lodz()
 # The double-kiss problem is the smallest launch of the benchmark (7 passes).
@@ -210,7 +210,7 @@ def test_benchmark_problem_meets_the_targets(name):
     from pathlib import Path
 
     from bellopt.optimize.compare import compare_launches
-    from bellopt.problem import load_problem
+    from bellopt.design.problem import load_problem
 
     pb = load_problem(Path(__file__).resolve().parents[1] / "problems" / f"launch_{name}.toml")
     c = compare_launches(pb.bell, lr=pb.lr.lo, torque=pb.torque.lo, target=pb.schemes[0],

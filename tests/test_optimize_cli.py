@@ -7,7 +7,7 @@ import json
 import pytest
 
 from bellopt.cli import main
-from bellopt.schedules import PiecewiseConstant
+from bellopt.sim.schedules import PiecewiseConstant
 
 SMALL = ["--lr", "0.15", "--torque", "275", "--passes", "7"]
 

@@ -4,7 +4,7 @@ import pytest
 import scipy.linalg
 
 from bellopt import SimulationOptions, heart_of_lodz, simulate
-from bellopt.model import build_model
+from bellopt.sim.model import build_model
 
 MODEL = build_model()
 
@@ -101,7 +101,7 @@ def test_sticking_records_stick_and_release_with_force_sign_change():
     stuck_rhs = MODEL.stuck_rhs
     p = bell.vector(0.2)
     kinds = [ev.kind[i] for i in range(len(ev))]
-    from bellopt.events import EVENT_KINDS
+    from bellopt.sim.events import EVENT_KINDS
     stick, release = EVENT_KINDS.index("stick"), EVENT_KINDS.index("release")
     checked = 0
     for i in np.flatnonzero(ev.kind == release):

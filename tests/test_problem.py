@@ -5,8 +5,8 @@ from pathlib import Path
 import pytest
 
 from bellopt.cli import main
-from bellopt.design import robustness_margins
-from bellopt.problem import ProblemError, load_problem
+from bellopt.design.table import robustness_margins
+from bellopt.design.problem import ProblemError, load_problem
 
 ROOT = Path(__file__).resolve().parents[1]
 GOOD = """

@@ -4,9 +4,9 @@ import pytest
 
 from bellopt import (Constant, ParameterError, PiecewiseConstant, QuadraticLaunch,
                      SimulationOptions, heart_of_lodz, simulate)
-from bellopt.events import EVENT_KINDS, TRANSITIONS
-from bellopt.model import MOTOR_ZONE
-from bellopt.simulate import Simulator
+from bellopt.sim.events import EVENT_KINDS, TRANSITIONS
+from bellopt.sim.model import MOTOR_ZONE
+from bellopt.sim.simulator import Simulator
 
 
 def test_staged_advance_equals_one_call():

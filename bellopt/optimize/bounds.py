@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from ..model import MOTOR_WAVENUMBER, build_model
+from ..sim.model import MOTOR_WAVENUMBER, build_model
 
 __all__ = ["launch_time_bound", "linear_half_period"]
 

@@ -14,13 +14,14 @@ import math
 
 import numpy as np
 
-from ..model import MOTOR_ZONE, MOTOR_WAVENUMBER
+from ..classify import DEFAULT_AT
+from ..sim.model import MOTOR_WAVENUMBER, MOTOR_ZONE
 from ..params import heart_of_lodz
-from ..schedules import Constant, QuadraticLaunch
-from ..simulate import simulate
+from ..sim.schedules import Constant, QuadraticLaunch
+from ..sim.simulator import simulate
 from .launch import default_amax, optimize_launch
 from .orbit import find_orbit
-from .schedules import energy_pumping
+from .launches import energy_pumping
 from .validate import replay
 
 __all__ = ["compare_launches", "motor_energy", "LAUNCH_NAMES", "SAMPLE_RATE"]
@@ -64,7 +65,7 @@ def _row(bell, name, schedule, *, lr, torque, target, t_settle):
 
 def compare_launches(bell=None, *, lr: float, torque: float, target: str | None = None,
                      amax: float | None = None, time_limit: float = 60.0,
-                     t_settle: float = 2400.0, optimised=None, robustness: bool = True,
+                     t_settle: float = DEFAULT_AT["settled"], optimised=None, robustness: bool = True,
                      passes: int | None = None) -> dict:
     """Simulate the four launches and tabulate them.
 

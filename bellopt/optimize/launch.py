@@ -29,13 +29,13 @@ import casadi as ca
 import numpy as np
 
 from ..params import Bell, ParameterError, heart_of_lodz
-from ..schedules import PiecewiseConstant, QuadraticLaunch
-from ..simulate import simulate
+from ..sim.schedules import PiecewiseConstant, QuadraticLaunch
+from ..sim.simulator import simulate
 from .bounds import launch_time_bound
 from .nlp import IPOPT_HINTS, NLPBuilder, add_phase_chain, solve_ipopt
 from .orbit import PeriodicOrbit, find_orbit
 from .phases import append_orbit, phases_from_events
-from .schedules import energy_pumping, push_amplitudes, schedule_from_pushes
+from .launches import energy_pumping, push_amplitudes, schedule_from_pushes
 from .transcription import MultipleShooting
 from .validate import validate_schedule
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..model import MOTOR_ZONE, build_model
+from ..sim.model import MOTOR_ZONE, build_model
 from .phases import Phase, phase_guard, phase_reset
 
 __all__ = ["NLPBuilder", "add_phase_chain", "PhaseChain", "IPOPT_HINTS", "solve_ipopt",

@@ -26,10 +26,10 @@ from dataclasses import dataclass, field, replace
 import casadi as ca
 import numpy as np
 
-from ..classify import classify
-from ..model import build_model
+from ..classify import DEFAULT_AT, classify
+from ..sim.model import build_model
 from ..params import Bell, ParameterError, heart_of_lodz
-from ..simulate import simulate
+from ..sim.simulator import simulate
 from .phases import Phase, phase_guard, phase_reset, phase_rhs, phases_from_events
 from .transcription import _interval_function
 
@@ -296,7 +296,7 @@ def orbit_from_run(run, *, scheme: str | None = None) -> PeriodicOrbit:
 
 
 def find_orbit(bell: Bell | None = None, *, lr: float, torque: float, target: str | None = None,
-               t_settle: float = 2400.0, require_stable: bool = True) -> PeriodicOrbit:
+               t_settle: float = DEFAULT_AT["settled"], require_stable: bool = True) -> PeriodicOrbit:
     """The target orbit: the attractor reached from rest at constant ``torque``.
 
     Parameters

@@ -20,8 +20,8 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
-from ..events import EVENT_KINDS
-from ..model import MOTOR_ZONE, build_model
+from ..sim.events import EVENT_KINDS
+from ..sim.model import MOTOR_ZONE, build_model
 
 __all__ = ["Phase", "phases_from_events", "phase_rhs", "phase_guard", "phase_reset",
            "PHASE_EVENTS", "count_passes", "renumber", "append_orbit"]

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from ..model import build_model
+from ..sim.model import build_model
 
 __all__ = ["MultipleShooting", "Transcription"]
 

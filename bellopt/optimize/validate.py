@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import math
 
-from ..classify import classify
-from ..simulate import Simulator
+from ..classify import DEFAULT_AT, classify
+from ..sim.simulator import Simulator
 
 __all__ = ["replay", "validate_schedule", "PERTURBATION"]
 
@@ -21,7 +21,8 @@ __all__ = ["replay", "validate_schedule", "PERTURBATION"]
 PERTURBATION = 0.05
 
 
-def replay(bell, *, lr, torque, schedule, t_settle: float = 2400.0, t_perceived: float = 120.0):
+def replay(bell, *, lr, torque, schedule, t_settle: float = DEFAULT_AT["settled"],
+           t_perceived: float = DEFAULT_AT["perceived"]):
     """Simulate from rest; classify at ``t_perceived`` (perceived) and at ``t_settle`` (settled).
 
     Returns
@@ -41,7 +42,7 @@ def replay(bell, *, lr, torque, schedule, t_settle: float = 2400.0, t_perceived:
 
 
 def validate_schedule(bell, *, lr, torque, schedule, target: str, robustness: bool = True,
-                      t_settle: float = 2400.0) -> dict:
+                      t_settle: float = DEFAULT_AT["settled"]) -> dict:
     """Replay ``schedule`` and judge it against ``target``.
 
     Returns

@@ -36,7 +36,7 @@ O_RTOL, O_ATOL, O_HMAX, O_STICK, O_RATE, O_TTOL = range(6)
 # Int options.
 O_TURNS, O_ZERO = range(2)
 
-ZONE = math.pi / 15
+ZONE = G.MOTOR_ZONE  # one home: bellopt.sim.model, copied by the code generator
 INACTIVE = 1.0
 
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0

@@ -19,7 +19,8 @@ import sys
 import time
 from pathlib import Path
 
-from .cli import EXIT_INCOMPLETE, EXIT_OK, PROG, UsageError, _number, _positive
+from ._common import (EXIT_INCOMPLETE, EXIT_OK, PROG, UsageError, _number, _positive, add_bell,
+                      add_launch)
 
 __all__ = ["register"]
 
@@ -36,7 +37,7 @@ def _range_option(values, option: str):
 
 def _axes(args, defaults):
     """The grid from --lr/--torque/--param: exactly ``n`` ranges, the rest fixed values."""
-    from .diagram_grid import Axis, Grid
+    from ..diagram.grid import Axis, Grid
 
     lr = _range_option(args.lr, "--lr") if args.lr is not None else None
     torque = _range_option(args.torque, "--torque") if args.torque is not None else None
@@ -72,11 +73,8 @@ def _common(p, *, at_help):
     p.add_argument("--judge", choices=("settled", "perceived"), default="settled",
                    help="settled: strictly periodic attractor (120 s window); perceived: what "
                         "a listener calls proper (40 s window); default settled")
-    p.add_argument("--launch", default="constant", metavar="LAUNCH",
-                   help="torque amplitude schedule: constant (default), quadratic (SPEC "
-                        "section 4) or a CSV file t_start,t_end,amplitude")
-    p.add_argument("--bell", type=Path, default=None, metavar="BELL.toml",
-                   help="bell parameters (TOML); default the reference bell")
+    add_launch(p)
+    add_bell(p)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--workers", type=int, default=None, metavar="N",
                    help="local worker processes (default: all CPUs; 1 = this process)")
@@ -158,7 +156,7 @@ def register(sub) -> None:
 
 
 def _setup(args):
-    from .cli import _setup as model_setup
+    from ._common import _setup as model_setup
 
     class _A:  # the model part of bellopt.cli's options
         bell, launch, lr = args.bell, args.launch, 0.0
@@ -172,7 +170,7 @@ def _setup(args):
 
 
 def _check_out(out: Path):
-    from .cli import _prepare_output
+    from ._common import _prepare_output
 
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out: {out} exists and is not a directory")
@@ -205,8 +203,8 @@ def cmd_diagram(args) -> int:
     grid = _axes(args, {"lr": (-1.3, 0.23, 0.01), "torque": (100.0, 625.0, 12.5),
                         "lr_fixed": 0.0, "torque_fixed": 229.6, "n_axes": 2})
     _check_out(args.out)
-    from .diagram import compute_diagram
-    from .plot_diagram import plot_diagram
+    from ..diagram.compute import compute_diagram
+    from ..diagram.plot import plot_diagram
 
     start = time.perf_counter()
     d = compute_diagram(grid, judge=args.judge, at=args.at, schedule=schedule, bell=bell,
@@ -226,8 +224,8 @@ def cmd_diagram_1d(args) -> int:
     grid = _axes(args, {"lr": (-1.3, 0.23, 0.01), "torque": 412.5, "lr_fixed": 0.0,
                         "torque_fixed": 412.5, "n_axes": 1})
     _check_out(args.out)
-    from .diagram import compute_diagram_1d
-    from .plot_diagram import plot_diagram_1d
+    from ..diagram.compute import compute_diagram_1d
+    from ..diagram.plot import plot_diagram_1d
 
     start = time.perf_counter()
     d = compute_diagram_1d(grid.x, torque=grid.torque, lr=grid.lr, judge=args.judge, at=args.at,
@@ -244,7 +242,7 @@ def cmd_diagram_1d(args) -> int:
 
 
 def cmd_diagram_diff(args) -> int:
-    from .cli import _prepare_output
+    from ._common import _prepare_output
 
     import matplotlib
 
@@ -254,8 +252,8 @@ def cmd_diagram_diff(args) -> int:
     _prepare_output(args.out, "--out", suffixes=set(FigureCanvasAgg.get_supported_filetypes()))
     if args.csv is not None:
         _prepare_output(args.csv, "--csv")
-    from .diagram import compare_diagrams, read_diagram
-    from .plot_diagram import plot_difference
+    from ..diagram.compute import compare_diagrams, read_diagram
+    from ..diagram.plot import plot_difference
 
     diff = compare_diagrams(read_diagram(args.a), read_diagram(args.b))
     plot_difference(diff, label_a=args.label_a, label_b=args.label_b).savefig(args.out, dpi=150)

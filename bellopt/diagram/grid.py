@@ -14,7 +14,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .params import REFERENCE_TORQUE, Bell, ParameterError
+from ..params import REFERENCE_TORQUE, Bell, ParameterError
 
 __all__ = ["Axis", "Grid", "DEFAULT_LR", "DEFAULT_TORQUE", "MODEL_PARAMETERS", "UNITS"]
 

@@ -18,23 +18,21 @@ no validated launch was found (the report says why), 2 for user errors.
 from __future__ import annotations
 
 import csv
-import json
 import math
-import os
 from pathlib import Path
 
-from .cli import (EXIT_INCOMPLETE, EXIT_OK, UsageError, _json_safe, _number, _positive,
-                  _print_json)
-from .params import REFERENCE_TORQUE
+from .._io import write_json
+from ._common import (EXIT_INCOMPLETE, EXIT_OK, UsageError, _number, _outdir, _positive, _print_json,
+                      add_bell, add_lr, add_torque, bell_option)
+from ..params import REFERENCE_TORQUE
 
 __all__ = ["register"]
 
 
 def _add_common(p):
-    p.add_argument("--lr", type=_number, default=0.0, metavar="LR",
-                   help="yoke offset l_r, m (default 0, the reference yoke)")
-    p.add_argument("--torque", type=_positive, default=REFERENCE_TORQUE, metavar="T",
-                   help=f"nominal motor torque T after the launch, N m (default {REFERENCE_TORQUE})")
+    add_lr(p, help="yoke offset l_r, m (default 0, the reference yoke)")
+    add_torque(p, positive=True, help=f"nominal motor torque T after the launch, N m (> 0; "
+                                      f"default {REFERENCE_TORQUE})")
     p.add_argument("--target", default=None, metavar="SCHEME",
                    help="target ringing scheme (default: the attractor at T from rest); "
                         "falling_2, falling_1, flying_2, flying_1, double_kiss, no_impact")
@@ -43,8 +41,7 @@ def _add_common(p):
                         "the quadratic launch))")
     p.add_argument("--time-limit", type=_positive, default=60.0, metavar="S",
                    help="wall-time budget of the optimiser, s (default 60)")
-    p.add_argument("--bell", type=Path, default=None, metavar="BELL.toml",
-                   help="bell parameters (TOML); default the reference bell")
+    add_bell(p)
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="output directory (created)")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
@@ -81,35 +78,17 @@ def register(sub) -> None:
 
 def _bell(args):
     """The bell of the common options, after checking them (before any work)."""
-    from .cli import bell_option
-
     bell = bell_option(args.bell)
     bell.check_lr(args.lr, where="--lr")
     if args.passes is not None and args.passes < 1:
         raise UsageError(f"--passes must be >= 1, got {args.passes}")
     if args.target is not None:
-        from .classify import SCHEMES
+        from ..classify import SCHEMES
 
         if args.target not in SCHEMES:
             raise UsageError(f"--target: unknown scheme {args.target!r}; one of "
                              f"{', '.join(SCHEMES)}")
     return bell
-
-
-def _outdir(path: Path) -> Path:
-    if path.exists() and not path.is_dir():
-        raise UsageError(f"--out: {path} exists and is not a directory")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"--out: cannot create {path} ({exc.strerror or exc})") from None
-    if not os.access(path, os.W_OK | os.X_OK):
-        raise UsageError(f"--out: directory {path} is not writable")
-    return path
-
-
-def _write_json(path: Path, obj) -> None:
-    path.write_text(json.dumps(_json_safe(obj), indent=2, allow_nan=False) + "\n")
 
 
 def _save(fig, path: Path) -> None:
@@ -120,12 +99,12 @@ def _write_launch(out: Path, res, bell) -> None:
     (out / "schedule.csv").unlink(missing_ok=True)
     if res.schedule is not None:
         res.schedule.to_csv(out / "schedule.csv")
-    _write_json(out / "report.json", res.to_dict())
+    write_json(out / "report.json", res.to_dict())
     import matplotlib
 
     matplotlib.use("Agg")
-    from .plot_optimize import plot_launch
-    from .simulate import simulate
+    from ..optimize.plot import plot_launch
+    from ..sim.simulator import simulate
 
     rep = None
     if res.schedule is not None:
@@ -160,7 +139,7 @@ def _summary(res) -> str:
 
 
 def cmd_optimize(args) -> int:
-    from .optimize import optimize_launch
+    from ..optimize import optimize_launch
 
     bell = _bell(args)
     out = _outdir(args.out)
@@ -184,7 +163,7 @@ _COLUMNS = ("launch", "transient_time", "scheme_2min", "scheme_settled", "reache
 
 
 def cmd_compare(args) -> int:
-    from .optimize.compare import compare_launches
+    from ..optimize.compare import compare_launches
 
     bell = _bell(args)
     out = _outdir(args.out)
@@ -201,11 +180,11 @@ def cmd_compare(args) -> int:
               "amax": cmp["amax"], "launches": table, "ratios": cmp["ratios"],
               "bound": cmp["bound"], "optimisation_status": res.status,
               "optimisation_message": res.message, "solve_time": res.wall_time}
-    _write_json(out / "comparison.json", report)
+    write_json(out / "comparison.json", report)
     import matplotlib
 
     matplotlib.use("Agg")
-    from .plot_optimize import plot_comparison
+    from ..optimize.plot import plot_comparison
 
     _save(plot_comparison(cmp), out / "comparison.png")
     if args.json:

@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from ..classify import DEFAULT_AT
+
 __all__ = ["plot_comparison", "plot_launch"]
 
 _COLOURS = {"constant": "0.5", "quadratic": "tab:blue", "energy_pumping": "tab:orange",
@@ -39,7 +41,7 @@ def plot_comparison(comparison: dict, *, t_max: float | None = None):
     torque, lr = comparison["torque"], comparison["lr"]
     ttr = [r["transient_time"] for r in rows if math.isfinite(r["transient_time"])]
     if t_max is None:
-        t_max = min(max(ttr + [60.0]) * 1.15, 2400.0)
+        t_max = min(max(ttr + [60.0]) * 1.15, DEFAULT_AT["settled"])
     fig, (ax1, ax2) = _figure(2)
     for r in rows:
         if r["schedule"] is None:

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model import build_model
-from ..schedules import PiecewiseConstant
-from ..simulate import simulate
+from ..sim.model import build_model
+from ..sim.schedules import PiecewiseConstant
+from ..sim.simulator import simulate
 
 __all__ = ["energy_pumping", "schedule_from_pushes", "push_amplitudes"]
 

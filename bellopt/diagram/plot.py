@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .diagram import TABLE_SCHEMES
-from .plotting import SCHEME_NAMES
+from .compute import TABLE_SCHEMES
+from ..classify import SCHEME_NAMES
 
 __all__ = ["SCHEME_COLORS", "plot_diagram", "plot_difference", "plot_diagram_1d"]
 

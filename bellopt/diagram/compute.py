@@ -35,33 +35,24 @@ from pathlib import Path
 
 import numpy as np
 
-from .classify import JUDGES, SCHEMES, ClassifierOptions
-from .diagram_cell import ROW_COLUMNS, CellSpec, EarlyStop, run_chunk
-from .diagram_grid import DEFAULT_LR, DEFAULT_TORQUE, Axis, Grid
-from .diagram_run import run_cells
-from .params import Bell, ParameterError, heart_of_lodz
-from .schedules import as_schedule
-from .simulate import SimulationOptions
+from .._io import json_safe
+from ..classify import DEFAULT_AT, DEFAULT_WINDOW, JUDGES, SCHEMES, ClassifierOptions
+from ._cell import ROW_COLUMNS, CellSpec, EarlyStop, run_chunk
+from .grid import DEFAULT_LR, DEFAULT_TORQUE, Axis, Grid
+from ._run import run_cells
+from ..params import Bell, ParameterError, heart_of_lodz
+from ..sim.schedules import as_schedule
+from ..sim.simulator import SimulationOptions
 
 __all__ = ["compute_diagram", "compute_diagram_1d", "compare_diagrams", "read_diagram",
            "Diagram", "Diagram1D", "DiagramDifference", "Grid", "Axis", "EarlyStop",
            "DEFAULT_AT", "DEFAULT_LR", "DEFAULT_TORQUE", "TABLE_SCHEMES"]
 
 #: Default judging time per judge, s: 38 min + 120 s window; 2 minutes.
-DEFAULT_AT = {"settled": 2400.0, "perceived": 120.0}
-_DEFAULT_WINDOW = {"settled": 120.0, "perceived": 40.0}
 #: Values of the ``scheme`` column: the classifier's schemes and ``failed``
 #: (the cell raised an exception; see its ``status`` and ``message``).
 TABLE_SCHEMES = SCHEMES + ("failed",)
 _VERSION = 1  # of the chunk format; part of the run description
-
-
-def _jsonable(obj):
-    if dataclasses.is_dataclass(obj):
-        return {f.name: _jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    return obj
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,8 +125,8 @@ class Diagram:
         """JSON-ready description (what :meth:`save` writes to ``diagram.json``)."""
         return {"grid": self.grid.to_dict(), "judge": self.judge, "at": self.at,
                 "window": self.window, "schedule": self.schedule,
-                "bell": _jsonable(self.bell),
-                "early_stop": None if self.early_stop is None else _jsonable(self.early_stop),
+                "bell": json_safe(self.bell),
+                "early_stop": None if self.early_stop is None else json_safe(self.early_stop),
                 "counts": self.counts(), "stats": self.stats}
 
     def save(self, out_dir, *, stem: str = "diagram") -> list:
@@ -223,7 +214,7 @@ def _prepare(grid, judge, at, schedule, bell, early_stop, simulation, classifier
             or at <= 0:
         raise ParameterError(f"at must be a positive number of seconds, got {at!r}")
     classifier = ClassifierOptions() if classifier is None else classifier
-    window = classifier.window if classifier.window is not None else _DEFAULT_WINDOW[judge]
+    window = classifier.window if classifier.window is not None else DEFAULT_WINDOW[judge]
     if at < window:
         raise ParameterError(f"at = {at:g} s is shorter than the {window:g} s analysis window "
                              f"of judge {judge!r}")
@@ -243,9 +234,9 @@ def _prepare(grid, judge, at, schedule, bell, early_stop, simulation, classifier
                     schedule=schedule, early_stop=early_stop, simulation=simulation,
                     classifier=classifier, indicators=indicators)
     manifest = {"format": _VERSION, "grid": grid.to_dict(), "judge": judge, "at": float(at),
-                "schedule": repr(schedule), "bell": _jsonable(bell),
-                "early_stop": None if early_stop is None else _jsonable(early_stop),
-                "simulation": _jsonable(simulation), "classifier": _jsonable(classifier),
+                "schedule": repr(schedule), "bell": json_safe(bell),
+                "early_stop": None if early_stop is None else json_safe(early_stop),
+                "simulation": json_safe(simulation), "classifier": json_safe(classifier),
                 "indicators": indicators}
     return spec, manifest
 

@@ -28,7 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .design import DESIGN_COLUMNS, DesignTable, robustness_margins
+from .._io import json_safe, write_atomic
+from .table import DESIGN_COLUMNS, DesignTable, robustness_margins
 from .problem import OBJECTIVES, Problem
 
 __all__ = ["solve", "SolveResult", "ROBUSTNESS_WINDOW"]
@@ -63,7 +64,7 @@ class SolveResult:
 
 
 def _axis(name, rng, window, floor, ceil):
-    from .diagram import Axis
+    from ..diagram.compute import Axis
 
     lo = max(floor, rng.lo - window)
     hi = min(ceil, rng.hi + window)
@@ -74,7 +75,7 @@ def _axis(name, rng, window, floor, ceil):
 
 
 def _grid(problem: Problem):
-    from .diagram import Grid
+    from ..diagram.compute import Grid
 
     x = _axis("lr", problem.lr, ROBUSTNESS_WINDOW[0], -10.0, problem.bell.L - 1e-3)
     y = _axis("torque", problem.torque, ROBUSTNESS_WINDOW[1], problem.torque.step, 1e6)
@@ -83,12 +84,6 @@ def _grid(problem: Problem):
 
 def _in_range(values, rng):
     return (values >= rng.lo - 1e-9) & (values <= rng.hi + 1e-9)
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def _key(*parts) -> str:
@@ -114,14 +109,14 @@ class _Cache:
 
     def put(self, key, value) -> None:
         self.data[key] = value
-        _write_atomic(self.path, json.dumps(self.data, indent=1, default=float))
+        write_atomic(self.path, json.dumps(self.data, indent=1, default=float))
 
 
 def _quadratic_transient(problem: Problem, lr: float, T: float, scheme: str):
     """Transient time (s) and peak amplitude (N m) of the quadratic launch; NaN if not reached."""
-    from .classify import classify
-    from .schedules import QuadraticLaunch
-    from .simulate import simulate
+    from ..classify import classify
+    from ..sim.schedules import QuadraticLaunch
+    from ..sim.simulator import simulate
 
     res = simulate(problem.bell, lr=lr, torque=T, t_end=problem.settled_at,
                    schedule=QuadraticLaunch())
@@ -181,8 +176,8 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     import casadi
     import pandas as pd
 
-    from . import __version__
-    from .diagram import compute_diagram
+    from .. import __version__
+    from ..diagram.compute import compute_diagram
 
     say = log or (lambda msg: None)
     out = Path(results_dir) / problem.name
@@ -252,11 +247,11 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     status = "ok" if len(table) else "no_candidates"
     message = (f"{len(table)} candidate design(s)" if len(table) else
                f"no cell of the design range gives {' and '.join(problem.schemes)}")
-    _write_atomic(out / "design_table.csv", table.frame.to_csv(index=False))
+    write_atomic(out / "design_table.csv", table.frame.to_csv(index=False))
     yokes = _yoke_summary(table, problem.schemes) if len(problem.schemes) > 1 else None
     if yokes is not None:
-        _write_atomic(out / "yokes.csv", yokes.to_csv(index=False))
-    _write_atomic(out / "design_table.md", _markdown_report(problem, table, message, yokes))
+        write_atomic(out / "yokes.csv", yokes.to_csv(index=False))
+    write_atomic(out / "design_table.md", _markdown_report(problem, table, message, yokes))
     figures = _figures(problem, settled, perceived, table, out) if problem.figures else []
     summary = {
         "status": status, "message": message, "problem": problem.name,
@@ -271,18 +266,8 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
                        "problem_file": str(problem.path) if problem.path else None,
                        "problem_source": problem.source},
     }
-    _write_atomic(out / "summary.json", json.dumps(summary, indent=2, default=_json_default))
+    write_atomic(out / "summary.json", json.dumps(json_safe(summary), indent=2, allow_nan=False))
     return SolveResult(status, message, problem, table, out, summary)
-
-
-def _json_default(v):
-    if isinstance(v, (np.floating, np.integer)):
-        return v.item()
-    if isinstance(v, np.bool_):
-        return bool(v)
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return str(v)
 
 
 def _ipopt_version() -> str:
@@ -301,7 +286,7 @@ def _launch(problem, lr, T, scheme, cache, time_limit, out):
     hit = cache.get(key)
     if hit is not None:
         return hit
-    from .optimize.compare import compare_launches
+    from ..optimize.compare import compare_launches
 
     comp = compare_launches(problem.bell, lr=lr, torque=T, target=scheme,
                             amax=problem.motor.amax, time_limit=time_limit,
@@ -323,7 +308,7 @@ def _launch(problem, lr, T, scheme, cache, time_limit, out):
         entry["schedule_file"] = str(sched.relative_to(out))
         if problem.figures:
             try:
-                from .plot_optimize import plot_comparison
+                from ..optimize.plot import plot_comparison
 
                 fig = plot_comparison(comp)
                 png = sched.with_name(sched.name.replace("_schedule.csv", "_launches.png"))
@@ -331,7 +316,7 @@ def _launch(problem, lr, T, scheme, cache, time_limit, out):
                 entry["figure"] = str(png.relative_to(out))
             except ImportError:
                 pass
-    cache.put(key, json.loads(json.dumps(entry, default=_json_default)))
+    cache.put(key, json.loads(json.dumps(json_safe(entry, keep_nan=True))))
     return entry
 
 
@@ -370,7 +355,7 @@ def _markdown_report(problem: Problem, table: DesignTable, message: str, yokes=N
 
 
 def _figures(problem, settled, perceived, table, out):
-    from .plot_diagram import plot_diagram
+    from ..diagram.plot import plot_diagram
 
     files = []
     for name, d in (("diagram_settled.png", settled), ("diagram_perceived.png", perceived)):

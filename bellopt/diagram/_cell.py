@@ -43,11 +43,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
-from .classify import ClassifierOptions, classify, transient_time
-from .events import EVENT_KINDS, EventLog
-from .params import Bell
-from .schedules import Schedule
-from .simulate import SimulationOptions, Simulator
+from ..classify import ClassifierOptions, classify, transient_time
+from ..sim.events import EVENT_KINDS, EventLog
+from ..params import Bell
+from ..sim.schedules import Schedule
+from ..sim.simulator import SimulationOptions, Simulator
 
 __all__ = ["EarlyStop", "CellSpec", "run_cell", "run_chunk", "INDICATORS", "ROW_COLUMNS"]
 

@@ -11,22 +11,11 @@ import math
 
 import numpy as np
 
+from ..classify import SCHEME_NAMES
 from .events import EVENT_KINDS
-from .params import ParameterError
+from ..params import ParameterError
 
 __all__ = ["plot_motion", "motion_window"]
-
-#: Human names of the ringing schemes (SPEC section 2), for titles.
-SCHEME_NAMES = {
-    "falling_2": "falling clapper, 2 impacts/period",
-    "falling_1": "falling clapper, 1 impact/period",
-    "flying_2": "flying clapper, 2 impacts/period",
-    "flying_1": "flying clapper, 1 impact/period",
-    "double_kiss": "double kiss",
-    "sticking": "sticking clapper",
-    "no_impact": "no impacts",
-    "other": "other motion",
-}
 
 _TRAJ = dict(color="0.25", lw=0.8)
 _SIDE_STYLE = {

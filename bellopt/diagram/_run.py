@@ -21,7 +21,8 @@ import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
-from .params import ParameterError
+from .._io import write_atomic
+from ..params import ParameterError
 
 __all__ = ["run_cells", "default_chunk_size"]
 
@@ -40,12 +41,6 @@ def default_chunk_size(n_cells: int) -> int:
 def _chunks(n_cells: int, chunk_size: int) -> list:
     k = math.ceil(n_cells / chunk_size)
     return [list(range(j, n_cells, k)) for j in range(k)]
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def _open_out_dir(out_dir: Path, manifest: dict, overwrite: bool) -> Path:
@@ -73,7 +68,7 @@ def _open_out_dir(out_dir: Path, manifest: dict, overwrite: bool) -> Path:
                     f"directory, or overwrite=True (--overwrite) to start afresh")
             for f in (out_dir / "chunks").glob("chunk-*.json"):
                 f.unlink()
-    _write_atomic(path, json.dumps(manifest, indent=1, sort_keys=True))
+    write_atomic(path, json.dumps(manifest, indent=1, sort_keys=True))
     for f in (out_dir / "chunks").glob("*.tmp*"):  # left by a killed run
         f.unlink(missing_ok=True)
     return out_dir / "chunks"
@@ -105,7 +100,7 @@ def _progress(total: int, initial: int, enabled):
 
 def _warm_up():
     """Load the compiled kernel before forking, so workers inherit it."""
-    from .simulate import simulate
+    from ..sim.simulator import simulate
 
     simulate(t_end=0.01)
 
@@ -225,7 +220,7 @@ def run_cells(fn, spec, n_cells: int, *, manifest: dict, out_dir=None, workers=N
         for k, (rows, wall) in it:
             text = json.dumps({"chunk": k, "cells": chunks[k], "rows": rows})
             if chunk_dir is not None:
-                _write_atomic(chunk_dir / f"chunk-{k:05d}.json", text)
+                write_atomic(chunk_dir / f"chunk-{k:05d}.json", text)
             done[k] = json.loads(text)["rows"]
             compute += wall
             if bar is not None:

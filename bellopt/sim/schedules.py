@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .params import ParameterError
+from ..params import ParameterError
 
 __all__ = ["Schedule", "Constant", "QuadraticLaunch", "PiecewiseConstant", "as_schedule"]
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import _kernel as K
 from .events import EVENT_KINDS, EventLog
-from .params import Bell, ParameterError, REFERENCE_TORQUE, heart_of_lodz
+from ..params import Bell, ParameterError, REFERENCE_TORQUE, heart_of_lodz
 from .schedules import Schedule, as_schedule
 
 __all__ = ["simulate", "Simulator", "SimulationResult", "SimulationOptions"]

@@ -12,8 +12,8 @@ import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
-from .classify import SCHEMES
-from .params import Bell, ParameterError, heart_of_lodz, load_bell
+from ..classify import DEFAULT_AT, SCHEMES
+from ..params import Bell, ParameterError, heart_of_lodz, load_bell
 
 __all__ = ["Problem", "Range", "MotorLimits", "load_problem", "ProblemError", "OBJECTIVES"]
 
@@ -111,8 +111,8 @@ class Problem:
     objective: str = "shortest_launch"
     candidates: int = 3
     optimise_launch: bool = True
-    settled_at: float = 2400.0
-    perceived_at: float = 120.0
+    settled_at: float = DEFAULT_AT["settled"]
+    perceived_at: float = DEFAULT_AT["perceived"]
     figures: bool = True
     source: str = ""
     path: Path | None = None
@@ -273,8 +273,8 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
         raise ProblemError(f"{where}: objective.candidates must be 1..50, got {candidates!r}")
 
     out = data.get("outputs", {})
-    settled_at = float(out.get("settled_at", 2400.0))
-    perceived_at = float(out.get("perceived_at", 120.0))
+    settled_at = float(out.get("settled_at", DEFAULT_AT["settled"]))
+    perceived_at = float(out.get("perceived_at", DEFAULT_AT["perceived"]))
     for key, v in (("settled_at", settled_at), ("perceived_at", perceived_at)):
         if not (math.isfinite(v) and 0 < v <= 36000):
             raise ProblemError(f"{where}: outputs.{key} must be in (0, 36000] s, got {v!r}")

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .params import PARAM_ORDER
+from ..params import PARAM_ORDER
 
 __all__ = ["Model", "build_model", "MOTOR_ZONE", "MOTOR_WAVENUMBER"]
 

@@ -1,0 +1,195 @@
+"""The ``bellopt`` command line.
+
+Subcommands::
+
+    bellopt simulate    --lr LR --torque T --duration S [--launch L] [--bell B.toml]
+                        [--events OUT.csv] [--json]
+    bellopt classify    --lr LR --torque T --at S [--judge settled|perceived]
+                        [--launch L] [--bell B.toml] [--json]
+    bellopt plot-motion --lr LR --torque T --at S [--window W] [--judge J]
+                        [--launch L] [--bell B.toml] [--sample-rate HZ] --out FIG.png
+
+Defaults: the reference bell ("The Heart of Lodz"), ``--lr 0`` (m),
+``--torque 229.6`` (N m), constant drive, start from rest.
+
+Exit codes:
+
+* 0 -- success;
+* 1 -- the simulation stopped before the requested time (status other than
+  ``ok``): the output is still written and the reason goes to stderr; also
+  ``classify`` when ``bellopt.classify`` is not installed;
+* 2 -- a user error (bad option value, unreadable bell or launch file,
+  unwritable output path): one line ``bellopt: error: ...`` on stderr, no
+  traceback.
+
+:func:`main` takes ``argv`` (default ``sys.argv[1:]``) and *returns* the exit
+code, so the CLI can be driven in-process (``bellopt.cli.main([...])``).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+from .._io import json_safe
+from ..params import REFERENCE_TORQUE, ParameterError
+
+__all__ = ["PROG", "EXIT_OK", "EXIT_INCOMPLETE", "EXIT_USAGE", "UsageError", "add_bell",
+           "add_launch", "add_lr", "add_model_options", "add_torque", "bell_option"]
+
+PROG = "bellopt"
+EXIT_OK, EXIT_INCOMPLETE, EXIT_USAGE = 0, 1, 2
+
+
+class UsageError(Exception):
+    """A user error; its message is printed as ``bellopt: error: <message>``."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but errors raise :class:`UsageError` (one line, no usage dump)."""
+
+    def error(self, message):
+        cmd = self.prog.split(None, 1)[1] if " " in self.prog else ""
+        hint = f" (see 'bellopt {cmd} --help')" if cmd else " (see 'bellopt --help')"
+        raise UsageError(message + hint)
+
+
+# -- option types ----------------------------------------------------------
+def _number(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return v
+
+
+def _nonnegative(text: str) -> float:
+    v = _number(text)
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return v
+
+
+def _positive(text: str) -> float:
+    v = _number(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return v
+
+
+LAUNCH_HELP = ("torque amplitude schedule: 'constant' (A = T, default), 'quadratic' (the "
+               "reference launch, see the model reference) or a CSV file with columns "
+               "t_start,t_end,amplitude (s, s, N m)")
+
+
+def add_lr(p, *, help: str | None = None) -> None:
+    """Add ``--lr LR`` (yoke offset, m; checked against the bell later by :func:`_setup`)."""
+    p.add_argument("--lr", type=_number, default=0.0, metavar="LR",
+                   help=help or "yoke offset l_r, m (< L; 0 = reference yoke, < 0 lowers the "
+                                "bell's centre of gravity); default 0")
+
+
+def add_torque(p, *, help: str | None = None, positive: bool = False) -> None:
+    """Add ``--torque T`` (N m), the one declaration every single-design command shares.
+
+    ``positive``: refuse ``T = 0`` too (a launch must end on a driven orbit);
+    otherwise ``T >= 0`` (a run without motor is a valid simulation).
+    """
+    p.add_argument("--torque", type=_positive if positive else _nonnegative,
+                   default=REFERENCE_TORQUE, metavar="T",
+                   help=help or f"maximum motor torque T, N m; default {REFERENCE_TORQUE}")
+
+
+def add_launch(p) -> None:
+    """Add ``--launch LAUNCH`` (constant, quadratic or a schedule CSV)."""
+    p.add_argument("--launch", default="constant", metavar="LAUNCH", help=LAUNCH_HELP)
+
+
+def add_bell(p) -> None:
+    """Add ``--bell BELL.toml`` (read by :func:`bell_option`)."""
+    p.add_argument("--bell", type=Path, default=None, metavar="BELL.toml",
+                   help="bell parameters (TOML, SI units; missing keys take the reference "
+                        "bell's values); default: the reference bell, The Heart of Lodz")
+
+
+def add_model_options(p: argparse.ArgumentParser) -> None:
+    """Add the model options of a single run: ``--lr``, ``--torque``, ``--launch``, ``--bell``."""
+    g = p.add_argument_group("model")
+    add_lr(g)
+    add_torque(g)
+    add_launch(g)
+    add_bell(g)
+
+
+# -- helpers ---------------------------------------------------------------
+def bell_option(path):
+    """The bell of a ``--bell BELL.toml`` option (None: the reference bell)."""
+    from ..params import heart_of_lodz, load_bell
+
+    try:
+        return heart_of_lodz() if path is None else load_bell(path)
+    except ParameterError as exc:
+        raise UsageError(f"--bell: {exc}") from None
+
+
+def _setup(args):
+    """Bell, yoke offset and schedule from the common options (validated)."""
+    from ..sim.schedules import as_schedule
+
+    bell = bell_option(args.bell)
+    lr = bell.check_lr(args.lr, where="--lr")
+    launch = args.launch
+    if launch not in ("constant", "quadratic") and not Path(launch).is_file():
+        raise UsageError(f"--launch: expected 'constant', 'quadratic' or a CSV file; "
+                         f"{launch}: no such file")
+    try:
+        schedule = as_schedule(launch)
+    except ParameterError as exc:
+        raise UsageError(f"--launch: {exc}") from None
+    return bell, lr, schedule
+
+
+def _prepare_output(path: Path, option: str, *, suffixes=None) -> Path:
+    """Create the parent directory and check ``path`` can be written, before any long run."""
+    if path.is_dir():
+        raise UsageError(f"{option}: {path} is a directory")
+    if suffixes is not None and path.suffix.lower().lstrip(".") not in suffixes:
+        raise UsageError(f"{option}: cannot tell the figure format from {path.name!r}; "
+                         f"use one of: {', '.join('.' + s for s in sorted(suffixes))}")
+    parent = path.parent
+    existing = parent
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise UsageError(f"{option}: cannot write {path}: {existing} is not a directory")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"{option}: cannot create directory {parent} "
+                         f"({exc.strerror or exc})") from None
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise UsageError(f"{option}: directory {parent} is not writable")
+    return path
+
+
+def _print_json(obj) -> None:
+    sys.stdout.write(json.dumps(json_safe(obj), allow_nan=False) + "\n")
+
+
+def _outdir(path: Path, option: str = "--out") -> Path:
+    """Create the output directory ``path`` (or refuse it) before any long run."""
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"{option}: {path} exists and is not a directory")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"{option}: cannot create {path} ({exc.strerror or exc})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise UsageError(f"{option}: directory {path} is not writable")
+    return path
+
