@@ -4,10 +4,10 @@ Public API::
 
     from bellopt import simulate, classify, heart_of_lodz, Bell
 """
-from .params import Bell, ParameterError, heart_of_lodz, load_bell, save_bell, REFERENCE_TORQUE
+from .classify import SCHEMES, Classification, ClassifierOptions, classify, transient_time
+from .params import REFERENCE_TORQUE, Bell, ParameterError, heart_of_lodz, load_bell, save_bell
 from .sim.schedules import Constant, PiecewiseConstant, QuadraticLaunch, Schedule
 from .sim.simulator import SimulationOptions, SimulationResult, simulate
-from .classify import SCHEMES, Classification, ClassifierOptions, classify, transient_time
 
 __version__ = "0.1.0"
 

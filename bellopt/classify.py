@@ -1,4 +1,4 @@
-"""Ringing schemes (SPEC section 2): classify a run's motion after its transient.
+"""Ringing schemes (docs/model.rst, 'Ringing schemes'): classify a run's motion after its transient.
 
 The classifier looks only at the event log of a :class:`~bellopt.simulate.SimulationResult`.
 Within a window at the end of the run it takes the sequence of *reference
@@ -246,7 +246,7 @@ def _transient(full: EventLog, falling: np.ndarray, n: int, scale: float, tol: f
 
 def _is_double_kiss(pattern) -> bool:
     """True if the cyclic pattern of (side, falling) is: a side hit falling then flying,
-    then the other side hit falling then flying (SPEC: "first in falling then in flying
+    then the other side hit falling then flying (docs/model.rst: "first in falling then in flying
     manner"; interleaved sides are not a double kiss)."""
     for k in range(len(pattern)):
         (s1, f1), (s2, f2), (s3, f3), (s4, f4) = pattern[k:] + pattern[:k]
@@ -332,7 +332,7 @@ def _analyse(result, judge: str, opts: ClassifierOptions):
 
 def classify(result, *, judge: str = "settled",
              options: ClassifierOptions | None = None) -> Classification:
-    """Ringing scheme of a simulation run (SPEC section 2).
+    """Ringing scheme of a simulation run (docs/model.rst, 'Ringing schemes').
 
     Parameters
     ----------

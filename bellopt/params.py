@@ -28,7 +28,9 @@ class ParameterError(ValueError):
 
 @dataclass(frozen=True)
 class Bell:
-    """Yoke-bell-clapper parameters (SPEC section 1); defaults: "The Heart of Lodz".
+    """Yoke-bell-clapper parameters; defaults: "The Heart of Lodz".
+
+    The model and its parameters are described in docs/model.rst, 'The model'.
 
     Attributes
     ----------
@@ -120,10 +122,10 @@ class Bell:
                 "passes through the bell's centre of mass)")
         return lr
 
-    def with_yoke(self, lr: float) -> "Bell":
+    def with_yoke(self, lr: float) -> Bell:
         """The equivalent bell on the reference yoke for yoke offset ``lr`` (m).
 
-        SPEC section 1: ``L_r = L - l_r``, ``l_cr = l_c - l_r``,
+        the model reference, docs/model.rst, 'The model': ``L_r = L - l_r``, ``l_cr = l_c - l_r``,
         ``B_br = (B_b - M L^2) + M L_r^2``. The model applies the same
         transform symbolically; this method is for reporting only.
         """
@@ -137,7 +139,7 @@ class Bell:
         lr = self.check_lr(lr)
         return np.array([getattr(self, n) for n in PARAM_ORDER[:-1]] + [lr], dtype=float)
 
-    def replace(self, **changes) -> "Bell":
+    def replace(self, **changes) -> Bell:
         """A copy with some fields changed (validated)."""
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
@@ -150,7 +152,7 @@ PARAM_ORDER = ("M", "m", "B_b", "B_c", "L", "l", "l_c", "alpha", "D_c", "D_b", "
 
 
 def heart_of_lodz() -> Bell:
-    """The reference bell, "The Heart of Lodz" (Lodz cathedral), SPEC section 1."""
+    """The reference bell, "The Heart of Lodz" (Lodz cathedral); see docs/model.rst."""
     return Bell()
 
 

@@ -27,8 +27,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from independent_scipy import simulate_scipy  # noqa: E402
 
 from bellopt import heart_of_lodz, simulate  # noqa: E402
-from bellopt.optimize.compare import compare_launches  # noqa: E402
 from bellopt.design.problem import load_problem  # noqa: E402
+from bellopt.optimize.compare import compare_launches  # noqa: E402
 
 PROBLEMS = Path(__file__).resolve().parents[1] / "problems"
 

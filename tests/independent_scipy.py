@@ -1,7 +1,7 @@
 """Independent reference simulator of the yoke-bell-clapper model (scipy).
 
 A plain ``scipy.integrate.solve_ivp`` implementation of the hybrid model of
-``SPEC.md`` section 1, written directly from the equations.  It deliberately
+the model reference (``docs/model.rst``), written directly from its equations.  It deliberately
 does **not** import ``bellopt``: tests use it to validate the fast compiled
 simulator, and benchmarks use it as the speed baseline.
 
@@ -119,7 +119,7 @@ def angular_momentum(x, params=REFERENCE_BELL, lr=0.0):
 
 
 def quadratic_launch(T, lr, D1=200.0, D2=24000.0):
-    """Reference launch ``A(t)`` of SPEC section 4 (``A = T`` after 120 s)."""
+    """Reference launch ``A(t)`` of docs/model.rst, 'Launch procedures' (``A = T`` after 120 s)."""
     def A(t):
         if t > LAUNCH_END:
             return T

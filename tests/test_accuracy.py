@@ -1,13 +1,13 @@
 """Agreement with an independent high-accuracy integration (scipy DOP853, rtol 1e-10).
 
 ``independent_scipy.py`` implements the same hybrid model straight from the
-SPEC with ``solve_ivp`` and event restarts, without importing bellopt.
+model reference (docs/model.rst) with ``solve_ivp`` and event restarts, without importing bellopt.
 """
 import numpy as np
 import pytest
+from independent_scipy import quadratic_launch, simulate_scipy
 
 from bellopt import QuadraticLaunch, simulate
-from independent_scipy import quadratic_launch, simulate_scipy
 
 # (lr, T): the reference bell and others over the diagram, one with sticking.
 # Cells with a chaotic transient (e.g. lr=-0.6, T=412.5) are left out: there

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 import bellopt
-from bellopt.classify import (SCHEMES, Classification, ClassifierOptions, classify,
-                              transient_time)
+from bellopt.classify import SCHEMES, Classification, ClassifierOptions, classify, transient_time
 from bellopt.sim.events import EVENT_KINDS, EventLog
 
 ALPHA = 0.5349
@@ -243,7 +242,7 @@ def test_reference_bell_is_falling_2(reference):
     assert c.courses == ("falling", "falling")
     assert c.period == pytest.approx(2 * 1.532, abs=2e-3)
     assert c.bell_amplitude == pytest.approx(0.69, abs=5e-3)
-    assert c.clapper_amplitude < c.bell_amplitude  # SPEC: falling clapper swings less
+    assert c.clapper_amplitude < c.bell_amplitude  # model reference: falling clapper swings less
     assert c.periodicity_error < 1e-6 and c.max_energy_dissipated > 0
     assert classify(reference, judge="perceived").scheme == "falling_2"
 
@@ -294,7 +293,7 @@ def test_map_regression(lr, torque, scheme):
     c = classify(run)
     assert c.scheme == scheme, c.message
     assert c.scheme in SCHEMES
-    if scheme in ("falling_2", "flying_2"):  # SPEC: the clapper swings less / more than the bell
+    if scheme in ("falling_2", "flying_2"):  # the clapper swings less / more
         assert (c.clapper_amplitude < c.bell_amplitude) == (scheme == "falling_2")
     if scheme != "other":
         assert 0 < c.transient_time < run.t and c.period > 0

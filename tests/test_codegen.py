@@ -3,9 +3,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from bellopt.sim import _generated as G
 from bellopt import heart_of_lodz
 from bellopt.sim import _codegen as codegen
+from bellopt.sim import _generated as G
 from bellopt.sim.model import build_model
 
 RNG = np.random.default_rng(20261212)

@@ -20,8 +20,14 @@ import pytest
 import bellopt
 from bellopt import ParameterError, SimulationOptions
 from bellopt.cli import main
-from bellopt.diagram import (Axis, Grid, compare_diagrams, compute_diagram, compute_diagram_1d,
-                             read_diagram)
+from bellopt.diagram import (
+    Axis,
+    Grid,
+    compare_diagrams,
+    compute_diagram,
+    compute_diagram_1d,
+    read_diagram,
+)
 
 SMALL = Grid(x=Axis("lr", -1.2, 0.2, 0.2), y=Axis("torque", 100, 600, 100))  # 8 x 6 cells
 

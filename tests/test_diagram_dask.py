@@ -25,8 +25,8 @@ def test_local_cluster_gives_the_local_table(tmp_path):
 
 
 def test_unreachable_scheduler_is_a_clear_error(monkeypatch):
-    from bellopt import ParameterError
     import bellopt.diagram._run as run
+    from bellopt import ParameterError
 
     monkeypatch.setattr(run, "CONNECT_TIMEOUT", "1s")
     with pytest.raises(ParameterError, match="Dask scheduler"):

@@ -12,9 +12,9 @@ from bellopt.classify import classify
 from bellopt.optimize import MultipleShooting, TargetError, find_orbit, optimize_launch
 from bellopt.optimize.bounds import launch_time_bound, linear_half_period
 from bellopt.optimize.launch import default_amax, solve_launch_nlp
-from bellopt.optimize.orbit import _flow, _calls, flow_jacobian, saltation
-from bellopt.optimize.phases import phases_from_events, append_orbit
 from bellopt.optimize.launches import energy_pumping, push_amplitudes
+from bellopt.optimize.orbit import _calls, _flow, flow_jacobian, saltation
+from bellopt.optimize.phases import append_orbit, phases_from_events
 from bellopt.sim.schedules import QuadraticLaunch
 
 BELL = heart_of_lodz()
@@ -100,8 +100,9 @@ def test_saltation_matrix_matches_finite_differences_through_an_impact(ref_orbit
     J_fd = _fd_flow(xa, o.durations[0] - ta + tb, 229.6, 0.0)
     np.testing.assert_allclose(J, J_fd, atol=1e-5 * np.max(np.abs(J_fd)))
     # the correction term matters: the reset's Jacobian alone is wrong
-    from bellopt.optimize.phases import phase_reset
     import casadi as ca
+
+    from bellopt.optimize.phases import phase_reset
 
     xs = ca.SX.sym("x", 4)
     DR = np.asarray(ca.Function("dr", [xs], [ca.jacobian(phase_reset(ph, xs, p), xs)])(x_imp))
@@ -209,8 +210,8 @@ def test_bad_arguments_raise_parameter_errors():
 def test_benchmark_problem_meets_the_targets(name):
     from pathlib import Path
 
-    from bellopt.optimize.compare import compare_launches
     from bellopt.design.problem import load_problem
+    from bellopt.optimize.compare import compare_launches
 
     pb = load_problem(Path(__file__).resolve().parents[1] / "problems" / f"launch_{name}.toml")
     c = compare_launches(pb.bell, lr=pb.lr.lo, torque=pb.torque.lo, target=pb.schemes[0],
@@ -223,6 +224,7 @@ def test_benchmark_problem_meets_the_targets(name):
 
 def test_phases_from_a_simulation_end_on_their_guards():
     import casadi as ca
+
     from bellopt.optimize.phases import phase_guard
 
     run = simulate(BELL, **DK, t_end=40.0, schedule=QuadraticLaunch())

@@ -5,8 +5,8 @@ from pathlib import Path
 import pytest
 
 from bellopt.cli import main
-from bellopt.design.table import robustness_margins
 from bellopt.design.problem import ProblemError, load_problem
+from bellopt.design.table import robustness_margins
 
 ROOT = Path(__file__).resolve().parents[1]
 GOOD = """
@@ -42,12 +42,14 @@ def _write(tmp_path, text):
 @pytest.mark.parametrize("text,pattern", [
     (GOOD + "colour = 'red'\n", r"p.toml: unknown key 'colour'"),
     (GOOD.replace("[target]", "[design2]\nx=1\n[target]"), r"unknown key 'design2'"),
-    (GOOD.replace("torque = 229.6", "torque = 229.6\ntorq_step = 1"), r"unknown key 'torq_step' in \[design\]"),
+    (GOOD.replace("torque = 229.6", "torque = 229.6\ntorq_step = 1"),
+     r"unknown key 'torq_step' in \[design\]"),
     (GOOD.replace("torque = 229.6", 'torque = "big"'), r"design.torque must be a number"),
     (GOOD.replace("[0.0, 0.02]", "[0.02, 0.0]"), r"design.lr = \[0.02, 0\] is reversed"),
     (GOOD.replace("[0.0, 0.02]", "0.3"), r"design.lr = 0.3 m is outside"),
     (GOOD.replace("[0.0, 0.02]", "[0.0, 0.02]\nlr_step = 0"), r"lr_step must be a positive"),
-    (GOOD.replace('["falling_2"]', '["falling_3"]'), r"'falling_3' is not a ringing scheme; allowed: falling_2"),
+    (GOOD.replace('["falling_2"]', '["falling_3"]'),
+     r"'falling_3' is not a ringing scheme; allowed: falling_2"),
     (GOOD + "[objective]\nminimise = 'cost'\n", r"objective.minimise = 'cost' is not known"),
     (GOOD + "[motor]\namin = -5.0\n", r"motor.amin = -5.0 N m: .* need motor.braking = true"),
     (GOOD + "[bell]\nmass = 3\n", r"unknown key\(s\) mass in \[bell\]"),

@@ -2,8 +2,15 @@
 import numpy as np
 import pytest
 
-from bellopt import (Constant, ParameterError, PiecewiseConstant, QuadraticLaunch,
-                     SimulationOptions, heart_of_lodz, simulate)
+from bellopt import (
+    Constant,
+    ParameterError,
+    PiecewiseConstant,
+    QuadraticLaunch,
+    SimulationOptions,
+    heart_of_lodz,
+    simulate,
+)
 from bellopt.sim.events import EVENT_KINDS, TRANSITIONS
 from bellopt.sim.model import MOTOR_ZONE
 from bellopt.sim.simulator import Simulator

@@ -5,9 +5,9 @@ import pandas as pd
 import pytest
 
 from bellopt.cli import main
-from bellopt.design.table import DESIGN_COLUMNS
 from bellopt.design.problem import load_problem
 from bellopt.design.solver import solve
+from bellopt.design.table import DESIGN_COLUMNS
 
 SMALL = """
 name = "small"

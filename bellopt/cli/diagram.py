@@ -19,8 +19,16 @@ import sys
 import time
 from pathlib import Path
 
-from ._common import (EXIT_INCOMPLETE, EXIT_OK, PROG, UsageError, _number, _positive, add_bell,
-                      add_launch)
+from ._common import (
+    EXIT_INCOMPLETE,
+    EXIT_OK,
+    PROG,
+    UsageError,
+    _number,
+    _positive,
+    add_bell,
+    add_launch,
+)
 
 __all__ = ["register"]
 
@@ -242,9 +250,9 @@ def cmd_diagram_1d(args) -> int:
 
 
 def cmd_diagram_diff(args) -> int:
-    from ._common import _prepare_output
-
     import matplotlib
+
+    from ._common import _prepare_output
 
     matplotlib.use("Agg")
     from matplotlib.backends.backend_agg import FigureCanvasAgg

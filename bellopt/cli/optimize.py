@@ -22,9 +22,20 @@ import math
 from pathlib import Path
 
 from .._io import write_json
-from ._common import (EXIT_INCOMPLETE, EXIT_OK, UsageError, _number, _outdir, _positive, _print_json,
-                      add_bell, add_lr, add_torque, bell_option)
 from ..params import REFERENCE_TORQUE
+from ._common import (
+    EXIT_INCOMPLETE,
+    EXIT_OK,
+    UsageError,
+    _number,
+    _outdir,
+    _positive,
+    _print_json,
+    add_bell,
+    add_lr,
+    add_torque,
+    bell_option,
+)
 
 __all__ = ["register"]
 

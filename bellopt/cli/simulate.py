@@ -16,8 +16,17 @@ import sys
 import time
 from pathlib import Path
 
-from ._common import (EXIT_INCOMPLETE, EXIT_OK, PROG, UsageError, _positive, _prepare_output,
-                      _print_json, _setup, add_model_options)
+from ._common import (
+    EXIT_INCOMPLETE,
+    EXIT_OK,
+    PROG,
+    UsageError,
+    _positive,
+    _prepare_output,
+    _print_json,
+    _setup,
+    add_model_options,
+)
 
 __all__ = ["register"]
 

@@ -25,9 +25,9 @@ def register(sub) -> None:
 
 
 def cmd_solve(args) -> int:
-    from ._common import UsageError
     from ..design.problem import load_problem
     from ..design.solver import solve
+    from ._common import UsageError
 
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")

@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from .._io import json_safe, write_atomic
-from .table import DESIGN_COLUMNS, DesignTable, robustness_margins
 from .problem import OBJECTIVES, Problem
+from .table import DESIGN_COLUMNS, DesignTable, robustness_margins
 
 __all__ = ["solve", "SolveResult", "ROBUSTNESS_WINDOW"]
 

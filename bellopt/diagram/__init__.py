@@ -9,8 +9,16 @@
 """
 from ..classify import DEFAULT_AT
 from ._cell import EarlyStop
-from .compute import (TABLE_SCHEMES, Diagram, Diagram1D, DiagramDifference, compare_diagrams,
-                      compute_diagram, compute_diagram_1d, read_diagram)
+from .compute import (
+                      TABLE_SCHEMES,
+                      Diagram,
+                      Diagram1D,
+                      DiagramDifference,
+                      compare_diagrams,
+                      compute_diagram,
+                      compute_diagram_1d,
+                      read_diagram,
+)
 from .grid import DEFAULT_LR, DEFAULT_TORQUE, Axis, Grid
 
 __all__ = ["compute_diagram", "compute_diagram_1d", "compare_diagrams", "read_diagram",

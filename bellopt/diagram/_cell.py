@@ -44,14 +44,14 @@ import numpy as np
 from numba import njit
 
 from ..classify import ClassifierOptions, classify, transient_time
-from ..sim.events import EVENT_KINDS, EventLog
 from ..params import Bell
+from ..sim.events import EVENT_KINDS, EventLog
 from ..sim.schedules import Schedule
 from ..sim.simulator import SimulationOptions, Simulator
 
 __all__ = ["EarlyStop", "CellSpec", "run_cell", "run_chunk", "INDICATORS", "ROW_COLUMNS"]
 
-#: The three indicators of SPEC section 2 recorded by a one-parameter diagram.
+#: The three indicators of docs/model.rst, 'Ringing schemes' recorded by a one-parameter diagram.
 INDICATORS = {
     "w2_at_phi2_zero": "|w2| when the clapper passes phi2 = 0, rad/s",
     "w2_after_impact": "w2 just after an impact, rad/s",
@@ -116,7 +116,7 @@ class CellSpec:
     classifier : ClassifierOptions
         Its ``window`` is ``window``; also used (judge settled) for the early-stop test.
     indicators : bool
-        Also return the SPEC section 2 indicators over the window (one-parameter
+        Also return the indicators (docs/model.rst, 'Ringing schemes') over the window (one-parameter
         diagrams; needs ``simulation.record_zero_passages``).
     """
 

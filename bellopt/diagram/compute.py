@@ -1,11 +1,11 @@
-"""Ringing-scheme diagrams (SPEC section 3): one entry function per diagram.
+"""Ringing-scheme diagrams (docs/model.rst, 'Diagrams'): one entry function per diagram.
 
 * :func:`compute_diagram` -- the two-parameter diagram: the ringing scheme of
   every cell of a :class:`~bellopt.diagram_grid.Grid` (default: ``l_r`` -1.3 to
   0.23 m step 0.01 by ``T`` 100 to 625 N m step 12.5, 6622 cells), each run
   from rest. Returns a :class:`Diagram`.
 * :func:`compute_diagram_1d` -- the one-parameter diagram: the scheme and the
-  three indicators of SPEC section 2 (``|w2|`` at ``phi2 = 0``, ``w2`` after
+  three indicators of docs/model.rst, 'Ringing schemes' (``|w2|`` at ``phi2 = 0``, ``w2`` after
   each impact, ``E_d`` at each impact) over the analysis window, against one
   parameter. Returns a :class:`Diagram1D`.
 * :func:`compare_diagrams` -- which cells changed between two diagrams.
@@ -37,12 +37,12 @@ import numpy as np
 
 from .._io import json_safe
 from ..classify import DEFAULT_AT, DEFAULT_WINDOW, JUDGES, SCHEMES, ClassifierOptions
-from ._cell import ROW_COLUMNS, CellSpec, EarlyStop, run_chunk
-from .grid import DEFAULT_LR, DEFAULT_TORQUE, Axis, Grid
-from ._run import run_cells
 from ..params import Bell, ParameterError, heart_of_lodz
 from ..sim.schedules import as_schedule
 from ..sim.simulator import SimulationOptions
+from ._cell import ROW_COLUMNS, CellSpec, EarlyStop, run_chunk
+from ._run import run_cells
+from .grid import DEFAULT_LR, DEFAULT_TORQUE, Axis, Grid
 
 __all__ = ["compute_diagram", "compute_diagram_1d", "compare_diagrams", "read_diagram",
            "Diagram", "Diagram1D", "DiagramDifference", "Grid", "Axis", "EarlyStop",
@@ -337,7 +337,9 @@ def compute_diagram_1d(axis: Axis = DEFAULT_LR, *, torque: float = 412.5, lr: fl
                        chunk_size: int | None = None, progress: bool | None = None,
                        overwrite: bool = False, simulation: SimulationOptions | None = None,
                        classifier: ClassifierOptions | None = None) -> Diagram1D:
-    """One-parameter diagram: scheme and SPEC section 2 indicators against one parameter.
+    """One-parameter diagram: scheme and indicators against one parameter.
+
+    The indicators are those of docs/model.rst, 'Ringing schemes'.
 
     Each cell runs from rest to ``at`` (default 2400 s: 38 minutes of
     transient, then the 120 s window in which the indicators are recorded).

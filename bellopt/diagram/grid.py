@@ -1,4 +1,4 @@
-"""Grid specifications of the ringing-scheme diagrams (SPEC section 3).
+"""Grid specifications of the ringing-scheme diagrams (docs/model.rst, 'Diagrams').
 
 An :class:`Axis` is one swept parameter (``lr``, ``torque`` or any field of
 :class:`~bellopt.params.Bell`) over an inclusive range; a :class:`Grid` is two
@@ -222,6 +222,6 @@ class Grid:
                 "lr": self.lr, "torque": self.torque}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Grid":
+    def from_dict(cls, d: dict) -> Grid:
         return cls(x=Axis(**d["x"]), y=None if d.get("y") is None else Axis(**d["y"]),
                    lr=d.get("lr", 0.0), torque=d.get("torque", REFERENCE_TORQUE))

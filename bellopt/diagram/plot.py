@@ -1,6 +1,6 @@
 """Figures of ringing-scheme diagrams (consumes results only; never simulates).
 
-Colours are the paper's (SPEC section 2): falling 2 black, falling 1 yellow,
+Colours are the paper's (docs/model.rst, 'Ringing schemes'): falling 2 black, falling 1 yellow,
 flying 2 red, flying 1 green, double kiss light blue, sticking pink, no
 impacts blue, other white; a cell whose run failed is grey.
 """
@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .compute import TABLE_SCHEMES
 from ..classify import SCHEME_NAMES
+from .compute import TABLE_SCHEMES
 
 __all__ = ["SCHEME_COLORS", "plot_diagram", "plot_difference", "plot_diagram_1d"]
 

@@ -15,13 +15,13 @@ import math
 import numpy as np
 
 from ..classify import DEFAULT_AT
-from ..sim.model import MOTOR_WAVENUMBER, MOTOR_ZONE
 from ..params import heart_of_lodz
+from ..sim.model import MOTOR_WAVENUMBER, MOTOR_ZONE
 from ..sim.schedules import Constant, QuadraticLaunch
 from ..sim.simulator import simulate
 from .launch import default_amax, optimize_launch
-from .orbit import find_orbit
 from .launches import energy_pumping
+from .orbit import find_orbit
 from .validate import replay
 
 __all__ = ["compare_launches", "motor_energy", "LAUNCH_NAMES", "SAMPLE_RATE"]

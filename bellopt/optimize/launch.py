@@ -32,10 +32,10 @@ from ..params import Bell, ParameterError, heart_of_lodz
 from ..sim.schedules import PiecewiseConstant, QuadraticLaunch
 from ..sim.simulator import simulate
 from .bounds import launch_time_bound
+from .launches import energy_pumping, push_amplitudes, schedule_from_pushes
 from .nlp import IPOPT_HINTS, NLPBuilder, add_phase_chain, solve_ipopt
 from .orbit import PeriodicOrbit, find_orbit
 from .phases import append_orbit, phases_from_events
-from .launches import energy_pumping, push_amplitudes, schedule_from_pushes
 from .transcription import MultipleShooting
 from .validate import validate_schedule
 

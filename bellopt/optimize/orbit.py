@@ -27,8 +27,8 @@ import casadi as ca
 import numpy as np
 
 from ..classify import DEFAULT_AT, classify
-from ..sim.model import build_model
 from ..params import Bell, ParameterError, heart_of_lodz
+from ..sim.model import build_model
 from ..sim.simulator import simulate
 from .phases import Phase, phase_guard, phase_reset, phase_rhs, phases_from_events
 from .transcription import _interval_function
@@ -100,12 +100,14 @@ class PeriodicOrbit:
         a, b = self.zone_exits.get(1), self.zone_exits.get(-1)
         return a is not None and b is not None and bool(np.allclose(a, -b, atol=1e-6))
 
-    def mirrored(self) -> "PeriodicOrbit":
+    def mirrored(self) -> PeriodicOrbit:
         """The mirror image (``phi -> -phi``): the same scheme, impacts on the other sides.
         The model is mirror-symmetric, so it is an orbit with the same multipliers."""
-        flip = lambda ph: replace(ph, sigma=-ph.sigma, sign=-ph.sign, bell_side=-ph.bell_side,
-                                  end_side=-ph.end_side, x0=tuple(-v for v in ph.x0),
-                                  x1=tuple(-v for v in ph.x1))  # noqa: E731
+        def flip(ph):
+            return replace(ph, sigma=-ph.sigma, sign=-ph.sign, bell_side=-ph.bell_side,
+                           end_side=-ph.end_side, x0=tuple(-v for v in ph.x0),
+                           x1=tuple(-v for v in ph.x1))
+
         return replace(self, phases=[flip(ph) for ph in self.phases], states=-self.states,
                        zone_exits={-k: -v for k, v in self.zone_exits.items()})
 
@@ -160,7 +162,7 @@ def _newton(phases, p, amp, Y0, d0, tol=1e-11, max_iter=30):
     F = ca.Function("orbit_residual", [z], [r, ca.jacobian(r, z)])
     zk = np.concatenate([np.asarray(Y0, float).ravel(), np.asarray(d0, float)])
     err, it = math.inf, 0
-    for it in range(1, max_iter + 1):
+    for it in range(1, max_iter + 1):  # noqa: B007 (the count is returned)
         rv, J = F(zk)
         rv, J = np.asarray(rv).ravel(), np.asarray(J)
         err = float(np.max(np.abs(rv)))

@@ -46,7 +46,7 @@ class Transcription:
         raise NotImplementedError
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _interval_function(mode: str, method: str, substeps: int, jit: bool) -> ca.Function:
     """``(x[4], p[13], u, sigma, h) -> (x_next[4], r_sub[substeps-1])``: ``substeps`` steps
     over length ``h``; ``r_sub`` is ``phi2 - phi1`` after each inner step (so the

@@ -102,7 +102,7 @@ class EventLog:
     def __len__(self):
         return len(self.t)
 
-    def select(self, *kinds: str) -> "EventLog":
+    def select(self, *kinds: str) -> EventLog:
         """The rows of the given kinds."""
         mask = np.zeros(len(self.kind), dtype=bool)
         for k in kinds:  # cheaper than np.isin for a few kinds (hot in the diagrams)
@@ -110,7 +110,7 @@ class EventLog:
         return EventLog(self.t[mask], self.kind[mask], self.side[mask], self.x_before[mask],
                         self.x_after[mask], self.energy_dissipated[mask])
 
-    def window(self, t0: float, t1: float = np.inf) -> "EventLog":
+    def window(self, t0: float, t1: float = np.inf) -> EventLog:
         """The rows with ``t0 <= t <= t1``."""
         mask = (self.t >= t0) & (self.t <= t1)
         return EventLog(self.t[mask], self.kind[mask], self.side[mask], self.x_before[mask],
@@ -120,7 +120,11 @@ class EventLog:
         return int(np.count_nonzero(self.kind == EVENT_KINDS.index(kind)))
 
     def to_pandas(self):
-        """One row per event: ``t, kind, side, phi1, phi2, w1_before, w2_before, w1_after, w2_after, energy_dissipated``."""
+        """One row per event as a DataFrame.
+
+        Columns: ``t, kind, side, phi1, phi2, w1_before, w2_before, w1_after,
+        w2_after, energy_dissipated``.
+        """
         import pandas as pd
 
         return pd.DataFrame({
@@ -134,7 +138,7 @@ class EventLog:
         })
 
     @staticmethod
-    def concatenate(parts) -> "EventLog":
+    def concatenate(parts) -> EventLog:
         parts = list(parts)
         if not parts:
             return EventLog(np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64),

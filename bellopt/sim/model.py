@@ -80,7 +80,7 @@ class Model:
 
 
 def _unpack(p):
-    """Named parameters with the yoke offset applied (SPEC section 1)."""
+    """Named parameters with the yoke offset applied (the model reference, docs/model.rst, 'The model')."""
     P = {name: p[i] for i, name in enumerate(PARAM_ORDER)}
     lr = P["lr"]
     L_r = P["L"] - lr
@@ -90,7 +90,7 @@ def _unpack(p):
     return P
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def build_model() -> Model:
     """Build the CasADi functions of the model (cached: the model is immutable)."""
     x = ca.SX.sym("x", 4)

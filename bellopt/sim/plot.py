@@ -12,8 +12,8 @@ import math
 import numpy as np
 
 from ..classify import SCHEME_NAMES
-from .events import EVENT_KINDS
 from ..params import ParameterError
+from .events import EVENT_KINDS
 
 __all__ = ["plot_motion", "motion_window"]
 

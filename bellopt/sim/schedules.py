@@ -71,7 +71,7 @@ class Constant(Schedule):
 
 @dataclass(frozen=True)
 class QuadraticLaunch(Schedule):
-    """The reference launch of SPEC section 4 (quadratic decrease to ``T``).
+    """The reference launch of docs/model.rst, 'Launch procedures' (quadratic decrease to ``T``).
 
     ``A(t) = T (1 + (T |l_r| / D1 - T |l_r| t / D2)^2)`` for ``t <= D2 / D1``
     (120 s with the defaults), then ``T``; continuous at the switch.
@@ -118,7 +118,7 @@ class PiecewiseConstant(Schedule):
             prev = b
 
     @classmethod
-    def from_csv(cls, path) -> "PiecewiseConstant":
+    def from_csv(cls, path) -> PiecewiseConstant:
         """Read a CSV with header ``t_start,t_end,amplitude`` (s, s, N m)."""
         path = Path(path)
         try:

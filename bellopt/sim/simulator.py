@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..params import REFERENCE_TORQUE, Bell, ParameterError, heart_of_lodz
 from . import _kernel as K
 from .events import EVENT_KINDS, EventLog
-from ..params import Bell, ParameterError, REFERENCE_TORQUE, heart_of_lodz
 from .schedules import Schedule, as_schedule
 
 __all__ = ["simulate", "Simulator", "SimulationResult", "SimulationOptions"]
@@ -304,7 +304,7 @@ class Simulator:
         self.wall_time += time.perf_counter() - start
         return self.status
 
-    def result(self) -> "SimulationResult":
+    def result(self) -> SimulationResult:
         """The run so far as a :class:`SimulationResult`."""
         status = self.status
         message = _MESSAGES[status] + ("" if status == "ok" else f" at t = {self.t:.6g} s")
