@@ -8,7 +8,7 @@ from bellopt.cli import main
 from bellopt.design.problem import ProblemError, load_problem
 from bellopt.design.table import robustness_margins
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 GOOD = """
 name = "t"
 [design]

@@ -19,7 +19,6 @@ import pytest
 
 import bellopt
 from bellopt import ParameterError, SimulationOptions
-from bellopt.cli import main
 from bellopt.diagram import (
     Axis,
     Grid,
@@ -228,12 +227,6 @@ def test_analysis_modules_do_not_import_matplotlib():
 
 
 # -- command line ------------------------------------------------------------
-def run_cli(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 @pytest.mark.parametrize("argv, fragment", [
     (["--lr", "0.2", "-0.3", "0.01"], "reversed"),
     (["--lr", "-0.3", "0.2", "0"], "step must be > 0"),
@@ -246,36 +239,36 @@ def run_cli(capsys, *argv):
     (["--launch", "nosuch.csv"], "no such file"),
     (["--workers", "0"], "--workers"),
 ])
-def test_cli_rejects_bad_input_before_any_work(capsys, tmp_path, argv, fragment):
-    code, out, err = run_cli(capsys, "diagram", *argv, "--out", tmp_path / "o")
+def test_cli_rejects_bad_input_before_any_work(run_cli, tmp_path, argv, fragment):
+    code, out, err = run_cli("diagram", *argv, "--out", tmp_path / "o")
     assert code == 2, err
     assert err.startswith("bellopt: error: ") and fragment in err and "Traceback" not in err
     assert not (tmp_path / "o" / "chunks").exists()
 
 
-def test_cli_diagram_writes_csv_and_png_and_diff(capsys, tmp_path):
+def test_cli_diagram_writes_csv_and_png_and_diff(run_cli, tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     common = ["--lr", "-0.4", "0.2", "0.2", "--torque", "200", "400", "100", "--judge",
               "perceived", "--quiet"]
-    code, out, err = run_cli(capsys, "diagram", *common, "--out", a)
+    code, out, err = run_cli("diagram", *common, "--out", a)
     assert code == 0, err
     assert (a / "diagram.csv").is_file() and (a / "diagram.png").stat().st_size > 10_000
     assert "12 cells" in out and "cells/s" in out
-    code, out, err = run_cli(capsys, "diagram", *common, "--launch", "quadratic", "--out", b)
+    code, out, err = run_cli("diagram", *common, "--launch", "quadratic", "--out", b)
     assert code == 0, err
-    code, out, err = run_cli(capsys, "diagram-diff", a, b, "--out", tmp_path / "diff.png",
+    code, out, err = run_cli("diagram-diff", a, b, "--out", tmp_path / "diff.png",
                              "--csv", tmp_path / "diff.csv")
     assert code == 0, err
     assert "cells changed" in out and (tmp_path / "diff.png").is_file()
     diff = pd.read_csv(tmp_path / "diff.csv")
     assert len(diff) == 12 and set(diff.columns) >= {"scheme_a", "scheme_b", "changed"}
-    code, out, err = run_cli(capsys, "diagram-diff", a, tmp_path / "nope", "--out",
+    code, out, err = run_cli("diagram-diff", a, tmp_path / "nope", "--out",
                              tmp_path / "x.png")
     assert code == 2 and "no such diagram" in err
 
 
-def test_cli_diagram_1d(capsys, tmp_path):
-    code, out, err = run_cli(capsys, "diagram-1d", "--torque", "412.5", "--lr", "-0.1", "0.1",
+def test_cli_diagram_1d(run_cli, tmp_path):
+    code, out, err = run_cli("diagram-1d", "--torque", "412.5", "--lr", "-0.1", "0.1",
                              "0.1", "--at", "200", "--quiet", "--out", tmp_path)
     assert code == 0, err
     for name in ("diagram_1d.csv", "diagram_1d_indicators.csv", "diagram_1d.png"):

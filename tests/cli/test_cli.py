@@ -17,7 +17,6 @@ from pathlib import Path
 import pytest
 
 import bellopt
-from bellopt.cli import main
 
 IMPACT_KEYS = {"t", "side", "w1_before", "w2_before", "w1_after", "w2_after", "energy_dissipated"}
 
@@ -32,12 +31,6 @@ def _console_script() -> list[str]:
     return [sys.executable, "-m", "bellopt.cli"]
 
 
-def run_cli(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 def assert_user_error(code, err, *fragments):
     assert code == 2, err
     lines = err.strip().splitlines()
@@ -49,20 +42,20 @@ def assert_user_error(code, err, *fragments):
 
 
 # -- success paths -----------------------------------------------------------
-def test_version(capsys):
-    code, out, _ = run_cli(capsys, "--version")
+def test_version(run_cli):
+    code, out, _ = run_cli("--version")
     assert code == 0
     assert out.strip() == f"bellopt {bellopt.__version__}"
 
 
-def test_help_returns_zero(capsys):
-    code, out, _ = run_cli(capsys, "simulate", "--help")
+def test_help_returns_zero(run_cli):
+    code, out, _ = run_cli("simulate", "--help")
     assert code == 0
     assert "--duration" in out and "--events" in out
 
 
-def test_simulate_json(capsys):
-    code, out, err = run_cli(capsys, "simulate", "--duration", "120", "--json")
+def test_simulate_json(run_cli):
+    code, out, err = run_cli("simulate", "--duration", "120", "--json")
     assert code == 0, err
     d = json.loads(out)  # exactly one JSON object on stdout
     assert d["status"] == "ok"
@@ -81,9 +74,9 @@ def test_simulate_json(capsys):
     assert d["final_state"] == pytest.approx(list(ref.x), abs=1e-12)
 
 
-def test_simulate_events_csv_and_summary(capsys, tmp_path):
+def test_simulate_events_csv_and_summary(run_cli, tmp_path):
     path = tmp_path / "new" / "dir" / "events.csv"  # missing directories are created
-    code, out, err = run_cli(capsys, "simulate", "--lr", "-0.2", "--torque", "300",
+    code, out, err = run_cli("simulate", "--lr", "-0.2", "--torque", "300",
                              "--duration", "90", "--launch", "quadratic", "--events", str(path))
     assert code == 0, err
     ref = bellopt.simulate(lr=-0.2, torque=300, t_end=90.0, schedule="quadratic")
@@ -100,28 +93,28 @@ def test_simulate_events_csv_and_summary(capsys, tmp_path):
     assert "final state:" in out and "wall time:" in out
 
 
-def test_simulate_launch_csv(capsys, tmp_path):
+def test_simulate_launch_csv(run_cli, tmp_path):
     sched = tmp_path / "launch.csv"
     sched.write_text("t_start,t_end,amplitude\n0,30,400\n")
-    code, out, err = run_cli(capsys, "simulate", "--duration", "40", "--launch", str(sched),
+    code, out, err = run_cli("simulate", "--duration", "40", "--launch", str(sched),
                              "--json")
     assert code == 0, err
     ref = bellopt.simulate(t_end=40.0, schedule=str(sched))
     assert json.loads(out)["final_state"] == pytest.approx(list(ref.x), abs=1e-12)
 
 
-def test_simulate_bell_file(capsys, tmp_path):
+def test_simulate_bell_file(run_cli, tmp_path):
     bell = tmp_path / "bell.toml"
     bell.write_text("[bell]\nname = \"lighter clapper\"\nm = 40.0\n")
-    code, out, err = run_cli(capsys, "simulate", "--duration", "30", "--bell", str(bell), "--json")
+    code, out, err = run_cli("simulate", "--duration", "30", "--bell", str(bell), "--json")
     assert code == 0, err
     ref = bellopt.simulate(bellopt.heart_of_lodz().replace(m=40.0, name="x"), t_end=30.0)
     assert json.loads(out)["final_state"] == pytest.approx(list(ref.x), abs=1e-12)
 
 
-def test_classify_reference_bell_is_falling_2(capsys):
+def test_classify_reference_bell_is_falling_2(run_cli):
     pytest.importorskip("bellopt.classify")
-    code, out, err = run_cli(capsys, "classify", "--at", "2400", "--json")
+    code, out, err = run_cli("classify", "--at", "2400", "--json")
     assert code == 0, err
     d = json.loads(out)
     assert d["scheme"] == "falling_2"
@@ -132,9 +125,9 @@ def test_classify_reference_bell_is_falling_2(capsys):
     assert d["at"] == 2400 and d["launch"] == "constant"
 
 
-def test_classify_human(capsys):
+def test_classify_human(run_cli):
     pytest.importorskip("bellopt.classify")
-    code, out, err = run_cli(capsys, "classify", "--at", "600", "--judge", "perceived")
+    code, out, err = run_cli("classify", "--at", "600", "--judge", "perceived")
     assert code == 0, err
     first, *rest = out.strip().splitlines()
     assert first.split()[0] in ("falling_2", "falling_1", "flying_2", "flying_1", "double_kiss",
@@ -142,9 +135,9 @@ def test_classify_human(capsys):
     assert any("period" in line for line in rest)
 
 
-def test_plot_motion_writes_png(capsys, tmp_path):
+def test_plot_motion_writes_png(run_cli, tmp_path):
     out_png = tmp_path / "figs" / "motion.png"
-    code, out, err = run_cli(capsys, "plot-motion", "--at", "300", "--window", "10",
+    code, out, err = run_cli("plot-motion", "--at", "300", "--window", "10",
                              "--out", str(out_png))
     assert code == 0, err
     data = out_png.read_bytes()
@@ -226,10 +219,10 @@ ERROR_CASES = {
 
 
 @pytest.mark.parametrize("case", list(ERROR_CASES))
-def test_user_errors(capsys, bad_files, case):
+def test_user_errors(run_cli, bad_files, case):
     argv, fragments = ERROR_CASES[case]
     argv = [a.format(**bad_files) for a in argv]
-    code, out, err = run_cli(capsys, *argv)
+    code, out, err = run_cli(*argv)
     assert_user_error(code, err, *fragments)
     assert out == ""
     assert not (bad_files["tmp"] / "f.png").exists()
@@ -261,7 +254,7 @@ def test_console_script_user_error_has_no_traceback(bad_files, argv, fragment):
     assert proc.stdout == ""
 
 
-def test_incomplete_simulation_exits_1_but_writes_output(capsys, monkeypatch):
+def test_incomplete_simulation_exits_1_but_writes_output(run_cli, monkeypatch):
     """A run that stops early (here: a forced event-rate limit) still prints its JSON, exit 1."""
     sim_mod = sys.modules["bellopt.sim.simulator"]
     real = sim_mod.simulate
@@ -271,7 +264,7 @@ def test_incomplete_simulation_exits_1_but_writes_output(capsys, monkeypatch):
         return real(*a, **kw)
 
     monkeypatch.setattr(sim_mod, "simulate", strict)
-    code, out, err = run_cli(capsys, "simulate", "--duration", "100", "--json")
+    code, out, err = run_cli("simulate", "--duration", "100", "--json")
     assert code == 1
     d = json.loads(out)
     assert d["status"] == "event_rate_exceeded" and d["t"] < 100

@@ -213,7 +213,7 @@ def test_benchmark_problem_meets_the_targets(name):
     from bellopt.design.problem import load_problem
     from bellopt.optimize.compare import compare_launches
 
-    pb = load_problem(Path(__file__).resolve().parents[1] / "problems" / f"launch_{name}.toml")
+    pb = load_problem(Path(__file__).resolve().parents[2] / "problems" / f"launch_{name}.toml")
     c = compare_launches(pb.bell, lr=pb.lr.lo, torque=pb.torque.lo, target=pb.schemes[0],
                          amax=pb.motor.amax, robustness=False)
     assert c["optimisation"].ok, c["optimisation"].message
