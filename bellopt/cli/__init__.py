@@ -5,24 +5,17 @@ One module per group of subcommands (:mod:`.simulate`, :mod:`.diagram`,
 :mod:`._common` holds what they share (option types, exit codes, output
 helpers). Imports point one way: this module -> command modules -> ``_common``.
 
-Subcommands::
-
-    bellopt simulate    --lr LR --torque T --duration S [--launch L] [--bell B.toml]
-                        [--events OUT.csv] [--json]
-    bellopt classify    --lr LR --torque T --at S [--judge settled|perceived]
-                        [--launch L] [--bell B.toml] [--json]
-    bellopt plot-motion --lr LR --torque T --at S [--window W] [--judge J]
-                        [--launch L] [--bell B.toml] [--sample-rate HZ] --out FIG.png
-
-Defaults: the reference bell ("The Heart of Lodz"), ``--lr 0`` (m),
-``--torque 229.6`` (N m), constant drive, start from rest.
+Subcommands: ``simulate``, ``classify``, ``plot-motion`` (:mod:`.simulate`);
+``diagram``, ``diagram-1d``, ``diagram-diff`` (:mod:`.diagram`); ``optimize``,
+``compare-launch`` (:mod:`.optimize`); ``solve`` (:mod:`.solve`). Each module's
+docstring gives the usage of its commands; ``bellopt COMMAND --help`` the details.
 
 Exit codes:
 
 * 0 -- success;
 * 1 -- the simulation stopped before the requested time (status other than
-  ``ok``): the output is still written and the reason goes to stderr; also
-  ``classify`` when ``bellopt.classify`` is not installed;
+  ``ok``), or a long task did not reach its goal (no validated launch, a
+  failed diagram cell): the output is still written and the reason goes to stderr;
 * 2 -- a user error (bad option value, unreadable bell or launch file,
   unwritable output path): one line ``bellopt: error: ...`` on stderr, no
   traceback.

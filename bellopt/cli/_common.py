@@ -1,29 +1,9 @@
-"""The ``bellopt`` command line.
+"""What the command modules share: exit codes, the error type, option types and
+declarations, and output helpers.
 
-Subcommands::
-
-    bellopt simulate    --lr LR --torque T --duration S [--launch L] [--bell B.toml]
-                        [--events OUT.csv] [--json]
-    bellopt classify    --lr LR --torque T --at S [--judge settled|perceived]
-                        [--launch L] [--bell B.toml] [--json]
-    bellopt plot-motion --lr LR --torque T --at S [--window W] [--judge J]
-                        [--launch L] [--bell B.toml] [--sample-rate HZ] --out FIG.png
-
-Defaults: the reference bell ("The Heart of Lodz"), ``--lr 0`` (m),
-``--torque 229.6`` (N m), constant drive, start from rest.
-
-Exit codes:
-
-* 0 -- success;
-* 1 -- the simulation stopped before the requested time (status other than
-  ``ok``): the output is still written and the reason goes to stderr; also
-  ``classify`` when ``bellopt.classify`` is not installed;
-* 2 -- a user error (bad option value, unreadable bell or launch file,
-  unwritable output path): one line ``bellopt: error: ...`` on stderr, no
-  traceback.
-
-:func:`main` takes ``argv`` (default ``sys.argv[1:]``) and *returns* the exit
-code, so the CLI can be driven in-process (``bellopt.cli.main([...])``).
+A user error raises :class:`UsageError` (or :class:`bellopt.ParameterError`);
+:func:`bellopt.cli.main` prints it as one line ``bellopt: error: ...`` and
+returns 2. This module imports nothing from the command modules.
 """
 from __future__ import annotations
 

@@ -31,7 +31,7 @@ from ..params import Bell, ParameterError, heart_of_lodz
 from ..sim.model import build_model
 from ..sim.simulator import simulate
 from .phases import Phase, phase_guard, phase_reset, phase_rhs, phases_from_events
-from .transcription import _interval_function
+from .transcription import MultipleShooting
 
 __all__ = ["PeriodicOrbit", "TargetError", "find_orbit", "orbit_from_run", "monodromy",
            "saltation", "flow_jacobian"]
@@ -39,6 +39,8 @@ __all__ = ["PeriodicOrbit", "TargetError", "find_orbit", "orbit_from_run", "mono
 #: Integrator step for the orbit (RK4), s: residuals ~1e-12.
 ORBIT_STEP = 2e-3
 _SUB = 8  # RK4 steps per call of the interval function
+#: The orbit's integrator: one RK4 interval function of ``_SUB`` steps per call.
+_ORBIT_TRANSCRIPTION = MultipleShooting(substeps=_SUB, method="rk4")
 
 
 class TargetError(ParameterError):
@@ -137,7 +139,7 @@ class PeriodicOrbit:
 
 
 def _flow(ph: Phase, x, p, amp, d, n_calls: int):
-    fun = _interval_function(ph.mode, "rk4", _SUB, False)
+    fun = _ORBIT_TRANSCRIPTION.interval_function(ph.mode)
     u = amp * ph.sign * ph.zone
     for _ in range(n_calls):
         x = fun(x, p, u, float(ph.sigma), d / n_calls)[0]
