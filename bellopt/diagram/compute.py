@@ -148,14 +148,14 @@ class Diagram:
 
 @dataclass(frozen=True, eq=False)
 class Diagram1D(Diagram):
-    """A one-parameter diagram: a :class:`Diagram` on a one-axis grid, plus
+    """A one-parameter diagram: a :class:`Diagram` on a one-axis grid, plus its indicators.
 
     Attributes
     ----------
     indicators : pandas.DataFrame
         Tidy: one row per recorded value, columns ``cell``, the swept
         parameter, ``indicator`` (a key of
-        :data:`~bellopt.diagram_cell.INDICATORS`: ``w2_at_phi2_zero`` |w2| at
+        :data:`~bellopt.diagram._cell.INDICATORS`: ``w2_at_phi2_zero``, ``|w2|`` at
         ``phi2 = 0``, rad/s; ``w2_after_impact``, rad/s; ``energy_dissipated``,
         J), ``t`` (s) and ``value``, over the analysis window of each cell.
     """
