@@ -1,6 +1,6 @@
 """Ringing schemes (docs/model.rst, 'Ringing schemes'): classify a run's motion after its transient.
 
-The classifier looks only at the event log of a :class:`~bellopt.simulate.SimulationResult`.
+The classifier looks only at the event log of a :class:`~bellopt.sim.SimulationResult`.
 Within a window at the end of the run it takes the sequence of *reference
 events* (impacts and sticks; the bell's turning points if there is no impact)
 and finds the smallest ``n`` such that every event in the window recurs

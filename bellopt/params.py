@@ -109,6 +109,22 @@ class Bell:
 
         ``lr`` (m) must be finite and below ``L``: at ``lr = L`` the axis passes
         through the bell's centre of mass and the bell has no restoring torque.
+
+        Parameters
+        ----------
+        lr : float
+            Yoke offset ``l_r`` to check, m.
+        where : str
+            How the value is named in the error message (e.g. a file and key).
+
+        Returns
+        -------
+        float
+
+        Raises
+        ------
+        ParameterError
+            If ``lr`` is not a finite number below ``L``.
         """
         try:
             lr = float(lr)
@@ -125,9 +141,19 @@ class Bell:
     def with_yoke(self, lr: float) -> Bell:
         """The equivalent bell on the reference yoke for yoke offset ``lr`` (m).
 
-        the model reference, docs/model.rst, 'The model': ``L_r = L - l_r``, ``l_cr = l_c - l_r``,
+        The transform of docs/model.rst, 'The model': ``L_r = L - l_r``, ``l_cr = l_c - l_r``,
         ``B_br = (B_b - M L^2) + M L_r^2``. The model applies the same
         transform symbolically; this method is for reporting only.
+
+        Parameters
+        ----------
+        lr : float
+            Yoke offset ``l_r``, m (below ``L``).
+
+        Returns
+        -------
+        Bell
+            A bell with ``L``, ``l_c`` and ``B_b`` replaced by ``L_r``, ``l_cr``, ``B_br``.
         """
         lr = self.check_lr(lr)
         L_r = self.L - lr
@@ -135,12 +161,37 @@ class Bell:
                                    B_b=self.B_b - self.M * self.L ** 2 + self.M * L_r ** 2)
 
     def vector(self, lr: float = 0.0) -> np.ndarray:
-        """Parameter vector in the model's order :data:`PARAM_ORDER`, shape (13,)."""
+        """Parameter vector in the model's order :data:`PARAM_ORDER`, shape (13,).
+
+        Parameters
+        ----------
+        lr : float
+            Yoke offset ``l_r``, m; the last entry of the vector.
+
+        Returns
+        -------
+        ndarray, shape (13,)
+        """
         lr = self.check_lr(lr)
         return np.array([getattr(self, n) for n in PARAM_ORDER[:-1]] + [lr], dtype=float)
 
     def replace(self, **changes) -> Bell:
-        """A copy with some fields changed (validated)."""
+        """A copy with some fields changed (validated).
+
+        Parameters
+        ----------
+        **changes
+            New values of :class:`Bell` fields, SI units (e.g. ``k=0.1``).
+
+        Returns
+        -------
+        Bell
+
+        Raises
+        ------
+        ParameterError
+            For an unknown field or an impossible value.
+        """
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
             raise ParameterError(f"unknown bell parameter(s): {', '.join(sorted(unknown))}")
@@ -161,6 +212,20 @@ def load_bell(path) -> Bell:
 
     The file holds the :class:`Bell` fields at top level or in a ``[bell]``
     table; missing fields take the reference bell's values.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The TOML file.
+
+    Returns
+    -------
+    Bell
+
+    Raises
+    ------
+    ParameterError
+        If the file is missing, unreadable, not TOML, has unknown keys or impossible values.
     """
     path = Path(path)
     try:
@@ -185,7 +250,15 @@ def load_bell(path) -> Bell:
 
 
 def save_bell(bell: Bell, path) -> None:
-    """Write ``bell`` as a TOML file readable by :func:`load_bell`."""
+    """Write ``bell`` as a TOML file readable by :func:`load_bell`.
+
+    Parameters
+    ----------
+    bell : Bell
+        The bell to write (a ``[bell]`` table with every field).
+    path : str or path-like
+        The file to write (overwritten).
+    """
     lines = ["[bell]"]
     for f in fields(bell):
         v = getattr(bell, f.name)

@@ -1,4 +1,4 @@
-"""``bellopt solve PROBLEM.toml``: run a design problem (see :mod:`bellopt.solve`)."""
+"""``bellopt solve PROBLEM.toml``: run a design problem (see :mod:`bellopt.design.solver`)."""
 from __future__ import annotations
 
 import sys

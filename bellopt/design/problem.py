@@ -1,7 +1,7 @@
 """Design problems as TOML files: :func:`load_problem` -> :class:`Problem`.
 
 The format (every field, its unit and its default) is documented in the
-README, section "Design problems". Loading validates everything before any
+user guide, docs/guide/problems.rst. Loading validates everything before any
 work starts; a :class:`ProblemError` names the file, the key and what is
 allowed.
 """
@@ -73,7 +73,7 @@ class MotorLimits:
 
 @dataclass(frozen=True)
 class Problem:
-    """A design problem (see the README for the file format).
+    """A design problem (file format: docs/guide/problems.rst).
 
     Attributes
     ----------
@@ -182,6 +182,15 @@ def _range(where, key, value, step, default_step, lo_phys, hi_phys, unit):
 
 def load_problem(path) -> Problem:
     """Read and validate a problem file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The TOML file (see the user guide, 'Problem files').
+
+    Returns
+    -------
+    Problem
 
     Raises
     ------

@@ -157,7 +157,7 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     Parameters
     ----------
     problem : Problem
-        From :func:`bellopt.problem.load_problem`.
+        From :func:`bellopt.design.load_problem`.
     results_dir : path
         Parent of the problem's output folder.
     workers : int, optional

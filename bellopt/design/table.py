@@ -10,7 +10,7 @@ import numpy as np
 
 __all__ = ["DesignTable", "robustness_margins", "DESIGN_COLUMNS"]
 
-#: Columns of a design table, in order (units in the README).
+#: Columns of a design table, in order (units: docs/guide/outputs.rst).
 DESIGN_COLUMNS = ("l_r", "T", "scheme", "scheme_2min", "scheme_38min", "robustness_margin_lr",
                   "robustness_margin_T", "margin_is_lower_bound", "transient_constant",
                   "transient_quadratic", "transient_optimised", "max_energy_dissipated",
@@ -77,9 +77,17 @@ class DesignTable:
     objective: str
 
     def to_pandas(self):
+        """The table (a copy)."""
         return self.frame.copy()
 
     def to_csv(self, path) -> None:
+        """Write the table as CSV (``design_table.csv``).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file to write (overwritten).
+        """
         self.frame.to_csv(path, index=False)
 
     def to_markdown(self) -> str:

@@ -23,14 +23,14 @@ periodicity error of at most ``EarlyStop.tol`` (1e-5 by default, 100 times
 tighter than the classifier's 1e-3). Checks run every ``W / 2`` seconds of
 model time; a cheap look at the last two periods of the (lightly logged) run
 comes first, and only when it passes is the next window logged in full and
-tested. Agreement with full runs is tested (``tests/test_diagram_earlystop.py``)
+tested. Agreement with full runs is tested (``tests/diagram/test_diagram_earlystop.py``)
 and measured by ``benchmarks/bench_diagram.py``.
 
 Logging
 -------
 Turning points (and, for one-parameter diagrams, ``phi2 = 0`` passages) are
 logged only over the windows that are analysed
-(:meth:`~bellopt.simulate.Simulator.set_recording`); elsewhere the log holds
+(:meth:`~bellopt.sim.Simulator.set_recording`); elsewhere the log holds
 only the events that change the dynamics, which makes a run about 25 % faster.
 """
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Ringing-scheme diagrams (docs/model.rst, 'Diagrams'): one entry function per diagram.
 
 * :func:`compute_diagram` -- the two-parameter diagram: the ringing scheme of
-  every cell of a :class:`~bellopt.diagram_grid.Grid` (default: ``l_r`` -1.3 to
+  every cell of a :class:`~bellopt.diagram.Grid` (default: ``l_r`` -1.3 to
   0.23 m step 0.01 by ``T`` 100 to 625 N m step 12.5, 6622 cells), each run
   from rest. Returns a :class:`Diagram`.
 * :func:`compute_diagram_1d` -- the one-parameter diagram: the scheme and the
@@ -19,11 +19,11 @@ after 2 minutes", judged on the last 40 s (the perceived window). These are
 the defaults of ``at`` for each judge. Any launch schedule may be used
 (``schedule="quadratic"`` for the reference launch).
 
-Cells stop early once their motion has settled (:mod:`bellopt.diagram_cell`);
+Cells stop early once their motion has settled (``bellopt.diagram._cell``);
 ``early_stop=None`` runs every cell to ``at``. Work is spread over local worker
 processes or a Dask cluster and written in chunks, so a killed run resumes
-(:mod:`bellopt.diagram_run`). This module never imports matplotlib; figures
-are drawn by :mod:`bellopt.plot_diagram` from the results.
+(``bellopt.diagram._run``). This module never imports matplotlib; figures
+are drawn by :mod:`bellopt.diagram.plot` from the results.
 """
 from __future__ import annotations
 
@@ -105,10 +105,23 @@ class Diagram:
         return self.table.copy()
 
     def to_csv(self, path) -> None:
+        """Write the table as CSV.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file to write (overwritten).
+        """
         self.table.to_csv(path, index=False)
 
     def to_parquet(self, path) -> None:
-        """Write the table as Parquet (needs pyarrow)."""
+        """Write the table as Parquet (needs pyarrow).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file to write (overwritten).
+        """
         self.table.to_parquet(path, index=False)
 
     def schemes(self) -> np.ndarray:
@@ -130,8 +143,20 @@ class Diagram:
                 "counts": self.counts(), "stats": self.stats}
 
     def save(self, out_dir, *, stem: str = "diagram") -> list:
-        """Write ``stem.csv``, ``stem.json`` and (with pyarrow) ``stem.parquet``;
-        returns the paths written."""
+        """Write ``stem.csv``, ``stem.json`` and (with pyarrow) ``stem.parquet``.
+
+        Parameters
+        ----------
+        out_dir : str or path-like
+            Output directory (created).
+        stem : str
+            File name without suffix.
+
+        Returns
+        -------
+        list of Path
+            The paths written.
+        """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         paths = [out / f"{stem}.csv", out / f"{stem}.json"]
@@ -163,6 +188,20 @@ class Diagram1D(Diagram):
     indicators: object = None
 
     def save(self, out_dir, *, stem: str = "diagram_1d") -> list:
+        """Write the table as :meth:`Diagram.save` does, and ``stem_indicators.csv``.
+
+        Parameters
+        ----------
+        out_dir : str or path-like
+            Output directory (created).
+        stem : str
+            File name without suffix.
+
+        Returns
+        -------
+        list of Path
+            The paths written.
+        """
         paths = super().save(out_dir, stem=stem)
         p = Path(out_dir) / f"{stem}_indicators.csv"
         self.indicators.to_csv(p, index=False)
@@ -186,6 +225,7 @@ class DiagramDifference:
 
     @property
     def n_changed(self) -> int:
+        """Number of cells whose scheme differs."""
         return int(self.table["changed"].sum())
 
     def transitions(self) -> dict:
@@ -194,9 +234,17 @@ class DiagramDifference:
         return {k: int(v) for k, v in ch.groupby(["scheme_a", "scheme_b"]).size().items()}
 
     def to_pandas(self):
+        """The comparison table (a copy)."""
         return self.table.copy()
 
     def to_csv(self, path) -> None:
+        """Write the comparison table as CSV.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file to write (overwritten).
+        """
         self.table.to_csv(path, index=False)
 
 
@@ -389,11 +437,20 @@ def compute_diagram_1d(axis: Axis = DEFAULT_LR, *, torque: float = 412.5, lr: fl
 
 
 def read_diagram(path) -> Diagram:
-    """Read a diagram written by :meth:`Diagram.save` (its directory or its CSV;
-    a one-parameter diagram comes back as a :class:`Diagram1D`).
+    """Read a diagram written by :meth:`Diagram.save`.
 
     With the ``.json`` beside the CSV the full description comes back; with a
     CSV alone the grid is rebuilt from its ``lr``/``torque``/parameter columns.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The diagram's directory or its CSV file.
+
+    Returns
+    -------
+    Diagram
+        A :class:`Diagram1D` for a one-parameter diagram.
     """
     import pandas as pd
 
@@ -446,8 +503,18 @@ def read_diagram(path) -> Diagram:
 
 
 def compare_diagrams(a: Diagram, b: Diagram) -> DiagramDifference:
-    """Cell-by-cell scheme comparison of two diagrams on the same grid
-    (e.g. 2 minutes vs 38 minutes, or with vs without a launch).
+    """Cell-by-cell scheme comparison of two diagrams on the same grid.
+
+    For example 2 minutes vs 38 minutes, or with vs without a launch.
+
+    Parameters
+    ----------
+    a, b : Diagram
+        The two diagrams.
+
+    Returns
+    -------
+    DiagramDifference
 
     Raises
     ------

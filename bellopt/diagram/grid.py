@@ -94,11 +94,13 @@ class Axis:
 
     @property
     def label(self) -> str:
+        """Axis label with the unit, e.g. ``"l_r [m]"``."""
         unit = UNITS[self.name]
         sym = {"lr": "l_r", "torque": "T"}.get(self.name, self.name)
         return f"{sym} [{unit}]" if unit else sym
 
     def to_dict(self) -> dict:
+        """JSON-ready ``{"name", "start", "stop", "step"}``."""
         return {"name": self.name, "start": self.start, "stop": self.stop, "step": self.step}
 
 
@@ -144,6 +146,7 @@ class Grid:
 
     @property
     def axes(self) -> tuple:
+        """``(x,)`` or ``(x, y)``: the swept axes."""
         return (self.x,) if self.y is None else (self.x, self.y)
 
     @property
@@ -156,10 +159,21 @@ class Grid:
 
     @property
     def names(self) -> tuple:
+        """Names of the swept parameters."""
         return tuple(a.name for a in self.axes)
 
     def cell_values(self, i: int) -> dict:
-        """``{name: value}`` of the swept parameters of cell ``i``."""
+        """``{name: value}`` of the swept parameters of cell ``i``.
+
+        Parameters
+        ----------
+        i : int
+            Cell index, in cell order (x fastest).
+
+        Returns
+        -------
+        dict
+        """
         nx = len(self.x)
         out = {self.x.name: float(self.x.values[i % nx])}
         if self.y is not None:
@@ -167,7 +181,17 @@ class Grid:
         return out
 
     def cell(self, i: int) -> dict:
-        """``{"lr", "torque", <swept bell fields>}`` of cell ``i`` (SI units)."""
+        """``{"lr", "torque", <swept bell fields>}`` of cell ``i`` (SI units).
+
+        Parameters
+        ----------
+        i : int
+            Cell index, in cell order (x fastest).
+
+        Returns
+        -------
+        dict
+        """
         vals = self.cell_values(i)
         out = {"lr": vals.pop("lr", self.lr), "torque": vals.pop("torque", self.torque)}
         out.update(vals)
@@ -191,9 +215,20 @@ class Grid:
         return out
 
     def check(self, bell: Bell) -> None:
-        """Raise :class:`ParameterError` if any cell is outside the physical range:
-        ``l_r >= L`` (the axis through the bell's centre of mass), ``T < 0``, or
-        a bell field out of its range (:class:`~bellopt.params.Bell`)."""
+        """Check that every cell is inside the physical range.
+
+        Parameters
+        ----------
+        bell : Bell
+            The bell of the diagram (swept fields replaced per cell).
+
+        Raises
+        ------
+        ParameterError
+            If a cell has ``l_r >= L`` (the axis through the bell's centre of
+            mass), ``T < 0``, or a bell field out of its range
+            (:class:`~bellopt.params.Bell`).
+        """
         cols = self.columns()
         fields_swept = [n for n in cols if n not in ("lr", "torque")]
         if np.any(cols["torque"] < 0):
@@ -218,10 +253,22 @@ class Grid:
                 raise ParameterError(f"cell with {where}, l_r = {combo[0]:g}: {exc}") from None
 
     def to_dict(self) -> dict:
+        """JSON-ready description, read back by :meth:`from_dict`."""
         return {"x": self.x.to_dict(), "y": None if self.y is None else self.y.to_dict(),
                 "lr": self.lr, "torque": self.torque}
 
     @classmethod
     def from_dict(cls, d: dict) -> Grid:
+        """The grid described by ``d``.
+
+        Parameters
+        ----------
+        d : dict
+            As written by :meth:`to_dict`.
+
+        Returns
+        -------
+        Grid
+        """
         return cls(x=Axis(**d["x"]), y=None if d.get("y") is None else Axis(**d["y"]),
                    lr=d.get("lr", 0.0), torque=d.get("torque", REFERENCE_TORQUE))

@@ -36,6 +36,24 @@ def motor_energy(bell, *, lr, torque, schedule, t_end: float) -> float:
 
     The motor torque ``A(t) sgn(w1) cos(7.5 phi1)`` inside the zone is
     reconstructed from the samples (``sgn(w1)`` of the sample).
+
+    Parameters
+    ----------
+    bell : Bell or None
+        Default: the reference bell.
+    lr : float
+        Yoke offset ``l_r``, m.
+    torque : float
+        Nominal motor torque ``T``, N m.
+    schedule : Schedule
+        The launch.
+    t_end : float
+        End of the integral, s (NaN is returned unless finite and positive).
+
+    Returns
+    -------
+    float
+        J.
     """
     if not (t_end > 0 and math.isfinite(t_end)):
         return math.nan

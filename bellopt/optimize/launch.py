@@ -55,7 +55,19 @@ SOLVE_LIMIT = 15.0
 
 
 def default_amax(torque: float, lr: float) -> float:
-    """``max(2 T, peak of the quadratic launch)``, N m (the benchmark's bound)."""
+    """``max(2 T, peak of the quadratic launch)``, N m (the benchmark's bound).
+
+    Parameters
+    ----------
+    torque : float
+        Nominal motor torque ``T``, N m.
+    lr : float
+        Yoke offset ``l_r``, m.
+
+    Returns
+    -------
+    float
+    """
     return max(2.0 * float(torque), QuadraticLaunch().peak(torque, lr))
 
 
@@ -78,6 +90,10 @@ class LaunchResult:
         Validated transient time of the replay (classifier), s.
     lr : float
         Yoke offset used (optimised if ``free_lr``), m.
+    torque : float
+        Nominal motor torque ``T`` after the launch, N m.
+    target : str
+        The target ringing scheme.
     passes : int
         Zone exits of the launch.
     amplitudes : ndarray
@@ -112,9 +128,11 @@ class LaunchResult:
 
     @property
     def ok(self) -> bool:
+        """True if the launch was found and passed its validation."""
         return self.status == "ok"
 
     def to_dict(self) -> dict:
+        """JSON-ready dict of every field (the schedule as its rows); ``report.json``."""
         return {"status": self.status, "message": self.message, "objective": self.objective,
                 "transient_time": self.transient_time, "lr": self.lr, "torque": self.torque,
                 "target": self.target, "passes": self.passes,

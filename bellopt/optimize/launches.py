@@ -3,7 +3,7 @@
 - :func:`energy_pumping`: the full-torque launch: ``A_max`` until the bell's
   energy at a zone exit reaches the target orbit's energy there, then ``T``.
 - :func:`schedule_from_pushes`: an amplitude per push (from the NLP) as a
-  :class:`~bellopt.schedules.PiecewiseConstant` time table for replay. Each
+  :class:`~bellopt.sim.PiecewiseConstant` time table for replay. Each
   row spans from the middle of the motor-off stretch before the push (or
   from the motor reversal that starts it) to the same point after it, so a
   small timing difference between the NLP and the replay changes nothing.
@@ -25,6 +25,20 @@ TAIL = 0.1
 
 def energy_pumping(bell, *, lr: float, torque: float, amax: float, orbit, t_max: float = 900.0):
     """The full-torque energy-pumping launch as a time table.
+
+    Parameters
+    ----------
+    bell : Bell
+    lr : float
+        Yoke offset ``l_r``, m.
+    torque : float
+        Nominal motor torque ``T`` after the launch, N m.
+    amax : float
+        Launch amplitude ``A_max``, N m.
+    orbit : PeriodicOrbit
+        The target; its energy at each zone exit ends the launch.
+    t_max : float
+        Longest launch simulated, s.
 
     Returns
     -------
@@ -50,7 +64,23 @@ def energy_pumping(bell, *, lr: float, torque: float, amax: float, orbit, t_max:
 
 
 def push_amplitudes(phases, schedule, torque: float, lr: float) -> np.ndarray:
-    """Amplitude of each push under ``schedule`` (at the push's first instant), N m."""
+    """Amplitude of each push under ``schedule``, N m.
+
+    Parameters
+    ----------
+    phases : list of Phase
+        Phases of a launch with their start times and durations.
+    schedule : Schedule
+    torque : float
+        Nominal motor torque ``T``, N m.
+    lr : float
+        Yoke offset ``l_r``, m.
+
+    Returns
+    -------
+    ndarray, shape (n_pushes,)
+        The amplitude in the middle of each push, N m.
+    """
     n = max(ph.push for ph in phases) + 1
     out = np.full(n, float(torque))
     seen = set()

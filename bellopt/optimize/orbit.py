@@ -112,7 +112,17 @@ class PeriodicOrbit:
                        zone_exits={-k: -v for k, v in self.zone_exits.items()})
 
     def impacts_after_exit(self, side: int) -> tuple:
-        """Contact sides of the impacts between the zone exit on edge ``side`` and the next exit."""
+        """Contact sides of the impacts between the zone exit on edge ``side`` and the next exit.
+
+        Parameters
+        ----------
+        side : int
+            Edge of the motor zone, +1 or -1.
+
+        Returns
+        -------
+        tuple of int
+        """
         n = len(self.phases)
         k = next(i for i, ph in enumerate(self.phases) if ph.end == "zone_exit" and ph.end_side == side)
         out = []
@@ -125,6 +135,7 @@ class PeriodicOrbit:
         return tuple(out)
 
     def to_dict(self) -> dict:
+        """JSON-ready summary (the ``orbit`` entry of ``report.json``)."""
         return {"scheme": self.scheme, "lr": self.lr, "torque": self.torque,
                 "period": self.period, "n_phases": len(self.phases),
                 "events": [ph.end for ph in self.phases],

@@ -36,7 +36,20 @@ def _amp_curve(schedule, torque, lr, t_max):
 
 
 def plot_comparison(comparison: dict, *, t_max: float | None = None):
-    """Figure of :func:`bellopt.optimize.compare.compare_launches`'s output."""
+    """Figure of :func:`bellopt.optimize.compare.compare_launches`'s output.
+
+    Parameters
+    ----------
+    comparison : dict
+        What ``compare_launches`` returns (``rows``, ``lr``, ``torque``, ``target``, ``amax``).
+    t_max : float, optional
+        End of the time axis, s; default a little beyond the slowest transient.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The amplitude schedules (top) and the bell's amplitude at its turns (bottom).
+    """
     rows = comparison["rows"]
     torque, lr = comparison["torque"], comparison["lr"]
     ttr = [r["transient_time"] for r in rows if math.isfinite(r["transient_time"])]
@@ -67,7 +80,18 @@ def plot_comparison(comparison: dict, *, t_max: float | None = None):
 
 
 def plot_launch(result, replay_result=None):
-    """Figure of a :class:`~bellopt.optimize.launch.LaunchResult` (and its replay run)."""
+    """Figure of a :class:`~bellopt.optimize.LaunchResult` and its replay.
+
+    Parameters
+    ----------
+    result : LaunchResult
+    replay_result : SimulationResult, optional
+        A simulation of the launch (shows the bell's motion).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, (ax1, ax2) = _figure(2)
     if result.schedule is not None:
         rows = result.schedule.rows

@@ -120,12 +120,33 @@ class MultipleShooting(Transcription):
             raise ValueError(f"method must be one of {sorted(_TABLEAUS)}, got {self.method!r}")
 
     def n_intervals(self, duration_guess: float) -> int:
-        """Shooting intervals for a phase of (guessed) duration ``duration_guess``, s."""
+        """Number of shooting intervals for a phase.
+
+        Parameters
+        ----------
+        duration_guess : float
+            The phase's (guessed) duration, s.
+
+        Returns
+        -------
+        int
+        """
         return max(int(self.min_intervals), int(math.ceil(duration_guess / self.node_dt - 1e-9)))
 
     def interval_function(self, mode: str) -> ca.Function:
-        """One interval: ``(x[4], p[13], u, sigma, h) -> (x_next[4], r_sub)`` for ``mode``
-        free/stuck (``r_sub``: relative angle after each inner step, rad)."""
+        """The CasADi function of one shooting interval.
+
+        Parameters
+        ----------
+        mode : {"free", "stuck"}
+            Free flight or clapper resting on the bell.
+
+        Returns
+        -------
+        casadi.Function
+            ``(x[4], p[13], u, sigma, h) -> (x_next[4], r_sub)``; ``r_sub`` is the
+            relative angle after each inner step, rad.
+        """
         try:
             return _interval_function(mode, self.method, int(self.substeps), bool(self.jit))
         except Exception:  # noqa: BLE001 - jit may fail (no compiler, headers): interpret
@@ -134,5 +155,6 @@ class MultipleShooting(Transcription):
             return _interval_function(mode, self.method, int(self.substeps), False)
 
     def describe(self) -> dict:
+        """JSON-ready settings (``settings.transcription`` of ``report.json``)."""
         return {"kind": "multiple_shooting", "node_dt": self.node_dt, "substeps": int(self.substeps),
                 "method": self.method, "min_intervals": int(self.min_intervals), "jit": self.jit}

@@ -2,12 +2,12 @@
 
 The simulator's hot loop runs in numba. Rather than writing the equations a
 second time, this module walks the instruction list of each CasADi SX
-function of :func:`bellopt.model.build_model` and prints it as straight-line
+function of :func:`bellopt.sim.model.build_model` and prints it as straight-line
 Python, which numba compiles. The result is committed as
-``bellopt/sim/_generated.py``; ``tests/test_codegen.py`` checks it against the
+``bellopt/sim/_generated.py``; ``tests/sim/test_codegen.py`` checks it against the
 model at random states and that it is up to date.
 
-Run ``python -m bellopt.codegen`` after changing :mod:`bellopt.model`.
+Run ``python -m bellopt.sim._codegen`` after changing :mod:`bellopt.sim.model`.
 """
 from __future__ import annotations
 

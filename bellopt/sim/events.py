@@ -3,7 +3,7 @@
 Each :class:`Transition` names a guard (a function of the state that is
 positive while the current phase is valid), the direction in which crossing
 it fires, and its reset. The compiled kernel implements exactly this table
-(``bellopt._kernel``); ``tests/test_simulator.py`` checks every logged event
+(``bellopt.sim._kernel``); ``tests/sim/test_simulator.py`` checks every logged event
 against it (guard at zero, reset equal to the model's map).
 
 The log itself is an :class:`EventLog`: columns of equal length, one row per
@@ -103,7 +103,17 @@ class EventLog:
         return len(self.t)
 
     def select(self, *kinds: str) -> EventLog:
-        """The rows of the given kinds."""
+        """The rows of the given kinds.
+
+        Parameters
+        ----------
+        *kinds : str
+            Names from :data:`EVENT_KINDS`.
+
+        Returns
+        -------
+        EventLog
+        """
         mask = np.zeros(len(self.kind), dtype=bool)
         for k in kinds:  # cheaper than np.isin for a few kinds (hot in the diagrams)
             mask |= self.kind == EVENT_KINDS.index(k)
@@ -111,12 +121,33 @@ class EventLog:
                         self.x_after[mask], self.energy_dissipated[mask])
 
     def window(self, t0: float, t1: float = np.inf) -> EventLog:
-        """The rows with ``t0 <= t <= t1``."""
+        """The rows with ``t0 <= t <= t1``.
+
+        Parameters
+        ----------
+        t0, t1 : float
+            Ends of the window, s (inclusive).
+
+        Returns
+        -------
+        EventLog
+        """
         mask = (self.t >= t0) & (self.t <= t1)
         return EventLog(self.t[mask], self.kind[mask], self.side[mask], self.x_before[mask],
                         self.x_after[mask], self.energy_dissipated[mask])
 
     def count(self, kind: str) -> int:
+        """Number of events of one kind.
+
+        Parameters
+        ----------
+        kind : str
+            A name from :data:`EVENT_KINDS`.
+
+        Returns
+        -------
+        int
+        """
         return int(np.count_nonzero(self.kind == EVENT_KINDS.index(kind)))
 
     def to_pandas(self):
@@ -139,6 +170,18 @@ class EventLog:
 
     @staticmethod
     def concatenate(parts) -> EventLog:
+        """One log from consecutive logs.
+
+        Parameters
+        ----------
+        parts : iterable of EventLog
+            Logs in time order.
+
+        Returns
+        -------
+        EventLog
+            Empty if ``parts`` is.
+        """
         parts = list(parts)
         if not parts:
             return EventLog(np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64),

@@ -34,6 +34,13 @@ def motion_window(result, window: float = 20.0):
     so that lines drawn through the points show each jump where it happens
     (at a fixed position, as a vertical step in a phase portrait).
 
+    Parameters
+    ----------
+    result : SimulationResult
+        A run with dense samples over the window (``sample_rate``, ``sample_from``).
+    window : float
+        Length of the window at the end of the run, s.
+
     Returns
     -------
     t : ndarray, shape (n,)

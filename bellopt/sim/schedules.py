@@ -27,6 +27,13 @@ class Schedule:
     def pieces(self, torque: float, lr: float) -> tuple[np.ndarray, np.ndarray]:
         """Breakpoints and polynomial coefficients.
 
+        Parameters
+        ----------
+        torque : float
+            Nominal motor torque ``T``, N m (the amplitude after the last breakpoint).
+        lr : float
+            Yoke offset ``l_r``, m (the quadratic launch depends on it).
+
         Returns
         -------
         breaks : ndarray, shape (n+1,)
@@ -38,7 +45,22 @@ class Schedule:
         raise NotImplementedError
 
     def amplitude(self, t, torque: float, lr: float = 0.0) -> np.ndarray:
-        """``A(t)`` in N m at times ``t`` (s), any shape."""
+        """``A(t)`` in N m at times ``t`` (s), any shape.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Times, s.
+        torque : float
+            Nominal motor torque ``T``, N m.
+        lr : float
+            Yoke offset ``l_r``, m.
+
+        Returns
+        -------
+        ndarray
+            Amplitudes, N m, of the shape of ``t``.
+        """
         breaks, coefs = self.pieces(torque, lr)
         t = np.asarray(t, dtype=float)
         idx = np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, len(breaks) - 1)
@@ -46,7 +68,19 @@ class Schedule:
         return c[..., 0] + t * (c[..., 1] + t * c[..., 2])
 
     def peak(self, torque: float, lr: float = 0.0) -> float:
-        """Largest ``|A(t)|`` over all time, N m (quadratics peak at ends or vertex)."""
+        """Largest ``|A(t)|`` over all time, N m (quadratics peak at ends or vertex).
+
+        Parameters
+        ----------
+        torque : float
+            Nominal motor torque ``T``, N m.
+        lr : float
+            Yoke offset ``l_r``, m.
+
+        Returns
+        -------
+        float
+        """
         breaks, coefs = self.pieces(torque, lr)
         cand = [abs(torque)]
         for i in range(len(breaks) - 1):
@@ -102,6 +136,11 @@ class PiecewiseConstant(Schedule):
     """Amplitude table: rows ``(t_start, t_end, amplitude)``; ``T`` elsewhere.
 
     Gaps between rows and the time after the last row run at ``T``.
+
+    Attributes
+    ----------
+    rows : tuple of (float, float, float)
+        ``(t_start, t_end, amplitude)`` in s, s, N m; in time order, not overlapping.
     """
 
     rows: tuple[tuple[float, float, float], ...]
@@ -119,7 +158,22 @@ class PiecewiseConstant(Schedule):
 
     @classmethod
     def from_csv(cls, path) -> PiecewiseConstant:
-        """Read a CSV with header ``t_start,t_end,amplitude`` (s, s, N m)."""
+        """Read a CSV with header ``t_start,t_end,amplitude`` (s, s, N m).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The CSV file.
+
+        Returns
+        -------
+        PiecewiseConstant
+
+        Raises
+        ------
+        ParameterError
+            If the file is missing, lacks a column, holds a non-number or overlapping rows.
+        """
         path = Path(path)
         try:
             with path.open(newline="") as fh:
@@ -145,6 +199,13 @@ class PiecewiseConstant(Schedule):
             raise ParameterError(f"{path}: {exc}") from None
 
     def to_csv(self, path) -> None:
+        """Write the rows as a CSV readable by :meth:`from_csv`.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file to write (overwritten).
+        """
         with Path(path).open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["t_start", "t_end", "amplitude"])
@@ -164,7 +225,24 @@ class PiecewiseConstant(Schedule):
 
 
 def as_schedule(spec) -> Schedule:
-    """A :class:`Schedule` from ``None``/``"constant"``, ``"quadratic"``, a CSV path or a Schedule."""
+    """A :class:`Schedule` from ``None``/``"constant"``, ``"quadratic"``, a CSV path or a Schedule.
+
+    Parameters
+    ----------
+    spec : None, str, path-like or Schedule
+        ``None`` or ``"constant"``: :class:`Constant`; ``"quadratic"``:
+        :class:`QuadraticLaunch`; another string or a path: a CSV file read by
+        :meth:`PiecewiseConstant.from_csv`; a :class:`Schedule` is returned as is.
+
+    Returns
+    -------
+    Schedule
+
+    Raises
+    ------
+    ParameterError
+        For anything else, or an unreadable CSV file.
+    """
     if spec is None or spec == "constant":
         return Constant()
     if isinstance(spec, Schedule):

@@ -1,6 +1,6 @@
 """Forward simulation of the hybrid bell model: :func:`simulate`.
 
-The work is done by a compiled kernel (``bellopt._kernel``) whose equations
+The work is done by a compiled kernel (``bellopt.sim._kernel``) whose equations
 are generated from the CasADi model; this module validates the input, drives
 the kernel in chunks (so the event log can grow without bound) and packs the
 output into a :class:`SimulationResult`.
@@ -95,6 +95,9 @@ class SimulationResult:
         Yoke offset (m) and nominal motor torque (N m).
     schedule : Schedule
     x0 : ndarray, shape (4,)
+        Initial state, rad and rad/s.
+    options : SimulationOptions
+        The numerical options used.
     stats : dict
         ``n_steps``, ``n_rejected``, ``wall_time`` (s).
     """
@@ -116,6 +119,7 @@ class SimulationResult:
 
     @property
     def ok(self) -> bool:
+        """True if the run reached ``t_end``."""
         return self.status == "ok"
 
     @property
@@ -185,8 +189,23 @@ class Simulator:
 
     :func:`simulate` is the one-call interface; this class is for callers that
     look at the motion while it runs (e.g. to stop a diagram cell once it has
-    provably settled). Arguments as in :func:`simulate`; ``sample_t`` are the
-    dense sample times, s, sorted.
+    provably settled).
+
+    Parameters
+    ----------
+    bell : Bell, optional
+        Default: the reference bell.
+    lr : float
+        Yoke offset ``l_r``, m.
+    torque : float
+        Nominal motor torque ``T``, N m.
+    schedule : Schedule, str or None
+        Amplitude schedule (see :func:`~bellopt.sim.as_schedule`); default constant ``T``.
+    x0 : array_like, shape (4,), optional
+        Initial state ``(phi1, phi2, w1, w2)``, rad and rad/s; default rest.
+    sample_t : array_like, optional
+        Times of dense samples, s, sorted.
+    options : SimulationOptions, optional
     """
 
     def __init__(self, bell=None, *, lr=0.0, torque=REFERENCE_TORQUE, schedule=None, x0=None,
@@ -230,6 +249,7 @@ class Simulator:
 
     @property
     def status(self) -> str:
+        """``"ok"`` so far, or why the run stopped."""
         return _STATUS[self._code]
 
     @property
@@ -246,6 +266,13 @@ class Simulator:
         Lets a long run record them only where they are analysed (they cost
         time, see :class:`SimulationOptions`). The signs their guards watch
         are re-read from the current state, so no spurious event fires.
+
+        Parameters
+        ----------
+        turns : bool
+            Log the bell's and clapper's turning points.
+        zero_passages : bool
+            Log the clapper's passages through ``phi2 = 0``.
         """
         x, ds, armed = self.x, self._ds, self._armed
         if turns and not self._iopt[K.O_TURNS]:
@@ -260,8 +287,20 @@ class Simulator:
         self._iopt[K.O_TURNS], self._iopt[K.O_ZERO] = int(turns), int(zero_passages)
 
     def events_since(self, t0: float) -> EventLog:
-        """Events with ``t >= t0`` (s). Unlike :attr:`events` it does not merge the
-        whole log, so looking at a recent window while the run goes on stays cheap."""
+        """Events with ``t >= t0``.
+
+        Unlike :attr:`events` it does not merge the whole log, so looking at a
+        recent window while the run goes on stays cheap.
+
+        Parameters
+        ----------
+        t0 : float
+            Start of the window, s.
+
+        Returns
+        -------
+        EventLog
+        """
         parts = []
         for chunk in reversed(self._chunks):
             if len(chunk):
@@ -271,7 +310,18 @@ class Simulator:
         return EventLog.concatenate(parts[::-1]).window(t0)
 
     def advance(self, t_end: float) -> str:
-        """Integrate on to ``t_end`` (s); returns the status (``"ok"`` or why it stopped)."""
+        """Integrate on to ``t_end``.
+
+        Parameters
+        ----------
+        t_end : float
+            Model time to reach, s (a time already passed does nothing).
+
+        Returns
+        -------
+        str
+            The status: ``"ok"`` or why the run stopped.
+        """
         try:
             t_end = float(t_end)
         except (TypeError, ValueError):
@@ -335,7 +385,7 @@ def simulate(bell: Bell | None = None, *, lr: float = 0.0, torque: float = REFER
         Model time to reach, s.
     schedule : Schedule or str, optional
         Torque amplitude schedule ``A(t)``: ``"constant"`` (default),
-        ``"quadratic"``, a CSV path or a :class:`~bellopt.schedules.Schedule`.
+        ``"quadratic"``, a CSV path or a :class:`~bellopt.sim.Schedule`.
     x0 : array_like, shape (4,), optional
         Initial state ``(phi1, phi2, w1, w2)``; default rest, ``x = 0``.
     sample_rate : float, optional
