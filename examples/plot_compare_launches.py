@@ -58,15 +58,18 @@ for name, schedule in launches.items():
 fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
 t = np.linspace(0.0, 120.0, 2401)
 for name, (run, c) in rows.items():
-    (line,) = ax1.plot(t, launches[name].amplitude(t, torque, lr), label=name)
+    style = "--" if name == "quadratic" else "-"  # it lies on the constant drive here
+    (line,) = ax1.plot(t, launches[name].amplitude(t, torque, lr), style, label=name)
     turns = run.events.select("bell_turn", "motor_reverse").window(0.0, 120.0)
-    ax2.plot(turns.t, np.abs(turns.x_before[:, 0]), ".", ms=3, color=line.get_color())
+    ax2.plot(turns.t, np.abs(turns.x_before[:, 0]), "." if name != "quadratic" else "x", ms=3,
+             color=line.get_color(), label=name)
     if math.isfinite(c.transient_time) and c.transient_time < 120:
         for ax in (ax1, ax2):
             ax.axvline(c.transient_time, color=line.get_color(), ls="--", lw=0.8)
 ax1.set_ylabel("amplitude A (N m)")
 ax1.legend()
 ax2.set_ylabel("|phi1| at turns (rad)")
+ax2.legend()
 ax2.set_xlabel("time (s)")
 ax1.set_title(f"{bell.name}: l_r = {lr} m, T = {torque} N m")
 fig.tight_layout()

@@ -40,5 +40,10 @@ df = d.to_pandas()
 print(df[["lr", "torque", "scheme", "period", "transient_time"]].head(8).to_string(index=False))
 
 # %%
-# The diagram in the paper's colours.
-fig = plot_diagram(d, title=f"{bell.name}: settled after 38 minutes")
+# The diagram in the paper's colours. ``plot_diagram`` draws on a figure it is
+# given (here one from pyplot, so that it is shown) or on a new one.
+import matplotlib.pyplot as plt  # noqa: E402
+
+fig = plot_diagram(d, fig=plt.figure(figsize=(10, 6), layout="constrained"),
+                   title=f"{bell.name}: settled after 38 minutes")
+fig.savefig(out / "diagram.png")

@@ -7,7 +7,8 @@ with :func:`bellopt.design.solve` and read the design table with pandas.
 
 The problem: keep the reference bell's motor near its torque, look for yokes
 near the reference one that give the symmetric falling clapper
-(``falling_2``), and sort them by robustness. The launch optimiser is switched
+(``falling_2``), and sort them by robustness (the smaller of the two
+margins to another scheme, counted in grid steps). The launch optimiser is switched
 off here to keep the example short (``optimise_launch = true`` adds the
 optimised launch of the best candidates, about 20 s each).
 """
