@@ -9,12 +9,18 @@ compare it with the quadratic reference launch and the constant drive by
 simulating each from rest.
 """
 import math
+import os
+import tempfile
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 
 import bellopt
 from bellopt.optimize import optimize_launch
+
+out = Path(os.environ.get("BELLOPT_EXAMPLES_OUT") or tempfile.mkdtemp()) / "compare_launches"
+out.mkdir(parents=True, exist_ok=True)
 
 # %%
 # A bell of your own: any field of :class:`bellopt.params.Bell` (SI units);
@@ -30,6 +36,11 @@ lr, torque = 0.06, 20.0          # yoke offset (m) and motor torque (N m)
 launch = optimize_launch(bell, lr=lr, torque=torque, target="falling_2", robustness=False,
                          time_limit=40.0)
 print(launch.status, "-", launch.message)
+if launch.ok:
+    # t_start, t_end, amplitude (s, s, N m): a launch file for the command line, e.g.
+    # bellopt classify --bell small_bell.toml --lr 0.06 --torque 20 --launch FILE --at 2400
+    launch.schedule.to_csv(out / "optimised_schedule.csv")
+    bellopt.save_bell(bell, out / "small_bell.toml")
 
 # %%
 # Simulate the three launches from rest for 40 minutes and measure each one's
@@ -73,3 +84,4 @@ ax2.legend()
 ax2.set_xlabel("time (s)")
 ax1.set_title(f"{bell.name}: l_r = {lr} m, T = {torque} N m")
 fig.tight_layout()
+fig.savefig(out / "launches.png")
