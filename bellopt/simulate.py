@@ -207,26 +207,30 @@ class Simulator:
         breaks, coefs = self.schedule.pieces(self.torque, lr)
         self._breaks = np.ascontiguousarray(breaks, dtype=float)
         self._coefs = np.ascontiguousarray(coefs, dtype=float)
-        self.x = _check_x0(x0, bell).copy()
-        self.x0 = self.x.copy()
-        self._samp_t = np.zeros(0) if sample_t is None else np.ascontiguousarray(sample_t, float)
-        self._samp_x = np.zeros((len(self._samp_t), 4))
-        self._n_samp = 0
-        self._fopt = np.zeros(6)
-        self._fopt[K.O_RTOL], self._fopt[K.O_ATOL] = options.rtol, options.atol
-        self._fopt[K.O_HMAX], self._fopt[K.O_STICK] = options.max_step, options.stick_speed
-        self._fopt[K.O_RATE], self._fopt[K.O_TTOL] = options.max_event_rate, options.event_tol
-        self._iopt = np.array([int(options.record_turns), int(options.record_zero_passages)],
-                              dtype=np.int64)
-        self._ds = np.zeros(6, dtype=np.int64)
-        self._armed = np.zeros(K.N_GUARDS, dtype=np.int64)
-        self._counters = np.zeros(4, dtype=np.int64)
-        K.init_discrete(self.x, self.p, float(self._coefs[0, 0]), self._iopt, self._ds,
-                        self._armed)
-        self.t, self._h, self._code = 0.0, 1e-3, K.DONE
+        self.x0 = _check_x0(x0, bell).copy()
+        samp_t = np.zeros(0) if sample_t is None else np.ascontiguousarray(sample_t, float)
+        self._samples = K.Samples(samp_t, np.zeros((len(samp_t), 4)))
+        self._model = K.Model(self.p, self._breaks, self._coefs)
+        self._opt = K.options(rtol=options.rtol, atol=options.atol, max_step=options.max_step,
+                              stick_speed=options.stick_speed,
+                              max_event_rate=options.max_event_rate, event_tol=options.event_tol,
+                              turns=options.record_turns, zero=options.record_zero_passages)
+        self._state = K.new_state(self.x0, 1e-3)
+        K.init_discrete(self._state, self._model, self._opt)
+        self._code = K.DONE
         self._chunks: list[EventLog] = []
         self._events: EventLog | None = None
         self.wall_time = 0.0
+
+    @property
+    def t(self) -> float:
+        """Time reached, s."""
+        return float(self._state.clock[0])
+
+    @property
+    def x(self) -> np.ndarray:
+        """State reached, ``(phi1, phi2, w1, w2)`` (the kernel's array: do not modify)."""
+        return self._state.x
 
     @property
     def status(self) -> str:
@@ -247,17 +251,7 @@ class Simulator:
         time, see :class:`SimulationOptions`). The signs their guards watch
         are re-read from the current state, so no spurious event fires.
         """
-        x, ds, armed = self.x, self._ds, self._armed
-        if turns and not self._iopt[K.O_TURNS]:
-            if ds[2] == 0:  # outside the motor zone the bell's direction was not tracked
-                ds[3] = 1 if x[2] >= 0.0 else -1
-                armed[K.G_BELL_DIR] = int(ds[3] * x[2] > 0.0)
-            ds[5] = 1 if x[3] >= 0.0 else -1
-            armed[K.G_CLAPPER_DIR] = int(ds[5] * x[3] > 0.0)
-        if zero_passages and not self._iopt[K.O_ZERO]:
-            ds[4] = 1 if x[1] >= 0.0 else -1
-            armed[K.G_CLAPPER_ZERO] = int(ds[4] * x[1] > 0.0)
-        self._iopt[K.O_TURNS], self._iopt[K.O_ZERO] = int(turns), int(zero_passages)
+        self._opt = K.set_recording(self._state, self._opt, turns, zero_passages)
 
     def events_since(self, t0: float) -> EventLog:
         """Events with ``t >= t0`` (s). Unlike :attr:`events` it does not merge the
@@ -283,19 +277,11 @@ class Simulator:
         cap = int(min(2_000_000, 256 + 12 * max(0.0, t_end - self.t)))
         start = time.perf_counter()
         while self.t < t_end:
-            log_t = np.empty(cap)
-            log_kind = np.empty(cap, dtype=np.int64)
-            log_side = np.empty(cap, dtype=np.int64)
-            log_xb = np.empty((cap, 4))
-            log_xa = np.empty((cap, 4))
-            log_ed = np.empty(cap)
-            code, self.t, self._h, n_log, self._n_samp = K.run(
-                self.t, self.x, self._ds, self._armed, self._h, t_end, self.p, self._breaks,
-                self._coefs, self._fopt, self._iopt, log_t, log_kind, log_side, log_xb, log_xa,
-                log_ed, 0, self._samp_t, self._samp_x, self._n_samp, self._counters)
+            log = K.new_log(cap)
+            code, n_log = K.run(self._state, self._model, self._opt, log, self._samples, t_end)
             if n_log:
-                self._chunks.append(EventLog(log_t[:n_log], log_kind[:n_log], log_side[:n_log],
-                                             log_xb[:n_log], log_xa[:n_log], log_ed[:n_log]))
+                self._chunks.append(EventLog(log.t[:n_log], log.kind[:n_log], log.side[:n_log],
+                                             log.xb[:n_log], log.xa[:n_log], log.ed[:n_log]))
                 self._events = None
             self._code = code
             if code != K.LOG_FULL:
@@ -308,13 +294,15 @@ class Simulator:
         """The run so far as a :class:`SimulationResult`."""
         status = self.status
         message = _MESSAGES[status] + ("" if status == "ok" else f" at t = {self.t:.6g} s")
-        n = self._n_samp
+        n = int(self._state.counters[K.C_SAMPLES])
+        samples, counters = self._samples, self._state.counters
         return SimulationResult(
             status=status, message=message, t=float(self.t), x=self.x.copy(), events=self.events,
-            sample_t=self._samp_t[:n].copy(), sample_x=self._samp_x[:n].copy(), bell=self.bell,
+            sample_t=samples.t[:n].copy(), sample_x=samples.x[:n].copy(), bell=self.bell,
             lr=self.lr, torque=self.torque, schedule=self.schedule, x0=self.x0.copy(),
             options=self.options,
-            stats={"n_steps": int(self._counters[0]), "n_rejected": int(self._counters[1]),
+            stats={"n_steps": int(counters[K.C_STEPS]),
+                   "n_rejected": int(counters[K.C_REJECTED]),
                    "wall_time": self.wall_time})
 
 

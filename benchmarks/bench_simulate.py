@@ -1,8 +1,10 @@
 """Speed of the compiled simulator against a plain scipy solve_ivp implementation.
 
 Both run in this process, on the reference bell from rest, at the same
-tolerances (DOP853, rtol 1e-10, atol 1e-12). Prints the times, the ratio, and
-how well the two agree on the impact times of a 120 s run.
+tolerances (DOP853, rtol 1e-10, atol 1e-12). Prints the times, the speed-up
+over scipy, the cost per DOP853 step against a bare step (``bare_step.py``:
+the same step without events, guards or logging) timed in the same run, and
+how well the two agree on the impact times over the run.
 
     python benchmarks/bench_simulate.py [--scipy-duration S]
 
@@ -21,6 +23,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from independent_scipy import simulate_scipy  # noqa: E402
+
+from bare_step import bare_step_seconds  # noqa: E402
 
 import bellopt  # noqa: E402
 
@@ -49,6 +53,7 @@ def main(argv=None):
     t0 = time.perf_counter()
     ref = simulate_scipy(T, rtol=1e-10, atol=1e-12)
     t_scipy = time.perf_counter() - t0
+    t_bare = bare_step_seconds()
 
     n_imp = len(r_lean.impacts)
     print(f"reference bell, {T:g} s of model time from rest, DOP853 rtol 1e-10 atol 1e-12")
@@ -59,6 +64,12 @@ def main(argv=None):
     print(f"  scipy solve_ivp, event restarts:                 {t_scipy * 1e3:8.1f} ms  "
           f"({ref['n_segments']} segments, {len(ref['impacts'])} impacts)")
     print(f"  speed-up: {t_scipy / t_lean:6.0f}x (lean), {t_scipy / t_full:6.0f}x (full recording)")
+    print(f"  bare DOP853 step (no events, guards, logging): {t_bare * 1e9:6.0f} ns")
+    for name, t_run, r in (("lean", t_lean, r_lean), ("full", t_full, r_full)):
+        tries = r.stats["n_steps"] + r.stats["n_rejected"]
+        per = t_run / tries
+        print(f"  per step ({name}): {per * 1e9:6.0f} ns = {per / t_bare:4.2f} bare steps "
+              f"({r.stats['n_steps']} accepted + {r.stats['n_rejected']} rejected)")
     ti = np.array([d["t"] for d in ref["impacts"]])
     n = min(len(ti), n_imp)
     if n:

@@ -1,0 +1,329 @@
+"""The hybrid automaton's guards, event location and transitions, compiled (numba).
+
+Private part of the kernel (:mod:`bellopt._kernel` drives it; the table of
+transitions is :data:`bellopt.events.TRANSITIONS`). An event fires when a
+guard turns negative. Guards are numbered ``G_*``, event kinds follow
+``EVENT_KINDS``; the discrete state ``ds`` is described in :mod:`bellopt._kernel`.
+
+Events are located on DOP853's interpolant of the accepted step (Illinois
+root finding, to ``ttol``); the kernel then takes the state there from a
+fresh step of that length, so the event is as accurate as the integration.
+"""
+import math
+
+from numba import njit
+
+from . import _generated as G
+from ._integrator import INACTIVE, amp, dense_eval
+
+# Event kinds (index into bellopt.events.EVENT_KINDS).
+IMPACT, STICK, RELEASE, ZONE_ENTER, ZONE_EXIT, MOTOR_REVERSE, BELL_TURN, CLAPPER_ZERO, \
+    CLAPPER_TURN = range(9)
+# Guards (index into the guard vector).
+G_IMPACT_P, G_IMPACT_M, G_RELEASE, G_ZONE, G_BELL_DIR, G_CLAPPER_ZERO, G_CLAPPER_DIR = range(7)
+N_GUARDS = 7
+# Half-width of the motor zone, rad: bellopt.model.MOTOR_ZONE (not imported, which would
+# load CasADi into every simulation; tests/test_codegen.py checks they agree).
+ZONE = math.pi / 15
+
+
+@njit(cache=True, inline='always')
+def lam(x, p, u, sigma):
+    """Contact torque of the stuck phase on side ``sigma`` (the release guard)."""
+    return G.stuck_rhs(x, p, u, float(sigma))[4]
+
+
+@njit(cache=True, inline='always')
+def guards(x, lam_x, ds, opt, alpha, g):
+    """All guard values at ``x`` into ``g``; ``lam_x`` is the release guard there
+    (from the right-hand side's evaluation, INACTIVE in free flight)."""
+    mode, zone = ds[0], ds[2]
+    r = x[1] - x[0]
+    if mode == 0:
+        g[G_IMPACT_P] = alpha - r
+        g[G_IMPACT_M] = alpha + r
+        g[G_RELEASE] = INACTIVE
+    else:
+        g[G_IMPACT_P] = INACTIVE
+        g[G_IMPACT_M] = INACTIVE
+        g[G_RELEASE] = lam_x
+    a = abs(x[0])
+    g[G_ZONE] = (ZONE - a) if zone == 1 else (a - ZONE)
+    g[G_BELL_DIR] = ds[3] * x[2] if (zone == 1 or opt.turns != 0) else INACTIVE
+    g[G_CLAPPER_ZERO] = ds[4] * x[1] if opt.zero != 0 else INACTIVE
+    g[G_CLAPPER_DIR] = ds[5] * x[3] if opt.turns != 0 else INACTIVE
+
+
+@njit(cache=True, inline='always')
+def guard(i, x, p, u, ds, opt):
+    """Value of guard ``i`` alone at ``x`` (motor input ``u``), as :func:`guards` gives it."""
+    if i == G_IMPACT_P:
+        return p[7] - (x[1] - x[0]) if ds[0] == 0 else INACTIVE
+    if i == G_IMPACT_M:
+        return p[7] + (x[1] - x[0]) if ds[0] == 0 else INACTIVE
+    if i == G_RELEASE:
+        return lam(x, p, u, ds[1]) if ds[0] == 1 else INACTIVE
+    if i == G_ZONE:
+        a = abs(x[0])
+        return (ZONE - a) if ds[2] == 1 else (a - ZONE)
+    if i == G_BELL_DIR:
+        return ds[3] * x[2] if (ds[2] == 1 or opt.turns != 0) else INACTIVE
+    if i == G_CLAPPER_ZERO:
+        return ds[4] * x[1] if opt.zero != 0 else INACTIVE
+    return ds[5] * x[3] if opt.turns != 0 else INACTIVE
+
+
+@njit(cache=True, inline='always')
+def gdot(x, ds, i):
+    """Rate of guard ``i`` where it is simple (impacts, zone); 0 = not watched for dips."""
+    if i == G_IMPACT_P and ds[0] == 0:
+        return -(x[3] - x[2])
+    if i == G_IMPACT_M and ds[0] == 0:
+        return x[3] - x[2]
+    if i == G_ZONE:
+        v = x[2] if x[0] >= 0.0 else -x[2]
+        return -v if ds[2] == 1 else v
+    return 0.0
+
+
+@njit(cache=True)
+def contact_time(x, f, alpha):
+    """Time to the next contact predicted by the quadratic Taylor model of ``r``.
+
+    ``f`` is the state's rate (so ``f[2], f[3]`` are the accelerations). Used
+    to end a step soon after a predicted contact, so that a tiny bounce (a
+    rise and fall of the impact guard) never fits inside one step. inf if no
+    contact is predicted.
+    """
+    best = math.inf
+    r = x[1] - x[0]
+    v = x[3] - x[2]
+    a = f[3] - f[2]
+    for side in (1.0, -1.0):
+        g = alpha - side * r
+        gd = -side * v
+        gdd = -side * a
+        # smallest tau > 0 with g + gd tau + gdd tau^2 / 2 = 0
+        if gdd == 0.0:
+            if gd < 0.0:
+                best = min(best, -g / gd)
+            continue
+        disc = gd * gd - 2.0 * gdd * g
+        if disc < 0.0:
+            continue
+        sq = math.sqrt(disc)
+        for tau in ((-gd - sq) / gdd, (-gd + sq) / gdd):
+            if tau > 0.0:
+                best = min(best, tau)
+    return best
+
+
+@njit(cache=True, inline='always')
+def contact_bound(x, f, alpha, h):
+    """Step length allowed by the predicted contact: ``h``, or less if a contact
+    is predicted within ``h / 1.5``.
+
+    A lower bound of the quadratic model over ``[0, h]`` settles most steps
+    without solving it: when it is positive no contact can come within ``h``,
+    let alone ``h / 1.5``.
+    """
+    r = x[1] - x[0]
+    lo = alpha - abs(r) - h * (abs(x[3] - x[2]) + 0.5 * h * abs(f[3] - f[2]))
+    if lo > 0.0:
+        return h
+    tc = 1.5 * contact_time(x, f, alpha)
+    return max(tc, 1e-9) if tc < h else h
+
+
+@njit(cache=True, inline='always')
+def _dips(i, x, xnew, ds, armed, g0):
+    """Guard ``i`` was positive at the step start and its rate turns from falling to rising."""
+    return armed[i] == 1 and g0[i] > 0.0 and gdot(x, ds, i) < 0.0 and gdot(xnew, ds, i) > 0.0
+
+
+@njit(cache=True, inline='always')
+def any_fired(x, xnew, ds, armed, g0, g1):
+    """True if some guard is negative at the step end or may dip below zero inside it."""
+    for i in range(N_GUARDS):
+        if g1[i] < 0.0:
+            return True
+    # Only the impact and zone guards have a rate (gdot) and are watched for dips.
+    if ds[0] == 0 and (_dips(G_IMPACT_P, x, xnew, ds, armed, g0)
+                       or _dips(G_IMPACT_M, x, xnew, ds, armed, g0)):
+        return True
+    return _dips(G_ZONE, x, xnew, ds, armed, g0)
+
+
+@njit(cache=True, inline='always')
+def _guard_at(tau, i, t, h, x, F, p, c, gate, ds, opt, xt):
+    """Value of guard ``i`` at ``t + tau`` on the interpolant (state left in ``xt``)."""
+    dense_eval(F, x, tau / h, xt)
+    return guard(i, xt, p, amp(t + tau, c) * gate, ds, opt)
+
+
+@njit(cache=True)
+def _minimum(i, t, hh, x, F, p, c, gate, ds, opt, ttol, xt):
+    """Time of guard ``i``'s minimum in the step (root of its rate, by bisection) and the value."""
+    a, b = 0.0, hh
+    for _ in range(60):
+        m = 0.5 * (a + b)
+        dense_eval(F, x, m / hh, xt)
+        if gdot(xt, ds, i) < 0.0:
+            a = m
+        else:
+            b = m
+        if b - a <= ttol:
+            break
+    return b, _guard_at(b, i, t, hh, x, F, p, c, gate, ds, opt, xt)
+
+
+@njit(cache=True)
+def _first_positive(i, t, hh, x, F, p, c, gate, ds, opt, xt):
+    """Guard ``i`` sat at its zero at the step start (it just fired, or started
+    there): a time where it is positive, by halving, and the value; ``(-1, 0)`` if none."""
+    tau = hh
+    for _ in range(60):
+        tau *= 0.5
+        gv = _guard_at(tau, i, t, hh, x, F, p, c, gate, ds, opt, xt)
+        if gv > 0.0:
+            return tau, gv
+    return -1.0, 0.0
+
+
+@njit(cache=True)
+def _illinois(i, lo, glo, hi, ghi, t, hh, x, F, p, c, gate, ds, opt, ttol, xt):
+    """Zero of guard ``i`` bracketed by ``[lo, hi]`` (regula falsi with halving of
+    the stale end); returns the bracket's upper end, where the guard is negative."""
+    side = 0
+    for _ in range(200):
+        if hi - lo <= ttol:
+            break
+        tau = (lo * ghi - hi * glo) / (ghi - glo)
+        if not (lo < tau < hi):
+            tau = 0.5 * (lo + hi)
+        gv = _guard_at(tau, i, t, hh, x, F, p, c, gate, ds, opt, xt)
+        if gv < 0.0:
+            hi = tau
+            ghi = gv
+            if side == -1:
+                glo *= 0.5
+            side = -1
+        elif gv > 0.0:
+            lo = tau
+            glo = gv
+            if side == 1:
+                ghi *= 0.5
+            side = 1
+        else:
+            hi = tau
+            break
+    return hi
+
+
+@njit(cache=True)
+def locate(t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt):
+    """Earliest event inside ``(0, hh]`` on the interpolant ``F``.
+
+    Returns ``(guard, tau)``; guard -1 if none fires. A guard may dip below
+    zero and come back inside one step (the bell turning just past the zone
+    edge, a grazing clapper): then its minimum is looked at too.
+    """
+    ttol = opt.ttol
+    best = -1
+    tau_best = hh
+    for i in range(N_GUARDS):
+        hi = hh
+        ghi = g1[i]
+        lo = 0.0
+        glo = g0[i]
+        if not g1[i] < 0.0:
+            if not _dips(i, x, xnew, ds, armed, g0):
+                continue
+            hi, ghi = _minimum(i, t, hh, x, F, p, c, gate, ds, opt, ttol, xt)
+            if not ghi < 0.0:
+                continue
+        elif armed[i] == 0 or not glo > 0.0:
+            lo, glo = _first_positive(i, t, hh, x, F, p, c, gate, ds, opt, xt)
+            if lo < 0.0:
+                # Negative from the very start: the event is at t.
+                best = i
+                tau_best = 0.0
+                continue
+        if lo >= tau_best:
+            continue
+        hi = _illinois(i, lo, glo, hi, ghi, t, hh, x, F, p, c, gate, ds, opt, ttol, xt)
+        if hi < tau_best or best < 0:
+            tau_best = hi
+            best = i
+    return best, tau_best
+
+
+@njit(cache=True)
+def _sgn(v):
+    return 1 if v >= 0.0 else -1
+
+
+@njit(cache=True)
+def transition(best, t, x, xe, p, c, gate, ds, opt):
+    """Apply the transition of guard ``best`` at ``(t, x)``: the state after it
+    into ``xe``, the discrete state ``ds`` updated. Returns ``(kind, side, ed)``
+    (event kind, its side or new sign, energy dissipated, J)."""
+    for j in range(4):
+        xe[j] = x[j]
+    side = 0
+    ed = 0.0
+    if best == G_IMPACT_P or best == G_IMPACT_M:
+        side = 1 if best == G_IMPACT_P else -1
+        kind = IMPACT
+        xp = G.impact(x, p)
+        ed = xp[4]
+        for j in range(4):
+            xe[j] = xp[j]
+        if abs(xe[3] - xe[2]) < opt.stick_speed:
+            xq = G.plastic(x, p)
+            x0, x1, x2, x3 = xq[0], xq[1], xq[2], xq[3]
+            # Project onto the contact manifold so the stuck phase starts on it.
+            x1 = x0 + side * p[7]
+            xs = (x0, x1, x2, x3)
+            if G.stuck_rhs(xs, p, amp(t, c) * gate, float(side))[4] > 0.0:
+                kind = STICK
+                ed = xq[4]
+                xe[0] = x0
+                xe[1] = x1
+                xe[2] = x2
+                xe[3] = x3
+                ds[0] = 1
+                ds[1] = side
+    elif best == G_RELEASE:
+        kind = RELEASE
+        side = ds[1]
+        ds[0] = 0
+    elif best == G_ZONE:
+        if ds[2] == 1:
+            kind = ZONE_EXIT
+            ds[2] = 0
+        else:
+            kind = ZONE_ENTER
+            ds[2] = 1
+            ds[3] = _sgn(x[2])
+        side = 1 if x[0] > 0.0 else -1
+    elif best == G_BELL_DIR:
+        kind = MOTOR_REVERSE if ds[2] == 1 else BELL_TURN
+        ds[3] = -ds[3]
+        side = ds[3]
+    elif best == G_CLAPPER_ZERO:
+        kind = CLAPPER_ZERO
+        ds[4] = -ds[4]
+        side = ds[4]
+    else:
+        kind = CLAPPER_TURN
+        ds[5] = -ds[5]
+        side = ds[5]
+    if kind == IMPACT or kind == STICK:
+        # Velocities jumped: the direction trackers follow them (a sign
+        # change through an impact is not a turning point).
+        if xe[2] != 0.0:
+            ds[3] = _sgn(xe[2])
+        if xe[3] != 0.0:
+            ds[5] = _sgn(xe[3])
+    return kind, side, ed

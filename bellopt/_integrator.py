@@ -1,0 +1,188 @@
+"""DOP853 on the bell's four states, compiled (numba): steps, error control, dense output.
+
+Private part of the kernel (:mod:`bellopt._kernel` drives it). The error
+control is scipy's (``scipy.integrate._ivp.rk``): the 5th/3rd-order blended
+estimate, safety 0.9, factors in [0.2, 10], no growth right after a rejection.
+The right-hand side of each phase comes from :mod:`bellopt._generated`.
+
+Shapes: ``x`` (4,), ``K`` (16, 4) stage derivatives (rows 0..11 the stages,
+12 the derivative at the step end, 13..15 the dense-output stages), ``F``
+(7, 4) coefficients of the 7th-order interpolant. ``c`` holds the motor
+amplitude's quadratic piece, ``gate`` the motor's sign times on/off.
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from . import _generated as G
+from ._dop853 import _A_EXTRA, _B, _C, _C_EXTRA, _D, _E3, _E5, _NZ_IDX, _NZ_PTR, _NZ_VAL
+
+#: Value of a guard that is not watched (never crosses zero).
+INACTIVE = 1.0
+# Step-size control.
+_SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
+# Stages that enter the error estimate (the others have zero weight in both estimators).
+_E_IDX = np.flatnonzero((_E5 != 0.0) | (_E3 != 0.0)).astype(np.int64)
+
+
+@njit(cache=True, inline='always')
+def amp(t, c):
+    """Motor amplitude ``c0 + c1 t + c2 t^2`` at ``t`` (N m)."""
+    return c[0] + t * (c[1] + t * c[2])
+
+
+@njit(cache=True, inline='always')
+def rhs(x, p, u, mode, sigma, out):
+    """Write the state's rate into ``out``; return the contact torque (stuck) or INACTIVE.
+
+    The contact torque is the release guard; taking it from the same
+    evaluation saves a second call of the stuck right-hand side.
+    """
+    if mode == 0:
+        d = G.free_rhs(x, p, u)
+        out[0] = d[0]
+        out[1] = d[1]
+        out[2] = d[2]
+        out[3] = d[3]
+        return INACTIVE
+    r = G.stuck_rhs(x, p, u, float(sigma))
+    out[0] = r[0]
+    out[1] = r[1]
+    out[2] = r[2]
+    out[3] = r[3]
+    return r[4]
+
+
+@njit(cache=True, inline='always')
+def step(t, x, h, p, c, gate, mode, sigma, K, xs, xnew):
+    """One DOP853 step of length ``h`` from ``(t, x)`` into ``xnew``; ``K[0]`` holds f(t, x).
+
+    Fills the stages ``K[1..11]``.
+    """
+    for i in range(1, 12):
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        a3 = 0.0
+        for q in range(_NZ_PTR[i], _NZ_PTR[i + 1]):
+            m = _NZ_IDX[q]
+            a = _NZ_VAL[q]
+            a0 += a * K[m, 0]
+            a1 += a * K[m, 1]
+            a2 += a * K[m, 2]
+            a3 += a * K[m, 3]
+        xs[0] = x[0] + h * a0
+        xs[1] = x[1] + h * a1
+        xs[2] = x[2] + h * a2
+        xs[3] = x[3] + h * a3
+        u = amp(t + _C[i] * h, c) * gate
+        if mode == 0:
+            d = G.free_rhs(xs, p, u)
+            K[i, 0] = d[0]
+            K[i, 1] = d[1]
+            K[i, 2] = d[2]
+            K[i, 3] = d[3]
+        else:
+            e = G.stuck_rhs(xs, p, u, float(sigma))
+            K[i, 0] = e[0]
+            K[i, 1] = e[1]
+            K[i, 2] = e[2]
+            K[i, 3] = e[3]
+    b0 = 0.0
+    b1 = 0.0
+    b2 = 0.0
+    b3 = 0.0
+    for m in range(12):
+        b = _B[m]
+        b0 += b * K[m, 0]
+        b1 += b * K[m, 1]
+        b2 += b * K[m, 2]
+        b3 += b * K[m, 3]
+    xnew[0] = x[0] + h * b0
+    xnew[1] = x[1] + h * b1
+    xnew[2] = x[2] + h * b2
+    xnew[3] = x[3] + h * b3
+
+
+@njit(cache=True, inline='always')
+def error_norm(K, h, x, xnew, rtol, atol):
+    """scipy's DOP853 error norm of the step (accept when < 1)."""
+    e5 = 0.0
+    e3 = 0.0
+    for j in range(4):
+        sc = atol + rtol * max(abs(x[j]), abs(xnew[j]))
+        a5 = 0.0
+        a3 = 0.0
+        for q in range(_E_IDX.shape[0]):
+            m = _E_IDX[q]
+            a5 += _E5[m] * K[m, j]
+            a3 += _E3[m] * K[m, j]
+        e5 += (a5 / sc) ** 2
+        e3 += (a3 / sc) ** 2
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * 4.0)
+
+
+@njit(cache=True, inline='always')
+def accepted_step(t, x, hh, p, c, gate, mode, sigma, rtol, atol, K, xs, xnew, counters):
+    """Try steps from ``hh`` down until one passes the error test.
+
+    Returns ``(hh, h_next, rejected, lam)``: the accepted length, the
+    controller's next size, whether any try was rejected, and the release
+    guard at the step end (INACTIVE in free flight); ``K[12]`` is f at the
+    end. ``hh = 0`` if the size fell below the round-off limit.
+    ``counters[1]`` counts rejections.
+    """
+    rejected = False
+    while True:
+        if hh < 1e-14 * max(1.0, abs(t)):
+            return 0.0, 0.0, rejected, INACTIVE
+        step(t, x, hh, p, c, gate, mode, sigma, K, xs, xnew)
+        lam = rhs(xnew, p, amp(t + hh, c) * gate, mode, sigma, K[12])
+        err = error_norm(K, hh, x, xnew, rtol, atol)
+        if err < 1.0:
+            fac = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY * err ** (-1.0 / 8.0))
+            if rejected:
+                fac = min(1.0, fac)
+            return hh, hh * fac, rejected, lam
+        counters[1] += 1
+        hh *= max(_MIN_FACTOR, _SAFETY * err ** (-1.0 / 8.0))
+        rejected = True
+
+
+@njit(cache=True)
+def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
+    """Coefficients ``F`` (7, 4) of DOP853's 7th-order interpolant over the step.
+
+    ``K[0..12]`` must hold the step's stages and f at its end; fills K[13..15].
+    """
+    for s in range(3):
+        for j in range(4):
+            acc = 0.0
+            for m in range(13 + s):
+                acc += _A_EXTRA[s, m] * K[m, j]
+            xs[j] = x[j] + h * acc
+        rhs(xs, p, amp(t + _C_EXTRA[s] * h, c) * gate, mode, sigma, K[13 + s])
+    for j in range(4):
+        dy = xnew[j] - x[j]
+        F[0, j] = dy
+        F[1, j] = h * K[0, j] - dy
+        F[2, j] = 2.0 * dy - h * (K[12, j] + K[0, j])
+        for r in range(4):
+            acc = 0.0
+            for m in range(16):
+                acc += _D[r, m] * K[m, j]
+            F[3 + r, j] = h * acc
+
+
+@njit(cache=True, inline='always')
+def dense_eval(F, x, s, out):
+    """Interpolated state at fraction ``s`` of the step."""
+    for j in range(4):
+        y = 0.0
+        for i in range(7):
+            y += F[6 - i, j]
+            y *= s if i % 2 == 0 else (1.0 - s)
+        out[j] = x[j] + y
