@@ -14,7 +14,7 @@ import math
 from numba import njit
 
 from . import _generated as G
-from ._integrator import INACTIVE, amp, dense_eval
+from ._integrator import INACTIVE, amp, dense_component, dense_eval
 
 # Event kinds (index into bellopt.events.EVENT_KINDS).
 IMPACT, STICK, RELEASE, ZONE_ENTER, ZONE_EXIT, MOTOR_REVERSE, BELL_TURN, CLAPPER_ZERO, \
@@ -156,8 +156,25 @@ def any_fired(x, xnew, ds, armed, g0, g1):
 
 @njit(cache=True, inline='always')
 def _guard_at(tau, i, t, h, x, F, p, c, gate, ds, opt, xt):
-    """Value of guard ``i`` at ``t + tau`` on the interpolant (state left in ``xt``)."""
-    dense_eval(F, x, tau / h, xt)
+    """Value of guard ``i`` at ``t + tau`` on the interpolant.
+
+    Only the components the guard reads are interpolated (each component is
+    interpolated alone, so the values are those of the full interpolant).
+    """
+    s = tau / h
+    if i == G_IMPACT_P or i == G_IMPACT_M:
+        if ds[0] == 1:
+            return INACTIVE
+        r = dense_component(F, x, s, 1) - dense_component(F, x, s, 0)
+        return p[7] - r if i == G_IMPACT_P else p[7] + r
+    if i == G_ZONE:
+        a = abs(dense_component(F, x, s, 0))
+        return (ZONE - a) if ds[2] == 1 else (a - ZONE)
+    if i == G_RELEASE:
+        dense_eval(F, x, s, xt)
+    else:
+        j = 2 if i == G_BELL_DIR else (1 if i == G_CLAPPER_ZERO else 3)
+        xt[j] = dense_component(F, x, s, j)
     return guard(i, xt, p, amp(t + tau, c) * gate, ds, opt)
 
 
@@ -220,42 +237,89 @@ def _illinois(i, lo, glo, hi, ghi, t, hh, x, F, p, c, gate, ds, opt, ttol, xt):
     return hi
 
 
+@njit(cache=True, inline='always')
+def observer(i, ds):
+    """True if guard ``i``'s transition changes no dynamics (a passage recorded for analysis)."""
+    return i == G_CLAPPER_ZERO or i == G_CLAPPER_DIR or (i == G_BELL_DIR and ds[2] == 0)
+
+
+@njit(cache=True)
+def _crossing(i, limit, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt):
+    """First time in ``(0, hh]`` at which guard ``i`` turns negative.
+
+    Returns ``(found, tau)``: found 0 = no crossing before ``limit``, 1 =
+    crossing at ``tau``, 2 = negative from the very start (``tau = 0``).
+    """
+    hi = hh
+    ghi = g1[i]
+    lo = 0.0
+    glo = g0[i]
+    if not g1[i] < 0.0:
+        if not _dips(i, x, xnew, ds, armed, g0):
+            return 0, hh
+        hi, ghi = _minimum(i, t, hh, x, F, p, c, gate, ds, opt, opt.ttol, xt)
+        if not ghi < 0.0:
+            return 0, hh
+    elif armed[i] == 0 or not glo > 0.0:
+        lo, glo = _first_positive(i, t, hh, x, F, p, c, gate, ds, opt, xt)
+        if lo < 0.0:
+            return 2, 0.0
+    if lo >= limit:
+        return 0, hh
+    return 1, _illinois(i, lo, glo, hi, ghi, t, hh, x, F, p, c, gate, ds, opt, opt.ttol, xt)
+
+
 @njit(cache=True)
 def locate(t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt):
-    """Earliest event inside ``(0, hh]`` on the interpolant ``F``.
+    """Earliest event that changes the dynamics inside ``(0, hh]``, on the interpolant ``F``.
 
     Returns ``(guard, tau)``; guard -1 if none fires. A guard may dip below
     zero and come back inside one step (the bell turning just past the zone
-    edge, a grazing clapper): then its minimum is looked at too.
+    edge, a grazing clapper): then its minimum is looked at too. Recorded
+    passages (:func:`observer`) are left to :func:`locate_passages`.
     """
-    ttol = opt.ttol
     best = -1
     tau_best = hh
     for i in range(N_GUARDS):
-        hi = hh
-        ghi = g1[i]
-        lo = 0.0
-        glo = g0[i]
-        if not g1[i] < 0.0:
-            if not _dips(i, x, xnew, ds, armed, g0):
-                continue
-            hi, ghi = _minimum(i, t, hh, x, F, p, c, gate, ds, opt, ttol, xt)
-            if not ghi < 0.0:
-                continue
-        elif armed[i] == 0 or not glo > 0.0:
-            lo, glo = _first_positive(i, t, hh, x, F, p, c, gate, ds, opt, xt)
-            if lo < 0.0:
-                # Negative from the very start: the event is at t.
-                best = i
-                tau_best = 0.0
-                continue
-        if lo >= tau_best:
+        if observer(i, ds):
             continue
-        hi = _illinois(i, lo, glo, hi, ghi, t, hh, x, F, p, c, gate, ds, opt, ttol, xt)
-        if hi < tau_best or best < 0:
-            tau_best = hi
+        found, tau = _crossing(i, tau_best, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1,
+                               opt, xt)
+        if found == 2:
+            best = i
+            tau_best = 0.0
+        elif found == 1 and (tau < tau_best or best < 0):
+            tau_best = tau
             best = i
     return best, tau_best
+
+
+@njit(cache=True)
+def locate_passages(limit, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt, which,
+                    when):
+    """Recorded passages inside ``(0, limit]``, in time order: their guards into
+    ``which``, times into ``when``; returns how many.
+
+    They change no dynamics, so the step goes on through them; each guard
+    crosses at most once per step (as every guard: a sign change over the step).
+    """
+    n = 0
+    for i in range(N_GUARDS):
+        if not (observer(i, ds) and g1[i] < 0.0):
+            continue
+        found, tau = _crossing(i, limit, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1,
+                               opt, xt)
+        if found == 0 or tau > limit:
+            continue
+        k = n
+        while k > 0 and when[k - 1] > tau:
+            which[k] = which[k - 1]
+            when[k] = when[k - 1]
+            k -= 1
+        which[k] = i
+        when[k] = tau
+        n += 1
+    return n
 
 
 @njit(cache=True)

@@ -178,6 +178,16 @@ def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
 
 
 @njit(cache=True, inline='always')
+def dense_component(F, x, s, j):
+    """Component ``j`` of the interpolated state at fraction ``s`` of the step."""
+    y = 0.0
+    for i in range(7):
+        y += F[6 - i, j]
+        y *= s if i % 2 == 0 else (1.0 - s)
+    return x[j] + y
+
+
+@njit(cache=True, inline='always')
 def dense_eval(F, x, s, out):
     """Interpolated state at fraction ``s`` of the step."""
     for j in range(4):

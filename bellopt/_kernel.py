@@ -28,7 +28,7 @@ import numpy as np
 from numba import njit
 
 from ._hybrid import (G_BELL_DIR, G_CLAPPER_DIR, G_CLAPPER_ZERO, N_GUARDS, ZONE, any_fired,
-                      contact_bound, guards, locate, transition)
+                      contact_bound, guards, locate, locate_passages, transition)
 from ._integrator import accepted_step, amp, dense_eval, dense_prepare, rhs, step
 
 __all__ = ["State", "Model", "Options", "Log", "Samples", "new_state", "new_log", "options",
@@ -150,6 +150,37 @@ def _write(log, n, t, kind, side, xb, xa, ed):
     log.ed[n] = ed
 
 
+@njit(cache=True, inline='always')
+def _over_rate(counters, t, max_rate):
+    """Count an event at ``t`` in its one-second window; True beyond ``max_rate``."""
+    if t - counters[C_RATE_T0] >= 1.0:
+        counters[C_RATE_T0] = int(t)
+        counters[C_RATE_N] = 0
+    counters[C_RATE_N] += 1
+    return counters[C_RATE_N] > max_rate
+
+
+@njit(cache=True)
+def _log_passages(n_pass, which, when, log, n_log, t, hh, x, F, p, c, gate, ds, armed, g1, opt,
+                  counters, xt, xe):
+    """Log the recorded passages of a step from its interpolant and flip their signs.
+
+    Returns ``(n_log, over_rate)``.
+    """
+    over = False
+    for k in range(n_pass):
+        i = which[k]
+        dense_eval(F, x, when[k] / hh, xt)
+        kind, side, ed = transition(i, t + when[k], xt, xe, p, c, gate, ds, opt)
+        _write(log, n_log, t + when[k], kind, side, xt, xe, ed)
+        n_log += 1
+        # The guard's sign flipped with ds; it waits to turn positive again.
+        g1[i] = -g1[i]
+        armed[i] = 0
+        over = _over_rate(counters, t + when[k], opt.max_rate) or over
+    return n_log, over
+
+
 @njit(cache=True)
 def run(st, model, opt, log, samples, t_end):
     """Integrate from the state ``st`` to ``t_end`` or until the log is full.
@@ -170,6 +201,8 @@ def run(st, model, opt, log, samples, t_end):
     xe = np.empty(4)
     g0 = np.empty(N_GUARDS)
     g1 = np.empty(N_GUARDS)
+    which = np.empty(N_GUARDS, np.int64)
+    when = np.empty(N_GUARDS)
     n_int = breaks.shape[0] - 1
     k_int = 0
     need_f = True
@@ -178,7 +211,7 @@ def run(st, model, opt, log, samples, t_end):
     while True:
         if t >= t_end:
             break
-        if n_log + 2 > cap:
+        if n_log + N_GUARDS + 1 > cap:
             status = LOG_FULL
             break
         while k_int < n_int and t >= breaks[k_int + 1]:
@@ -219,8 +252,14 @@ def run(st, model, opt, log, samples, t_end):
         if dense:
             dense_prepare(t, x, xnew, hh, p, c, gate, mode, sigma, K, xs, F)
         best, tau = -1, hh
+        over = False
         if fired:
             best, tau = locate(t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt)
+            n_pass = locate_passages(tau, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt,
+                                     xt, which, when)
+            if n_pass:
+                n_log, over = _log_passages(n_pass, which, when, log, n_log, t, hh, x, F, p, c,
+                                            gate, ds, armed, g1, opt, counters, xt, xe)
         if best >= 0 and tau < hh:
             # The state at the event from a fresh step of that length, not the interpolant.
             if tau == 0.0:
@@ -244,6 +283,9 @@ def run(st, model, opt, log, samples, t_end):
                 if g1[i] > 0.0:
                     armed[i] = 1
             h = h_next
+            if over:
+                status = EVENT_RATE
+                break
             continue
         # A discrete transition at (t, x).
         if tau > 0.0:
@@ -259,11 +301,7 @@ def run(st, model, opt, log, samples, t_end):
         for i in range(N_GUARDS):
             armed[i] = 1 if g0[i] > 0.0 and i != best else 0
         # Bound on events per second of model time.
-        if t - counters[C_RATE_T0] >= 1.0:
-            counters[C_RATE_T0] = int(t)
-            counters[C_RATE_N] = 0
-        counters[C_RATE_N] += 1
-        if counters[C_RATE_N] > opt.max_rate:
+        if _over_rate(counters, t, opt.max_rate) or over:
             status = EVENT_RATE
             break
     st.clock[0] = t
