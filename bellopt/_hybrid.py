@@ -281,7 +281,8 @@ def locate(t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt):
     best = -1
     tau_best = hh
     for i in range(N_GUARDS):
-        if observer(i, ds):
+        # The cheap tests first: most guards are far from zero in a step that fired.
+        if observer(i, ds) or not (g1[i] < 0.0 or _dips(i, x, xnew, ds, armed, g0)):
             continue
         found, tau = _crossing(i, tau_best, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1,
                                opt, xt)
