@@ -6,8 +6,12 @@ guard turns negative. Guards are numbered ``G_*``, event kinds follow
 ``EVENT_KINDS``; the discrete state ``ds`` is described in :mod:`bellopt._kernel`.
 
 Events are located on DOP853's interpolant of the accepted step (Illinois
-root finding, to ``ttol``); the kernel then takes the state there from a
-fresh step of that length, so the event is as accurate as the integration.
+root finding, to ``ttol``). An event that changes the dynamics cuts the step:
+the kernel takes the state there from a fresh step of that length, so the
+event is as accurate as the integration. A recorded passage (a turning point,
+a ``phi2 = 0`` passage: :func:`observer`) changes nothing, so the step goes on
+through it and its state is read off the interpolant; logging them or not
+therefore leaves the trajectory unchanged, bit for bit.
 """
 import math
 

@@ -53,7 +53,9 @@ class SimulationOptions:
         Width of the final bracket of an event time, s.
     record_turns, record_zero_passages : bool
         Log the bell's and clapper's turning points (amplitudes) and the
-        clapper's passages through ``phi2 = 0``; they cost time, not accuracy.
+        clapper's passages through ``phi2 = 0``. They cost time (about 20 %
+        of a run) and change nothing else: the steps go on through them, so
+        the motion and the other events are the same, bit for bit.
     """
 
     rtol: float = 1e-10

@@ -13,7 +13,8 @@ Runs, on all CPUs of this machine (local worker processes):
    (``tests/independent_scipy.py``), run in this process on a sample of cells:
    scipy's time for one cell (simulation only, one core) against the diagram's
    wall time per cell (both cores, everything included), and against bellopt's
-   plain one-core simulation of the same cell.
+   plain one-core simulation of the same cell, whose cost per DOP853 step is
+   given against a bare step (``bare_step.py``) timed in the same run.
 
     python benchmarks/bench_diagram.py [--agreement spread|full] [--scipy-cells N]
 """
@@ -32,6 +33,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from independent_scipy import simulate_scipy  # noqa: E402
+
+from bare_step import bare_step_seconds  # noqa: E402
 
 import bellopt  # noqa: E402
 from bellopt.diagram import Axis, Grid, compute_diagram  # noqa: E402
@@ -103,18 +106,23 @@ def main(argv=None):
     sample = SAMPLE[:max(1, args.scipy_cells)]
     for at, label, d_wall in ((2400.0, "settled, 2400 s", t_set / len(settled)),
                               (120.0, "perceived, 120 s", t_per / len(perceived))):
-        t_sc, t_bo = [], []
+        t_sc, t_bo, tries = [], [], 0
         for lr, torque in sample:
             t0 = time.perf_counter()
             simulate_scipy(at, lr=lr, amplitude=torque)
             t_sc.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
-            bellopt.simulate(lr=lr, torque=torque, t_end=at)
+            r = bellopt.simulate(lr=lr, torque=torque, t_end=at)
             t_bo.append(time.perf_counter() - t0)
+            tries += r.stats["n_steps"] + r.stats["n_rejected"]
         sc, bo = float(np.mean(t_sc)), float(np.mean(t_bo))
+        bare = bare_step_seconds()
+        per = sum(t_bo) / tries
         print(f"  {label}: scipy {sc * 1e3:8.0f} ms/cell; bellopt.simulate {bo * 1e3:6.1f} "
               f"ms/cell ({sc / bo:5.0f}x, one core); diagram {d_wall * 1e3:6.2f} ms/cell wall "
               f"({sc / d_wall:6.0f}x)   [mean over {len(sample)} cells]")
+        print(f"    bellopt.simulate per DOP853 step {per * 1e9:5.0f} ns = {per / bare:4.2f} bare "
+              f"steps ({bare * 1e9:.0f} ns, same run)")
 
 
 if __name__ == "__main__":

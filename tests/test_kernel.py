@@ -1,0 +1,61 @@
+"""The compiled kernel's structure: recorded passages leave the motion unchanged, one motor zone."""
+import numpy as np
+
+import bellopt
+from bellopt import _hybrid
+from bellopt.events import EVENT_KINDS, TRANSITIONS
+from bellopt.model import MOTOR_ZONE
+from bellopt.simulate import Simulator
+
+_RECORDED = [k for k, tr in enumerate(TRANSITIONS) if tr.recorded_only]
+
+
+def _dynamics(events):
+    keep = ~np.isin(events.kind, _RECORDED)
+    return (events.t[keep], events.kind[keep], events.x_before[keep], events.x_after[keep])
+
+
+def test_motor_zone_is_the_model_s():
+    assert _hybrid.ZONE == MOTOR_ZONE
+
+
+def test_recording_passages_leaves_the_motion_bit_for_bit():
+    lean = bellopt.SimulationOptions(record_turns=False, record_zero_passages=False)
+    a = bellopt.simulate(lr=-0.3, torque=400.0, t_end=300.0, options=lean)
+    b = bellopt.simulate(lr=-0.3, torque=400.0, t_end=300.0)
+    assert b.events.count("clapper_turn") > 100 and b.events.count("clapper_zero") > 100
+    for u, v in zip(_dynamics(a.events), _dynamics(b.events)):
+        assert np.array_equal(u, v)
+    assert np.array_equal(a.x, b.x)
+    assert a.stats["n_steps"] == b.stats["n_steps"]
+
+
+def test_switching_recording_mid_run_leaves_the_motion_bit_for_bit():
+    # Same stages (each advance ends on its t_end, which shapes the steps), always recording.
+    plain = Simulator(lr=0.1, torque=300.0)
+    for t in (70.0, 130.0, 200.0):
+        plain.advance(t)
+    sim = Simulator(lr=0.1, torque=300.0,
+                    options=bellopt.SimulationOptions(record_turns=False,
+                                                      record_zero_passages=False))
+    sim.advance(70.0)
+    sim.set_recording(turns=True, zero_passages=True)
+    sim.advance(130.0)
+    sim.set_recording(turns=False, zero_passages=True)
+    sim.advance(200.0)
+    for u, v in zip(_dynamics(plain.events), _dynamics(sim.events)):
+        assert np.array_equal(u, v)
+    assert np.array_equal(plain.x, sim.x)
+    # The passages logged while recording are the plain run's, to the location tolerance.
+    turns = EVENT_KINDS.index("bell_turn")
+    mine = sim.events.window(70.0, 130.0)
+    ref = plain.events.window(70.0, 130.0)
+    assert np.array_equal(mine.t[mine.kind == turns], ref.t[ref.kind == turns])
+
+
+def test_passages_are_logged_in_time_order_on_their_guards():
+    res = bellopt.simulate(lr=0.13, torque=300.0, t_end=120.0)
+    assert np.all(np.diff(res.events.t) >= 0.0)
+    zero = res.events.select("clapper_zero")
+    assert len(zero) > 50
+    assert np.max(np.abs(zero.x_before[:, 1])) < 1e-9
