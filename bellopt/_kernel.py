@@ -181,6 +181,53 @@ def _log_passages(n_pass, which, when, log, n_log, t, hh, x, F, p, c, gate, ds, 
     return n_log, over
 
 
+@njit(cache=True, inline='always')
+def _step_limit(t, t_end, hmax, breaks, k_int):
+    """Largest step from ``t``: ``hmax``, clipped to the next breakpoint and ``t_end``."""
+    h_lim = min(hmax, t_end - t)
+    if k_int < breaks.shape[0] - 1:
+        h_lim = min(h_lim, breaks[k_int + 1] - t)
+    return h_lim
+
+
+@njit(cache=True, inline='always')
+def _state_at(tau, t, x, p, c, gate, mode, sigma, K, Kr, xs, xnew):
+    """The state at ``t + tau`` into ``xnew``, from a fresh step of that length."""
+    if tau == 0.0:
+        for j in range(4):
+            xnew[j] = x[j]
+        return
+    for j in range(4):
+        Kr[0, j] = K[0, j]
+    step(t, x, tau, p, c, gate, mode, sigma, Kr, xs, xnew)
+
+
+@njit(cache=True, inline='always')
+def _carry_on(K, g0, g1, armed):
+    """No transition: the step's end starts the next step (FSAL), re-arming what turned positive."""
+    for j in range(4):
+        K[0, j] = K[12, j]
+    for i in range(N_GUARDS):
+        g0[i] = g1[i]
+        if g1[i] > 0.0:
+            armed[i] = 1
+
+
+@njit(cache=True, inline='always')
+def _apply(best, t, x, xe, p, c, gate, ds, opt, log, n_log, f, g0, armed):
+    """Transition of guard ``best`` at ``(t, x)``: log it, jump ``x``, and compute f and the
+    guards in the new discrete state (for the next step and the re-arming: the guard
+    that fired, and any other at zero, waits to turn positive). Returns the new log count."""
+    kind, side, ed = transition(best, t, x, xe, p, c, gate, ds, opt)
+    _write(log, n_log, t, kind, side, x, xe, ed)
+    for j in range(4):
+        x[j] = xe[j]
+    _start_rates(t, x, p, c, ds, opt, f, g0)
+    for i in range(N_GUARDS):
+        armed[i] = 1 if g0[i] > 0.0 and i != best else 0
+    return n_log + 1
+
+
 @njit(cache=True)
 def run(st, model, opt, log, samples, t_end):
     """Integrate from the state ``st`` to ``t_end`` or until the log is full.
@@ -203,7 +250,6 @@ def run(st, model, opt, log, samples, t_end):
     g1 = np.empty(N_GUARDS)
     which = np.empty(N_GUARDS, np.int64)
     when = np.empty(N_GUARDS)
-    n_int = breaks.shape[0] - 1
     k_int = 0
     need_f = True
     n_log = 0
@@ -214,7 +260,7 @@ def run(st, model, opt, log, samples, t_end):
         if n_log + N_GUARDS + 1 > cap:
             status = LOG_FULL
             break
-        while k_int < n_int and t >= breaks[k_int + 1]:
+        while k_int < breaks.shape[0] - 1 and t >= breaks[k_int + 1]:
             k_int += 1
             # The amplitude may jump here: f and the guards at t change.
             need_f = True
@@ -224,11 +270,8 @@ def run(st, model, opt, log, samples, t_end):
         if need_f:
             _start_rates(t, x, p, c, ds, opt, K[0], g0)
             need_f = False
-        # Step size: controller's, clipped to hmax, schedule breakpoints, t_end
-        # and a predicted contact.
-        h_lim = min(opt.hmax, t_end - t)
-        if k_int < n_int:
-            h_lim = min(h_lim, breaks[k_int + 1] - t)
+        # Step size: the controller's, within the limits and before a predicted contact.
+        h_lim = _step_limit(t, t_end, opt.hmax, breaks, k_int)
         hh = min(h, h_lim)
         if mode == 0:
             hh = contact_bound(x, K[0], p[7], hh)
@@ -251,10 +294,10 @@ def run(st, model, opt, log, samples, t_end):
         dense = fired or (n_samp < samples.t.shape[0] and samples.t[n_samp] <= t + hh)
         if dense:
             dense_prepare(t, x, xnew, hh, p, c, gate, mode, sigma, K, xs, F)
-        best, tau = -1, hh
-        over = False
+        best, tau, over = -1, hh, False
         if fired:
             best, tau = locate(t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt)
+            # Passages up to the event (or the step end) are logged now; the step goes on.
             n_pass = locate_passages(tau, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt,
                                      xt, which, when)
             if n_pass:
@@ -262,13 +305,7 @@ def run(st, model, opt, log, samples, t_end):
                                             gate, ds, armed, g1, opt, counters, xt, xe)
         if best >= 0 and tau < hh:
             # The state at the event from a fresh step of that length, not the interpolant.
-            if tau == 0.0:
-                for j in range(4):
-                    xnew[j] = x[j]
-            else:
-                for j in range(4):
-                    Kr[0, j] = K[0, j]
-                step(t, x, tau, p, c, gate, mode, sigma, Kr, xs, xnew)
+            _state_at(tau, t, x, p, c, gate, mode, sigma, K, Kr, xs, xnew)
         t_new = t + tau
         if dense:
             n_samp = _emit_samples(samples, n_samp, F, x, t, hh, t_new, xt)
@@ -276,30 +313,15 @@ def run(st, model, opt, log, samples, t_end):
             x[j] = xnew[j]
         t = t_new
         if best < 0:
-            for j in range(4):
-                K[0, j] = K[12, j]
-            for i in range(N_GUARDS):
-                g0[i] = g1[i]
-                if g1[i] > 0.0:
-                    armed[i] = 1
+            _carry_on(K, g0, g1, armed)
             h = h_next
             if over:
                 status = EVENT_RATE
                 break
             continue
-        # A discrete transition at (t, x).
         if tau > 0.0:
             h = max(h_next, 1e-6)
-        kind, side, ed = transition(best, t, x, xe, p, c, gate, ds, opt)
-        _write(log, n_log, t, kind, side, x, xe, ed)
-        n_log += 1
-        for j in range(4):
-            x[j] = xe[j]
-        # f and the guards in the new discrete state serve both the re-arming
-        # and the next step.
-        _start_rates(t, x, p, c, ds, opt, K[0], g0)
-        for i in range(N_GUARDS):
-            armed[i] = 1 if g0[i] > 0.0 and i != best else 0
+        n_log = _apply(best, t, x, xe, p, c, gate, ds, opt, log, n_log, K[0], g0, armed)
         # Bound on events per second of model time.
         if _over_rate(counters, t, opt.max_rate) or over:
             status = EVENT_RATE
