@@ -96,6 +96,9 @@ def _add_model_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--bell", type=Path, default=None, metavar="BELL.toml",
                    help="bell parameters (TOML, SI units; missing keys take the reference "
                         "bell's values); default: the reference bell, The Heart of Lodz")
+    g.add_argument("--cell", type=int, default=None, metavar="N",
+                   help="with --launch DIR/launches.csv of 'bellopt diagram --launch best': "
+                        "replay cell N's launch (give that cell's --lr and --torque)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -171,7 +174,7 @@ def bell_option(path):
 
 def _setup(args):
     """Bell, yoke offset and schedule from the common options (validated)."""
-    from .schedules import as_schedule
+    from .schedules import PiecewiseConstant, as_schedule
 
     bell = bell_option(args.bell)
     lr = bell.check_lr(args.lr, where="--lr")
@@ -179,8 +182,14 @@ def _setup(args):
     if launch not in ("constant", "quadratic") and not Path(launch).is_file():
         raise UsageError(f"--launch: expected 'constant', 'quadratic' or a CSV file; "
                          f"{launch}: no such file")
+    cell = getattr(args, "cell", None)
     try:
-        schedule = as_schedule(launch)
+        if cell is not None:
+            if launch in ("constant", "quadratic"):
+                raise ParameterError("--cell needs a launches.csv file")
+            schedule = PiecewiseConstant.from_csv(launch, cell=cell)
+        else:
+            schedule = as_schedule(launch)
     except ParameterError as exc:
         raise UsageError(f"--launch: {exc}") from None
     return bell, lr, schedule

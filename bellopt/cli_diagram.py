@@ -74,7 +74,8 @@ def _common(p, *, at_help):
                         "a listener calls proper (40 s window); default settled")
     p.add_argument("--launch", default="constant", metavar="LAUNCH",
                    help="torque amplitude schedule: constant (default), quadratic (SPEC "
-                        "section 4) or a CSV file t_start,t_end,amplitude")
+                        "section 4), a CSV file t_start,t_end,amplitude, or (diagram, judge "
+                        "perceived) best: each cell launched onto its settled scheme")
     p.add_argument("--bell", type=Path, default=None, metavar="BELL.toml",
                    help="bell parameters (TOML); default the reference bell")
     g = p.add_mutually_exclusive_group()
@@ -119,6 +120,12 @@ def register(sub) -> None:
     p.add_argument("--no-early-stop", action="store_true",
                    help="run every cell to --at (default: a settled cell stops once its "
                         "motion is periodic to 1e-5)")
+    p.add_argument("--amax-rule", default="default", metavar="RULE",
+                   help="--launch best: amplitude bound per cell: default = max(2 T, peak of "
+                        "the quadratic launch), factor:C = C T, fixed:N = N N m")
+    p.add_argument("--target-from", type=Path, default=None, metavar="DIR",
+                   help="--launch best: take each cell's target (settled scheme, bell "
+                        "amplitude) from this settled diagram instead of computing it")
     p.set_defaults(func=cmd_diagram)
 
     p = sub.add_parser(
@@ -161,7 +168,8 @@ def _setup(args):
     from .cli import _setup as model_setup
 
     class _A:  # the model part of bellopt.cli's options
-        bell, launch, lr = args.bell, args.launch, 0.0
+        bell, lr = args.bell, 0.0
+        launch = "constant" if args.launch == "best" else args.launch
 
     bell, _, schedule = model_setup(_A)
     if args.workers is not None and args.workers < 1:
@@ -205,6 +213,11 @@ def cmd_diagram(args) -> int:
     grid = _axes(args, {"lr": (-1.3, 0.23, 0.01), "torque": (100.0, 625.0, 12.5),
                         "lr_fixed": 0.0, "torque_fixed": 229.6, "n_axes": 2})
     _check_out(args.out)
+    if args.launch == "best":
+        from .cli_best import cmd_diagram_best
+
+        args.bell_obj = bell
+        return cmd_diagram_best(args, grid)
     from .diagram import compute_diagram
     from .plot_diagram import plot_diagram
 
@@ -222,6 +235,8 @@ def cmd_diagram(args) -> int:
 
 
 def cmd_diagram_1d(args) -> int:
+    if args.launch == "best":
+        raise UsageError("--launch best is for the two-parameter 'bellopt diagram'")
     bell, schedule = _setup(args)
     grid = _axes(args, {"lr": (-1.3, 0.23, 0.01), "torque": 412.5, "lr_fixed": 0.0,
                         "torque_fixed": 412.5, "n_axes": 1})

@@ -288,7 +288,10 @@ def compute_diagram(grid: Grid | None = None, *, judge: str = "settled", at: flo
     at : float, optional
         Judging time, s (default 2400 settled, 120 perceived; see the module notes).
     schedule : Schedule or str, optional
-        Launch: ``"constant"`` (default), ``"quadratic"``, a CSV path or a Schedule.
+        Launch: ``"constant"`` (default), ``"quadratic"``, a CSV path or a Schedule;
+        ``"best"`` (judge ``"perceived"``): each cell launched onto its settled
+        scheme by :func:`bellopt.diagram_best.compute_best_diagram` (its
+        defaults; ``early_stop``, ``simulation``, ``classifier`` unused).
     bell : Bell, optional
         Default: the reference bell.
     early_stop : EarlyStop, bool or None
@@ -328,6 +331,14 @@ def compute_diagram(grid: Grid | None = None, *, judge: str = "settled", at: flo
     grid = Grid() if grid is None else grid
     if isinstance(grid, Grid) and grid.y is None:
         raise ParameterError("compute_diagram needs two axes; use compute_diagram_1d for one")
+    if isinstance(schedule, str) and schedule == "best":  # each cell its own launch
+        if judge != "perceived":
+            raise ParameterError("schedule='best' judges at 2 minutes: use judge='perceived'")
+        from .diagram_best import compute_best_diagram
+
+        return compute_best_diagram(grid, at=at, bell=bell, workers=workers, client=client,
+                                    scheduler=scheduler, out_dir=out_dir, chunk_size=chunk_size,
+                                    progress=progress, overwrite=overwrite)
     spec, rows, stats = _run(grid, judge, at, schedule, bell, early_stop, simulation,
                              classifier, False, workers, client, scheduler, out_dir, chunk_size,
                              progress, overwrite)

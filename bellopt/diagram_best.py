@@ -52,7 +52,7 @@ PROPER_SCHEMES = ("falling_2", "falling_1", "flying_2", "flying_1", "double_kiss
 #: Columns a best-launch row adds after :data:`~bellopt.diagram_cell.ROW_COLUMNS`.
 BEST_COLUMNS = ("target_scheme", "target_amplitude", "scheme_constant", "scheme_quadratic",
                 "launch_kind", "launch_time", "peak_torque", "amax", "launch_status",
-                "launch_candidates", "launch_shots", "launch_cpu")
+                "reach_time", "launch_candidates", "launch_shots", "launch_cpu")
 #: Targets a launch is searched for (no periodic motion to land on in "other").
 _AIMABLE = tuple(s for s in SCHEMES if s != "other")
 
@@ -119,7 +119,8 @@ def _best_row(spec: BestSpec, i: int) -> dict:
     row.update(target_scheme=target, target_amplitude=amp, scheme_constant=s_const,
                scheme_quadratic=s_quad, launch_kind=choice.kind,
                launch_time=choice.launch_time, peak_torque=choice.peak_torque, amax=amax,
-               launch_status=status, launch_candidates=len(cache), launch_shots=choice.shots,
+               launch_status=status, reach_time=choice.details.get("reach_time", math.nan),
+               launch_candidates=len(cache), launch_shots=choice.shots,
                launch_cpu=time.process_time() - start,
                launch=[list(r) for r in choice.rows])
     return row
@@ -183,6 +184,8 @@ class BestLaunchDiagram(Diagram):
     constant drive and with the quadratic launch, ``launch_kind``,
     ``launch_time`` (s), ``peak_torque`` (N m), ``amax`` (N m),
     ``launch_status`` (``ok``, ``missed``, ``no_target``, ``error``),
+    ``reach_time`` (s: when pumping at ``amax`` from rest first swings to the
+    target amplitude; inf if not within 120 s),
     ``launch_candidates`` (full runs judged), ``launch_shots`` (short shooting
     runs) and ``launch_cpu`` (CPU s of the cell).
     """

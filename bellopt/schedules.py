@@ -118,8 +118,13 @@ class PiecewiseConstant(Schedule):
             prev = b
 
     @classmethod
-    def from_csv(cls, path) -> "PiecewiseConstant":
-        """Read a CSV with header ``t_start,t_end,amplitude`` (s, s, N m)."""
+    def from_csv(cls, path, *, cell: int | None = None) -> "PiecewiseConstant":
+        """Read a CSV with header ``t_start,t_end,amplitude`` (s, s, N m).
+
+        A table of many cells' launches (a ``cell`` column, as the
+        ``launches.csv`` of a best-launch diagram) needs ``cell``: only its
+        rows are read (none: constant drive).
+        """
         path = Path(path)
         try:
             with path.open(newline="") as fh:
@@ -128,8 +133,17 @@ class PiecewiseConstant(Schedule):
                 if reader.fieldnames is None or not need <= set(reader.fieldnames):
                     raise ParameterError(f"{path}: header must contain t_start,t_end,amplitude, "
                                          f"got {reader.fieldnames}")
+                by_cell = "cell" in reader.fieldnames
+                if by_cell and cell is None:
+                    raise ParameterError(f"{path}: holds the launches of many cells (a 'cell' "
+                                         f"column); choose one with --cell N")
+                if cell is not None and not by_cell:
+                    raise ParameterError(f"{path}: --cell given but the file has no 'cell' "
+                                         f"column")
                 rows = []
                 for n, row in enumerate(reader, start=2):
+                    if by_cell and row["cell"].strip() != str(int(cell)):
+                        continue
                     try:
                         rows.append((float(row["t_start"]), float(row["t_end"]),
                                      float(row["amplitude"])))

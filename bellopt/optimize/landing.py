@@ -123,19 +123,21 @@ class LandingOptions:
     bisections : int
         Bisection steps on the landing amplitude (the bracket ``[0, A_max]``
         shrinks by ``2**bisections``).
-    pumping_back : int
-        Pumping-only candidates: stop pumping at the turning point before the
-        one reaching ``theta*`` and up to ``pumping_back - 1`` earlier ones.
+    pumping_back, pumping_over : int
+        Pumping-only candidates: stop pumping at the first turning point
+        reaching ``theta*``, at up to ``pumping_back - 1`` earlier ones and at
+        up to ``pumping_over`` later ones (overshoot, then decay at ``T``).
     t_pump : float
         Longest pumping run looked at, s.
     quadratic : bool
         Try the reference quadratic launch last.
     """
 
-    factors: tuple = (1.0, 0.98, 1.02, 0.96, 1.04)
-    pushes: tuple = (1, 2, 3, 4)
+    factors: tuple = (1.0, 0.98, 1.02, 0.96, 1.04, 0.93, 1.07, 0.9, 1.1)
+    pushes: tuple = (1, 2, 3, 4, 5, 6)
     bisections: int = 10
     pumping_back: int = 2
+    pumping_over: int = 2
     t_pump: float = 120.0
     quadratic: bool = True
 
@@ -183,7 +185,10 @@ class LaunchChoice:
     shots : int
         Short shooting runs.
     details : dict
-        ``amax`` (N m), and for ``landing`` ``factor``, ``pushes``, ``amplitude`` (N m).
+        ``amax`` (N m); ``reach_time``: when pumping at ``amax`` from rest first
+        swings to the target amplitude, s (inf: not within ``t_pump``; NaN:
+        not looked at); for ``landing`` also ``factor``, ``pushes``,
+        ``amplitude`` (N m).
     """
 
     status: str
@@ -330,6 +335,8 @@ def _choice(status, kind, schedule, judged, scheme, target, n_judged, shots, det
 def _landing_candidates(bell, lr, torque, amax, theta, options):
     """Yield ``(kind, schedule, details, shots)`` of the landing and pumping families."""
     t, amp = pumping_turns(bell, lr=lr, torque=torque, amax=amax, t_end=options.t_pump)
+    reach = np.nonzero(amp >= theta)[0]
+    yield "reach", None, {"reach_time": float(t[reach[0]]) if len(reach) else math.inf}, 1
     for f in options.factors:
         reach = np.nonzero(amp >= f * theta)[0]
         if not len(reach):
@@ -349,9 +356,9 @@ def _landing_candidates(bell, lr, torque, amax, theta, options):
                 yield None, None, {}, shots
     reach = np.nonzero(amp >= theta)[0]
     if len(reach):
-        for back in range(int(options.pumping_back)):
+        for back in range(-int(options.pumping_over), int(options.pumping_back)):
             js = int(reach[0]) - back
-            if js >= 0:
+            if 0 <= js < len(t):
                 yield "pumping", PiecewiseConstant(((0.0, float(t[js]), float(amax)),)), {}, 0
 
 
@@ -393,17 +400,20 @@ def best_launch(judge, *, bell, lr: float, torque: float, target: str, target_am
         return _choice("ok", "constant", const, judged0, scheme0, n_judged=1, shots=0,
                        details={"amax": amax}, message="constant drive reaches the target",
                        **common)
+    info = {"amax": amax, "reach_time": math.nan}
     if math.isfinite(target_amplitude) and target_amplitude > _ZONE:
         for kind, sched, details, s in _landing_candidates(bell, lr, torque, amax,
                                                            float(target_amplitude), options):
             shots += s
+            if kind == "reach":
+                info.update(details)
             if sched is None:
                 continue
             n_judged += 1
             scheme, judged = judge(sched)
             if scheme == target:
                 return _choice("ok", kind, sched, judged, scheme, n_judged=n_judged,
-                               shots=shots, details=dict(details, amax=amax),
+                               shots=shots, details=dict(info, **details),
                                message=f"{kind} launch {n_judged - 1} of the family",
                                **common)
     quad = QuadraticLaunch()
@@ -412,8 +422,8 @@ def best_launch(judge, *, bell, lr: float, torque: float, target: str, target_am
         scheme, judged = judge(quad)
         if scheme == target:
             return _choice("ok", "quadratic", quad, judged, scheme, n_judged=n_judged,
-                           shots=shots, details={"amax": amax},
+                           shots=shots, details=info,
                            message="only the quadratic launch reaches the target", **common)
     return _choice("missed", "constant", const, judged0, scheme0, n_judged=n_judged, shots=shots,
-                   details={"amax": amax}, message=f"no launch of the family reached {target} "
+                   details=info, message=f"no launch of the family reached {target} "
                    f"({n_judged} judged); constant drive kept", **common)
