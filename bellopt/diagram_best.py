@@ -195,6 +195,18 @@ class BestLaunchDiagram(Diagram):
     targets: str = "computed"
 
     def save(self, out_dir, *, stem: str = "diagram") -> list:
+        """Write the diagram's files (see :meth:`Diagram.save`) and ``launches.csv``.
+
+        Parameters
+        ----------
+        out_dir : path
+        stem : str
+            Base name of the table files.
+
+        Returns
+        -------
+        list of Path
+        """
         from pathlib import Path
 
         paths = super().save(out_dir, stem=stem)
