@@ -66,10 +66,11 @@ class AmaxRule:
     Attributes
     ----------
     kind : {"default", "factor", "fixed"}
-        ``default``: ``max(2 T, peak of the quadratic launch)``; ``factor``:
-        ``value * T``; ``fixed``: ``value`` N m (but at least ``T``).
+        ``default``: ``max(value T, peak of the quadratic launch)`` (``value``
+        2 unless given); ``factor``: ``value * T``; ``fixed``: ``value`` N m
+        (but at least ``T``).
     value : float
-        Dimensionless factor or N m (unused by ``default``).
+        Dimensionless factor or N m.
     """
 
     kind: str = "default"
@@ -77,7 +78,7 @@ class AmaxRule:
 
     def __post_init__(self):
         if self.kind not in ("default", "factor", "fixed"):
-            raise ParameterError(f"A_max rule must be default, factor:C or fixed:N, got "
+            raise ParameterError(f"A_max rule must be default[:C], factor:C or fixed:N, got "
                                  f"{self.kind!r}")
         if not (isinstance(self.value, (int, float)) and math.isfinite(self.value)
                 and self.value > 0):
@@ -86,7 +87,13 @@ class AmaxRule:
 
     @classmethod
     def parse(cls, text: str) -> AmaxRule:
-        """From ``"default"``, ``"factor:C"`` (``C T``) or ``"fixed:N"`` (N m)."""
+        """From ``"default"`` (``max(2 T, quadratic peak)``), ``"default:C"``
+        (``max(C T, quadratic peak)``), ``"factor:C"`` (``C T``) or ``"fixed:N"`` (N m).
+
+        Parameters
+        ----------
+        text : str
+        """
         kind, _, val = str(text).partition(":")
         if kind == "default" and not val:
             return cls()
@@ -97,16 +104,26 @@ class AmaxRule:
                                  f"fixed:N with a number") from None
 
     def __call__(self, torque: float, lr: float) -> float:
-        """``A_max`` in N m for nominal torque ``torque`` (N m) and yoke offset ``lr`` (m)."""
+        """``A_max`` of a cell, N m.
+
+        Parameters
+        ----------
+        torque : float
+            Nominal torque ``T``, N m.
+        lr : float
+            Yoke offset, m.
+        """
         T = float(torque)
         if self.kind == "default":
-            return max(2.0 * T, QuadraticLaunch().peak(T, lr))
+            return max(self.value * T, QuadraticLaunch().peak(T, lr))
         if self.kind == "factor":
             return max(T, self.value * T)
         return max(T, float(self.value))
 
     def __str__(self):
-        return "default" if self.kind == "default" else f"{self.kind}:{self.value:g}"
+        if self.kind == "default" and self.value == 2.0:
+            return "default"
+        return f"{self.kind}:{self.value:g}"
 
 
 @dataclass(frozen=True)
@@ -127,17 +144,21 @@ class LandingOptions:
         Pumping-only candidates: stop pumping at the first turning point
         reaching ``theta*``, at up to ``pumping_back - 1`` earlier ones and at
         up to ``pumping_over`` later ones (overshoot, then decay at ``T``).
+    pump_levels : tuple of float
+        Pumping amplitudes tried, as fractions of ``A_max`` (at least ``T``),
+        in order: a gentler pump catches the clapper on other swings.
     t_pump : float
         Longest pumping run looked at, s.
     quadratic : bool
         Try the reference quadratic launch last.
     """
 
-    factors: tuple = (1.0, 0.98, 1.02, 0.96, 1.04, 0.93, 1.07, 0.9, 1.1)
+    factors: tuple = (1.0, 0.98, 1.02, 0.96, 1.04, 0.93, 1.07, 0.9, 1.1, 0.85, 0.8)
     pushes: tuple = (1, 2, 3, 4, 5, 6)
     bisections: int = 10
     pumping_back: int = 2
     pumping_over: int = 2
+    pump_levels: tuple = (1.0, 0.7, 0.5)
     t_pump: float = 120.0
     quadratic: bool = True
 
@@ -151,6 +172,9 @@ class LandingOptions:
         if int(self.bisections) != self.bisections or self.bisections < 1:
             raise ParameterError(f"LandingOptions.bisections must be an integer >= 1, got "
                                  f"{self.bisections!r}")
+        if not self.pump_levels or any(not (0 < v <= 1) for v in self.pump_levels):
+            raise ParameterError(f"LandingOptions.pump_levels must be fractions in (0, 1], "
+                                 f"got {self.pump_levels!r}")
         if not (self.t_pump > 0 and math.isfinite(self.t_pump)):
             raise ParameterError(f"LandingOptions.t_pump must be a positive number of "
                                  f"seconds, got {self.t_pump!r}")
@@ -210,7 +234,12 @@ class LaunchChoice:
         return tuple(self.schedule.rows) if isinstance(self.schedule, PiecewiseConstant) else ()
 
     def to_dict(self) -> dict:
-        """JSON-ready summary (the judged object left out)."""
+        """JSON-ready summary (the judged object left out).
+
+        Returns
+        -------
+        dict
+        """
         return {"status": self.status, "message": self.message, "kind": self.kind,
                 "launch_time": self.launch_time, "peak_torque": self.peak_torque,
                 "scheme": self.scheme, "target": self.target, "candidates": self.candidates,
@@ -290,7 +319,7 @@ def landing_launch(bell, *, lr: float, torque: float, amax: float, t_switch: flo
         Short simulator runs used.
     """
     pre = _prefix(t_switch, amax)
-    horizon = 4.0 * pushes + 20.0  # s: several swings even for slow bells
+    horizon = 10.0 * pushes + 10.0  # s: a swing of the slowest bells takes < 10 s
 
     def shoot(a):
         t, amp = _turns(bell, lr, torque, PiecewiseConstant(pre + ((t_switch, t_switch + horizon
@@ -332,34 +361,47 @@ def _choice(status, kind, schedule, judged, scheme, target, n_judged, shots, det
                         shots=shots, details=details)
 
 
-def _landing_candidates(bell, lr, torque, amax, theta, options):
-    """Yield ``(kind, schedule, details, shots)`` of the landing and pumping families."""
-    t, amp = pumping_turns(bell, lr=lr, torque=torque, amax=amax, t_end=options.t_pump)
+def _family(bell, lr, torque, apump, theta, options):
+    """Yield ``(kind, schedule, details, shots)``: landings and pumping at ``apump`` N m."""
+    t, amp = pumping_turns(bell, lr=lr, torque=torque, amax=apump, t_end=options.t_pump)
     reach = np.nonzero(amp >= theta)[0]
     yield "reach", None, {"reach_time": float(t[reach[0]]) if len(reach) else math.inf}, 1
     for f in options.factors:
-        reach = np.nonzero(amp >= f * theta)[0]
-        if not len(reach):
+        hit = np.nonzero(amp >= f * theta)[0]
+        if not len(hit):
             continue
-        j = int(reach[0])
+        j = int(hit[0])
         for m in options.pushes:
             js = j - int(m)  # last pumped turning point (-1: land from rest)
             if js < -1 or (js >= 0 and amp[js] <= _ZONE):
                 continue
             t0 = float(t[js]) if js >= 0 else 0.0
-            sched, a, shots = landing_launch(bell, lr=lr, torque=torque, amax=amax,
+            sched, a, shots = landing_launch(bell, lr=lr, torque=torque, amax=apump,
                                              t_switch=t0, pushes=int(m), amplitude=f * theta,
                                              bisections=options.bisections)
-            if sched is not None:
-                yield "landing", sched, {"factor": f, "pushes": int(m), "amplitude": a}, shots
-            else:
-                yield None, None, {}, shots
-    reach = np.nonzero(amp >= theta)[0]
+            details = {"factor": f, "pushes": int(m), "amplitude": a, "pump": apump}
+            yield ("landing", sched, details, shots) if sched is not None else \
+                (None, None, {}, shots)
     if len(reach):
         for back in range(-int(options.pumping_over), int(options.pumping_back)):
             js = int(reach[0]) - back
             if 0 <= js < len(t):
-                yield "pumping", PiecewiseConstant(((0.0, float(t[js]), float(amax)),)), {}, 0
+                yield "pumping", PiecewiseConstant(((0.0, float(t[js]), float(apump)),)), \
+                    {"pump": apump}, 0
+
+
+def _landing_candidates(bell, lr, torque, amax, theta, options):
+    """The family at every pumping level, strongest first (the first ``reach`` is at ``amax``)."""
+    done = set()
+    for k, level in enumerate(options.pump_levels):
+        apump = max(float(torque), float(level) * float(amax))
+        if apump in done:
+            continue
+        done.add(apump)
+        for kind, sched, details, shots in _family(bell, lr, torque, apump, theta, options):
+            if kind == "reach" and k > 0:
+                kind = None
+            yield kind, sched, details, shots
 
 
 def best_launch(judge, *, bell, lr: float, torque: float, target: str, target_amplitude: float,
