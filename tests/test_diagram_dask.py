@@ -31,3 +31,17 @@ def test_unreachable_scheduler_is_a_clear_error(monkeypatch):
     monkeypatch.setattr(run, "CONNECT_TIMEOUT", "1s")
     with pytest.raises(ParameterError, match="Dask scheduler"):
         compute_diagram(GRID, judge="perceived", scheduler="tcp://127.0.0.1:9")
+
+
+def test_best_launch_diagram_on_a_local_cluster_equals_the_local_run():
+    from bellopt.diagram_best import compute_best_diagram
+
+    grid = Grid(x=Axis("lr", -1.0, 0.0, 1.0), y=Axis("torque", 600, 600, 50))  # 2 cells
+    local = compute_best_diagram(grid, workers=1)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = compute_best_diagram(grid, client=client, chunk_size=1)
+    cols = [c for c in local.table.columns if c != "launch_cpu"]
+    pd.testing.assert_frame_equal(remote.table[cols], local.table[cols])
+    pd.testing.assert_frame_equal(remote.launches, local.launches)
