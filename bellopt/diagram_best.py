@@ -333,7 +333,10 @@ def launch_comparison(diagram: BestLaunchDiagram):
 
     Parameters
     ----------
-    diagram : BestLaunchDiagram
+    diagram : BestLaunchDiagram or Diagram
+        Its table needs ``target_scheme``, ``scheme_constant``,
+        ``scheme_quadratic`` (a best-launch diagram, or one read back from its
+        directory with :func:`~bellopt.diagram.read_diagram`).
 
     Returns
     -------

@@ -26,9 +26,9 @@ def _bars(ax, comparison):
     ax.legend(fontsize="small", frameon=False)
     tot = comparison[comparison["scheme"] == "total"].iloc[0]
     ax.set_title(f"proper settled cells on their scheme at 2 min: constant "
-                 f"{100 * tot.constant / tot.settled:.0f} %, quadratic "
-                 f"{100 * tot.quadratic / tot.settled:.0f} %, best "
-                 f"{100 * tot.best / tot.settled:.0f} % (of {int(tot.settled)})",
+                 f"{100 * tot.constant / tot.settled:.1f} %, quadratic "
+                 f"{100 * tot.quadratic / tot.settled:.1f} %, best "
+                 f"{100 * tot.best / tot.settled:.1f} % (of {int(tot.settled)})",
                  fontsize="medium")
 
 
@@ -63,7 +63,9 @@ def plot_launch_comparison(diagram, comparison, *, fig=None):
 
     Parameters
     ----------
-    diagram : BestLaunchDiagram
+    diagram : BestLaunchDiagram or Diagram
+        A best-launch diagram (its table with the ``launch_*`` columns), e.g.
+        read back with :func:`~bellopt.diagram.read_diagram`.
     comparison : pandas.DataFrame
         :func:`~bellopt.diagram_best.launch_comparison` of ``diagram``.
     fig : matplotlib.figure.Figure, optional
