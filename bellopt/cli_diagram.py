@@ -122,7 +122,8 @@ def register(sub) -> None:
                         "motion is periodic to 1e-5)")
     p.add_argument("--amax-rule", default="default", metavar="RULE",
                    help="--launch best: amplitude bound per cell: default = max(2 T, peak of "
-                        "the quadratic launch), factor:C = C T, fixed:N = N N m")
+                        "the quadratic launch), default:C = max(C T, that peak), factor:C = "
+                        "C T, fixed:N = N N m")
     p.add_argument("--target-from", type=Path, default=None, metavar="DIR",
                    help="--launch best: take each cell's target (settled scheme, bell "
                         "amplitude) from this settled diagram instead of computing it")
