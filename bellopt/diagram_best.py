@@ -5,7 +5,7 @@ default, judge ``"perceived"``) as :func:`~bellopt.diagram.compute_diagram`
 does, but each cell's launch is chosen by
 :func:`bellopt.optimize.landing.best_launch`: constant drive if that already
 rings the target at 2 minutes, else the first launch of the pumping + landing
-family that does, else the quadratic launch. The target is the scheme the
+family that does, else pumping alone, else the quadratic launch. The target is the scheme the
 cell settles in from rest with constant drive (38 minutes): computed in the
 same run (one settled cell run, with early stop), or read from a settled
 diagram (``target_from``), whose ``bell_amplitude`` is the landing's aim.
