@@ -27,6 +27,7 @@ extensions = [
     "sphinx.ext.viewcode",
     "numpydoc",
     "sphinx_gallery.gen_gallery",
+    "myst_parser",  # guide pages on the newer features are Markdown
 ]
 
 templates_path = ["_templates"]
@@ -78,3 +79,6 @@ html_show_sourcelink = False
 
 # Off: no network access during builds (and -W would turn a failed fetch into an error).
 intersphinx_mapping = {}
+
+source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+myst_heading_anchors = 3

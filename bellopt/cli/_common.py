@@ -104,6 +104,9 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
     add_torque(g)
     add_launch(g)
     add_bell(g)
+    g.add_argument("--cell", type=int, default=None, metavar="N",
+                   help="with --launch DIR/launches.csv of 'bellopt diagram --launch best': "
+                        "replay cell N's launch (give that cell's --lr and --torque)")
 
 
 # -- helpers ---------------------------------------------------------------
@@ -119,7 +122,7 @@ def bell_option(path):
 
 def _setup(args):
     """Bell, yoke offset and schedule from the common options (validated)."""
-    from ..sim.schedules import as_schedule
+    from ..sim.schedules import PiecewiseConstant, as_schedule
 
     bell = bell_option(args.bell)
     lr = bell.check_lr(args.lr, where="--lr")
@@ -127,8 +130,14 @@ def _setup(args):
     if launch not in ("constant", "quadratic") and not Path(launch).is_file():
         raise UsageError(f"--launch: expected 'constant', 'quadratic' or a CSV file; "
                          f"{launch}: no such file")
+    cell = getattr(args, "cell", None)
     try:
-        schedule = as_schedule(launch)
+        if cell is not None:
+            if launch in ("constant", "quadratic"):
+                raise ParameterError("--cell needs a launches.csv file")
+            schedule = PiecewiseConstant.from_csv(launch, cell=cell)
+        else:
+            schedule = as_schedule(launch)
     except ParameterError as exc:
         raise UsageError(f"--launch: {exc}") from None
     return bell, lr, schedule

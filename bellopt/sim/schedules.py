@@ -157,13 +157,19 @@ class PiecewiseConstant(Schedule):
             prev = b
 
     @classmethod
-    def from_csv(cls, path) -> PiecewiseConstant:
+    def from_csv(cls, path, *, cell: int | None = None) -> PiecewiseConstant:
         """Read a CSV with header ``t_start,t_end,amplitude`` (s, s, N m).
+
+        A table of many cells' launches (a ``cell`` column, as the
+        ``launches.csv`` of a best-launch diagram) needs ``cell``: only its
+        rows are read (none: constant drive).
 
         Parameters
         ----------
         path : str or path-like
             The CSV file.
+        cell : int or None, optional
+            The cell whose rows to read, for a table with a ``cell`` column.
 
         Returns
         -------
@@ -172,7 +178,8 @@ class PiecewiseConstant(Schedule):
         Raises
         ------
         ParameterError
-            If the file is missing, lacks a column, holds a non-number or overlapping rows.
+            If the file is missing, lacks a column, holds a non-number or overlapping rows,
+            or has a ``cell`` column and no ``cell`` is given.
         """
         path = Path(path)
         try:
@@ -182,8 +189,17 @@ class PiecewiseConstant(Schedule):
                 if reader.fieldnames is None or not need <= set(reader.fieldnames):
                     raise ParameterError(f"{path}: header must contain t_start,t_end,amplitude, "
                                          f"got {reader.fieldnames}")
+                by_cell = "cell" in reader.fieldnames
+                if by_cell and cell is None:
+                    raise ParameterError(f"{path}: holds the launches of many cells (a 'cell' "
+                                         f"column); choose one with --cell N")
+                if cell is not None and not by_cell:
+                    raise ParameterError(f"{path}: --cell given but the file has no 'cell' "
+                                         f"column")
                 rows = []
                 for n, row in enumerate(reader, start=2):
+                    if by_cell and row["cell"].strip() != str(int(cell)):
+                        continue
                     try:
                         rows.append((float(row["t_start"]), float(row["t_end"]),
                                      float(row["amplitude"])))

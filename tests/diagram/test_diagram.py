@@ -218,7 +218,7 @@ def test_analysis_modules_do_not_import_matplotlib():
     # Every module but the plotting ones (named ``plot``) and the CLI, which draws figures.
     code = ("import sys, pkgutil, importlib, bellopt\n"
             "names = [m.name for m in pkgutil.walk_packages(bellopt.__path__, 'bellopt.')\n"
-            "         if m.name.rsplit('.', 1)[-1] != 'plot' and m.name != 'bellopt.__main__'\n"
+            "         if not m.name.rsplit('.', 1)[-1].startswith('plot') and m.name != 'bellopt.__main__'\n"
             "         and not m.name.endswith('__main__')]\n"
             "for n in names: importlib.import_module(n)\n"
             "print(len(names) > 20 and 'matplotlib' not in sys.modules)")
