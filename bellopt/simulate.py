@@ -7,6 +7,7 @@ output into a :class:`SimulationResult`.
 """
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass, field
 
@@ -258,6 +259,41 @@ class Simulator:
             ds[4] = 1 if x[1] >= 0.0 else -1
             armed[K.G_CLAPPER_ZERO] = int(ds[4] * x[1] > 0.0)
         self._iopt[K.O_TURNS], self._iopt[K.O_ZERO] = int(turns), int(zero_passages)
+
+    def set_schedule(self, schedule) -> None:
+        """Replace the amplitude schedule from now on (a controller extending its table).
+
+        The run so far is not redone, so ``schedule`` should agree with the old
+        one before :attr:`t`. The kernel re-reads the interval of ``t`` and the
+        vector field at each :meth:`advance`, so a run stopped at a breakpoint
+        and continued here takes the same steps as one given the whole table.
+
+        Parameters
+        ----------
+        schedule : Schedule or str
+            As in :func:`simulate`.
+        """
+        self.schedule = as_schedule(schedule)
+        breaks, coefs = self.schedule.pieces(self.torque, self.lr)
+        self._breaks = np.ascontiguousarray(breaks, dtype=float)
+        self._coefs = np.ascontiguousarray(coefs, dtype=float)
+
+    def fork(self) -> "Simulator":
+        """An independent copy of the run at its current time (a look-ahead probe).
+
+        The copy shares the event log so far (read-only) and continues on its own.
+        """
+        other = copy.copy(self)
+        for name in ("x", "x0", "_samp_x", "_ds", "_armed", "_counters", "_iopt", "_breaks",
+                     "_coefs"):
+            setattr(other, name, getattr(self, name).copy())
+        other._chunks = list(self._chunks)
+        return other
+
+    def samples(self) -> tuple[np.ndarray, np.ndarray]:
+        """Dense samples taken so far: times, s, shape (n,), and states, shape (n, 4)."""
+        n = self._n_samp
+        return self._samp_t[:n], self._samp_x[:n]
 
     def events_since(self, t0: float) -> EventLog:
         """Events with ``t >= t0`` (s). Unlike :attr:`events` it does not merge the

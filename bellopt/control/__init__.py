@@ -1,0 +1,16 @@
+"""Closed-loop launches: a controller that learns the bell from an encoder while it launches.
+
+Entry points: :func:`controller_from_schedule` (make one from a nominal
+open-loop launch), :meth:`ClosedLoopLaunch.run` (a closed-loop launch on a
+plant, judged like any launch), :meth:`ClosedLoopLaunch.realise` (the table
+the plant received), :func:`save_controller` / :func:`load_controller`.
+"""
+from ._plant import Plant
+from .build import controller_from_schedule, push_plan
+from .controller import (VERSION, ClosedLoopLaunch, ClosedLoopResult, ControllerMismatch,
+                         ControllerSettings)
+from .estimator import Estimate, EstimatorSettings, estimate
+
+__all__ = ["Plant", "ClosedLoopLaunch", "ClosedLoopResult", "ControllerSettings",
+           "ControllerMismatch", "EstimatorSettings", "Estimate", "estimate",
+           "controller_from_schedule", "push_plan", "VERSION"]

@@ -1,0 +1,385 @@
+"""The closed-loop launch controller and its closed-loop simulation.
+
+At each push start (zone entry, motor reversal, or rest at ``t = 0``) the
+controller (1) refits the bell to the encoder samples seen so far
+(:mod:`~bellopt.control.estimator`), (2) finds the estimated bell's target
+orbit at the estimated delivered ``T`` (:mod:`~bellopt.control.target`),
+(3) estimates the full state now (bell angle and rate measured, clapper from
+the fitted model run), (4) improves the plan of the remaining pushes so the
+estimated bell lands on that orbit (:mod:`~bellopt.control.landing`),
+lengthening it when the bounds do not allow a landing, and commands the
+plan's first amplitude. Once the plan is used up it keeps trimming (pushes
+near ``T``) until the predicted miss with ``T`` is within tolerance, then
+hands over to ``T``. It sees only encoder data (angle, rate, their times).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..classify import classify
+from ..params import Bell, ParameterError
+from ..schedules import PiecewiseConstant
+from ..simulate import SimulationOptions, Simulator, simulate
+from .estimator import EstimatorSettings, estimate
+from .landing import improve_plan
+from .staged import nudge_into_zone, run_staged, table
+from .target import OrbitNotFound, TargetOrbit, poincare_orbit
+
+__all__ = ["ClosedLoopLaunch", "ControllerSettings", "ClosedLoopResult", "ControllerMismatch",
+           "VERSION"]
+
+#: Format version of the controller file.
+VERSION = 1
+_OPTS = SimulationOptions(record_zero_passages=False, record_turns=False)
+
+
+class ControllerMismatch(ParameterError):
+    """The controller was made for another bell or another ``T``."""
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """Settings of the landing law.
+
+    Attributes
+    ----------
+    tol_land : float
+        Miss (max-norm, see :func:`~bellopt.control.landing.miss_vector`) counted as landed.
+    max_trim : int
+        Pushes after the plan at most before handing over to ``T`` anyway.
+    max_extra : int
+        Pushes a decision may add to the plan when the bounds prevent landing.
+    max_iter : int
+        Gauss-Newton iterations per decision.
+    reg : float
+        Pull towards the previous plan (amplitudes in units of ``A_max``).
+    fit_from : int
+        First push at which the bell is refitted.
+    max_pushes : int
+        Pushes at most in one launch.
+    """
+
+    tol_land: float = 2e-3
+    max_trim: int = 12
+    max_extra: int = 4
+    max_iter: int = 4
+    reg: float = 1e-3
+    fit_from: int = 2
+    max_pushes: int = 120
+
+    def to_dict(self) -> dict:
+        """JSON-ready."""
+        return dict(self.__dict__)
+
+
+@dataclass
+class ClosedLoopResult:
+    """A closed-loop launch on one plant.
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"`` (settled on the target), ``"not_reached"`` or ``"failed"``.
+    message : str
+    label : str
+        The plant's label.
+    schedule : PiecewiseConstant
+        What the plant received (gain times commanded); ``gain * T`` after it.
+    commanded : list of (float, float, float)
+        The commanded rows, s, s, N m.
+    transient_time : float
+        s (NaN if the end of the run is not periodic).
+    scheme_2min, scheme_settled : str
+    pushes : list of dict
+        Per push: ``k``, ``t``, ``commanded``, ``received``, ``miss``, ``plan_length``,
+        ``decision_time`` (s) and the estimates.
+    wall_time : float
+        s, the whole closed-loop run and its evaluation.
+    """
+
+    status: str
+    message: str
+    label: str
+    schedule: PiecewiseConstant
+    commanded: list
+    transient_time: float = math.nan
+    scheme_2min: str = ""
+    scheme_settled: str = ""
+    pushes: list = field(default_factory=list)
+    wall_time: float = 0.0
+    run: object = None
+
+    @property
+    def decision_times(self) -> np.ndarray:
+        """Decision time per push, s."""
+        return np.array([p["decision_time"] for p in self.pushes])
+
+    def to_dict(self) -> dict:
+        """JSON-ready (without the simulation result)."""
+        dt = self.decision_times
+        return {"status": self.status, "message": self.message, "label": self.label,
+                "transient_time": self.transient_time, "scheme_2min": self.scheme_2min,
+                "scheme_settled": self.scheme_settled,
+                "schedule": [list(r) for r in self.schedule.rows],
+                "commanded": [list(r) for r in self.commanded],
+                "decision_time_median": float(np.median(dt)) if len(dt) else math.nan,
+                "decision_time_max": float(np.max(dt)) if len(dt) else math.nan,
+                "pushes": self.pushes, "wall_time": self.wall_time}
+
+    def to_pandas(self):
+        """One row per push."""
+        import pandas as pd
+
+        return pd.DataFrame(self.pushes)
+
+
+def _observe(est, torque, rows, meas, alpha):
+    """State now: the bell as measured, the clapper from the fitted model run."""
+    if meas.t <= 0.0:
+        return np.zeros(4)
+    run = simulate(est.bell, lr=est.lr, torque=est.gain * torque, t_end=meas.t,
+                   schedule=table(rows, est.gain), options=_OPTS)
+    xm = run.x
+    rel = float(np.clip(xm[1] - xm[0], -alpha + 1e-9, alpha - 1e-9))
+    x = np.array([meas.phi1, meas.phi1 + rel, meas.w1, meas.w1 + (xm[3] - xm[2])])
+    return nudge_into_zone(x) if meas.w1 != 0.0 else x
+
+
+class _Policy:
+    """The controller's memory during one launch (estimate, orbit, plan)."""
+
+    def __init__(self, ctl: "ClosedLoopLaunch"):
+        self.ctl = ctl
+        self.z = np.zeros(len(ctl.estimator.parameters))
+        self.plan = list(ctl.plan)
+        self.orbit = ctl.nominal_orbit()
+        self.trims = 0
+        self.log = []
+
+    def __call__(self, k, meas, rows):
+        start = time.perf_counter()
+        c, s = self.ctl, self.ctl.settings
+        rows = [(a, min(b, meas.t), amp) for a, b, amp in rows]
+        if k >= s.fit_from:
+            est = estimate(c.bell, lr=c.lr, torque=c.torque, settings=c.estimator, rows=rows,
+                           sample_t=meas.sample_t, sample_phi1=meas.sample_phi1,
+                           sample_w1=meas.sample_w1, z0=self.z)
+        else:
+            est = estimate(c.bell, lr=c.lr, torque=c.torque, settings=c.estimator, rows=rows,
+                           sample_t=meas.sample_t[:0], sample_phi1=meas.sample_phi1[:0],
+                           sample_w1=meas.sample_w1[:0], z0=self.z)
+        try:
+            orbit = poincare_orbit(est.bell, lr=est.lr, torque=est.gain * c.torque,
+                                   guess=self.orbit.exits, symmetric=self.orbit.symmetric)
+            self.z, self.orbit = est.z, orbit
+        except (OrbitNotFound, ParameterError):
+            orbit = self.orbit  # keep the last estimate whose orbit was found
+        x0 = _observe(est, c.torque, rows, meas, c.bell.alpha)
+        amp, miss, n_plan = self._plan(k, est, x0, orbit)
+        self.log.append({"k": k, "t": meas.t, "commanded": amp, "miss": miss,
+                         "plan_length": n_plan, "estimates": dict(est.values),
+                         "fit_cost": est.cost, "decision_time": time.perf_counter() - start})
+        return amp
+
+    def _improve(self, est, x0, plan, orbit):
+        c, s = self.ctl, self.ctl.settings
+        return improve_plan(est, c.torque, x0, plan, orbit, amin=c.amin, amax=c.amax,
+                            reg=s.reg, max_iter=s.max_iter, tol=0.1 * s.tol_land)
+
+    def _plan(self, k, est, x0, orbit):
+        c, s = self.ctl, self.ctl.settings
+        rest = self.plan[k:]
+        if not rest:
+            _, miss, _ = improve_plan(est, c.torque, x0, [c.torque], orbit, amin=c.amin,
+                                      amax=c.amax, max_iter=0)
+            if miss <= s.tol_land or self.trims >= s.max_trim:
+                return None, miss, 0
+            self.trims += 1
+            rest = [c.torque]
+        best = self._improve(est, x0, rest, orbit)
+        extra = 0
+        while best[1] > s.tol_land and extra < s.max_extra:
+            extra += 1
+            longer = self._improve(est, x0, list(best[0]) + [best[0][-1]], orbit)
+            if longer[1] < best[1]:
+                best = longer
+        if best[1] <= s.tol_land and len(best[0]) >= 2 and len(best[0]) <= 4 \
+                and best[0][-1] < c.torque:
+            shorter = self._improve(est, x0, list(best[0][:-1]), orbit)
+            if shorter[1] <= s.tol_land:
+                best = shorter
+        a = best[0]
+        self.plan = self.plan[:k] + [float(v) for v in a]
+        return float(a[0]), float(best[1]), len(a)
+
+
+@dataclass(frozen=True)
+class ClosedLoopLaunch:
+    """A closed-loop launch controller for one nominal bell, ``l_r`` and ``T``.
+
+    Attributes
+    ----------
+    bell : Bell
+        Nominal bell.
+    lr : float
+        Nominal yoke offset, m.
+    torque : float
+        ``T``, N m (commanded after the launch).
+    target : str
+        Target ringing scheme.
+    amin, amax : float
+        Bounds of every commanded amplitude, N m.
+    plan : tuple of float
+        Nominal commanded amplitude per push (the open-loop optimum's), N m.
+    orbit_exits : tuple
+        ``((side, (phi1, phi2, w1, w2)), ...)``: the nominal orbit's zone exits.
+    symmetric : bool
+        The target orbit is its own mirror image.
+    estimator : EstimatorSettings
+    settings : ControllerSettings
+    """
+
+    bell: Bell
+    lr: float
+    torque: float
+    target: str
+    amin: float
+    amax: float
+    plan: tuple
+    orbit_exits: tuple
+    symmetric: bool
+    estimator: EstimatorSettings = EstimatorSettings()
+    settings: ControllerSettings = ControllerSettings()
+    name = "closed_loop"
+
+    def nominal_orbit(self) -> TargetOrbit:
+        """The nominal target orbit (Newton-refined from the stored exits)."""
+        guess = {int(s): np.array(x, float) for s, x in self.orbit_exits}
+        return poincare_orbit(self.bell, lr=self.lr, torque=self.torque, guess=guess,
+                              symmetric=self.symmetric)
+
+    def check(self, plant, torque: float) -> None:
+        """Refuse a plant or ``T`` the controller was not made for.
+
+        Parameters
+        ----------
+        plant : Plant
+            Needs ``.bell``, ``.lr``, ``.torque_gain``.
+        torque : float
+            Commanded ``T``, N m.
+
+        Raises
+        ------
+        ControllerMismatch
+        """
+        if not math.isclose(float(torque), self.torque, rel_tol=1e-9):
+            raise ControllerMismatch(f"the controller was made for T = {self.torque:g} N m, "
+                                     f"not T = {float(torque):g} N m")
+        learnt = dict(zip(self.estimator.parameters, self.estimator.prior))
+        for f in self.bell.__dataclass_fields__:
+            if f == "name":
+                continue
+            nom, got = getattr(self.bell, f), getattr(plant.bell, f)
+            if f in learnt:
+                lim = self.estimator.bound * learnt[f] * abs(nom)
+                if abs(got - nom) > lim:
+                    raise ControllerMismatch(
+                        f"bell {f} = {got:g} is beyond what the controller can learn "
+                        f"({nom:g} +- {lim:g})")
+            elif not math.isclose(got, nom, rel_tol=1e-6, abs_tol=1e-12):
+                raise ControllerMismatch(
+                    f"the controller was made for bell {f} = {nom:g}, not {got:g} (it learns "
+                    f"only {', '.join(self.estimator.parameters)})")
+        for name, nom, got in (("lr", self.lr, plant.lr), ("torque_gain", 1.0, plant.torque_gain)):
+            if name in learnt:
+                lim = self.estimator.bound * learnt[name] * (1.0 if name == "lr" else nom)
+                if abs(got - nom) > lim:
+                    raise ControllerMismatch(f"{name} = {got:g} is beyond what the controller "
+                                             f"can learn ({nom:g} +- {lim:g})")
+            elif not math.isclose(got, nom, rel_tol=1e-9, abs_tol=1e-12):
+                raise ControllerMismatch(f"the controller was made for {name} = {nom:g}, "
+                                         f"not {got:g}")
+
+    def _launch(self, plant, torque, t_sample_end=900.0):
+        self.check(plant, torque)
+        g = float(plant.torque_gain)
+        rate = self.estimator.sample_rate
+        sim = Simulator(plant.bell, lr=plant.lr, torque=g * self.torque,
+                        sample_t=np.arange(int(t_sample_end * rate) + 1) / rate)
+        policy = _Policy(self)
+        run = run_staged(sim, policy, gain=g, max_pushes=self.settings.max_pushes)
+        return sim, run, policy
+
+    def realise(self, plant, torque) -> PiecewiseConstant:
+        """Run the controller on ``plant`` and return what the plant received.
+
+        Parameters
+        ----------
+        plant : Plant
+            ``.bell``, ``.lr`` (m), ``.torque_gain``, ``.label``.
+        torque : float
+            Commanded ``T``, N m (must be the controller's).
+
+        Returns
+        -------
+        PiecewiseConstant
+            Gain times the commanded amplitudes; after the last row the plant
+            receives ``plant.torque_gain * torque``.
+        """
+        _, run, _ = self._launch(plant, torque)
+        return table(run.rows, float(plant.torque_gain))
+
+    def run(self, plant, *, torque: float | None = None, t_end: float = 2400.0,
+            t_perceived: float = 120.0) -> ClosedLoopResult:
+        """Closed-loop launch on ``plant`` from rest, then judged like any launch.
+
+        Parameters
+        ----------
+        plant : Plant
+        torque : float, optional
+            Commanded ``T``, N m (default the controller's).
+        t_end : float
+            Length of the run judged settled, s.
+        t_perceived : float
+            Time of the perceived judgement, s.
+
+        Returns
+        -------
+        ClosedLoopResult
+        """
+        start = time.perf_counter()
+        torque = self.torque if torque is None else torque
+        sim, run, policy = self._launch(plant, torque)
+        g = float(plant.torque_gain)
+        sched = table(run.rows, g)
+        sim.set_schedule(sched)
+        pushes = []
+        for e, row in zip(policy.log, run.rows + [None]):
+            e = dict(e)
+            e["received"] = None if e["commanded"] is None else g * e["commanded"]
+            pushes.append(e)
+        res = _judge(sim, t_end, t_perceived)
+        reached = (res[0] == "ok" and res[2] == self.target and res[3] == self.target
+                   and math.isfinite(res[1]))
+        status = "ok" if reached else ("failed" if res[0] != "ok" else "not_reached")
+        msg = (f"{len(run.rows)} pushes; transient {res[1]:.4g} s onto {res[3]}" if reached else
+               f"target {self.target} not reached: run {res[0]}, 2 min {res[2]}, settled "
+               f"{res[3]} (launch {run.status})")
+        return ClosedLoopResult(status=status, message=msg, label=getattr(plant, "label", ""),
+                                schedule=sched, commanded=list(run.rows), transient_time=res[1],
+                                scheme_2min=res[2], scheme_settled=res[3], pushes=pushes,
+                                wall_time=time.perf_counter() - start, run=res[4])
+
+
+def _judge(sim, t_end, t_perceived):
+    if sim.t < t_perceived:
+        sim.advance(t_perceived)
+    c2 = classify(sim.result(), judge="perceived")
+    sim.advance(t_end)
+    r = sim.result()
+    c = classify(r)
+    return r.status, c.transient_time, c2.scheme, c.scheme, r
