@@ -10,7 +10,9 @@ from .build import controller_from_schedule, push_plan
 from .controller import (VERSION, ClosedLoopLaunch, ClosedLoopResult, ControllerMismatch,
                          ControllerSettings)
 from .estimator import Estimate, EstimatorSettings, estimate
+from .io import controller_from_dict, controller_to_dict, load_controller, save_controller
 
 __all__ = ["Plant", "ClosedLoopLaunch", "ClosedLoopResult", "ControllerSettings",
            "ControllerMismatch", "EstimatorSettings", "Estimate", "estimate",
-           "controller_from_schedule", "push_plan", "VERSION"]
+           "controller_from_schedule", "push_plan", "VERSION", "save_controller",
+           "load_controller", "controller_to_dict", "controller_from_dict"]

@@ -65,7 +65,7 @@ class ControllerSettings:
 
     tol_land: float = 2e-3
     max_trim: int = 12
-    max_extra: int = 4
+    max_extra: int = 2
     max_iter: int = 4
     reg: float = 1e-3
     fit_from: int = 2

@@ -52,6 +52,11 @@ class EstimatorSettings:
         Samples needed before the first fit.
     max_nfev : int
         Residual evaluations per fit.
+    restart_cost : float
+        A warm-started fit ending above this cost (half the sum of squared
+        residuals; about the number of parameters at the truth) is redone
+        from the nominal bell, which escapes a basin the early, less
+        informative fits led into.
     """
 
     parameters: tuple = PARAMETERS
@@ -62,6 +67,7 @@ class EstimatorSettings:
     sample_rate: float = 10.0
     min_samples: int = 10
     max_nfev: int = 30
+    restart_cost: float = 50.0
 
     def __post_init__(self):
         bad = [p for p in self.parameters if p not in PARAMETERS]
@@ -79,7 +85,7 @@ class EstimatorSettings:
         return {"parameters": list(self.parameters), "prior": list(self.prior),
                 "bound": self.bound, "sigma_phi": self.sigma_phi, "sigma_w": self.sigma_w,
                 "sample_rate": self.sample_rate, "min_samples": self.min_samples,
-                "max_nfev": self.max_nfev}
+                "max_nfev": self.max_nfev, "restart_cost": self.restart_cost}
 
     @classmethod
     def from_dict(cls, d: dict) -> "EstimatorSettings":
@@ -188,9 +194,16 @@ def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSetting
         return apply_estimate(bell, lr, settings, z0)
     args = (bell, lr, torque, settings, rows, np.asarray(sample_t), np.asarray(sample_phi1),
             np.asarray(sample_w1))
-    sol = least_squares(_residual, z0, args=args, method="trf", diff_step=1e-6,
-                        bounds=(-settings.bound, settings.bound), max_nfev=settings.max_nfev,
-                        x_scale=1.0, xtol=1e-10, ftol=1e-10)
+    def fit(start):
+        return least_squares(_residual, start, args=args, method="trf", diff_step=1e-6,
+                             bounds=(-settings.bound, settings.bound),
+                             max_nfev=settings.max_nfev, x_scale=1.0, xtol=1e-10, ftol=1e-10)
+
+    sol = fit(z0)
+    if sol.cost > settings.restart_cost and np.any(z0 != 0):
+        other = fit(np.zeros(npar))
+        if other.cost < sol.cost:
+            sol = other
     e = apply_estimate(bell, lr, settings, sol.x)
     return Estimate(bell=e.bell, lr=e.lr, gain=e.gain, z=e.z, values=e.values,
                     cost=float(sol.cost), n_samples=len(sample_t))
