@@ -66,6 +66,9 @@ def register(sub) -> None:
                    help="try only launches of N zone exits (default: search)")
     p.add_argument("--no-robustness", action="store_true",
                    help="skip the +-5%% T and l_r robustness replays")
+    p.add_argument("--closed-loop", action="store_true",
+                   help="also write DIR/controller.json: a closed-loop controller that starts "
+                        "from this launch and learns the bell (run it with 'bellopt launch')")
     p.set_defaults(func=cmd_optimize)
 
     p = sub.add_parser("compare-launch", help="compare constant, quadratic, energy-pumping and "
@@ -170,12 +173,25 @@ def cmd_optimize(args) -> int:
                           time_limit=args.time_limit, passes=args.passes,
                           robustness=not args.no_robustness)
     _write_launch(out, res, bell)
+    wrote_ctl = False
+    if args.closed_loop:
+        (out / "controller.json").unlink(missing_ok=True)
+        if res.schedule is not None:
+            from .control import controller_from_schedule, save_controller
+
+            save_controller(controller_from_schedule(
+                bell, lr=res.lr, torque=res.torque, target=res.target, schedule=res.schedule,
+                amin=res.settings["amin"], amax=res.settings["amax"]), out / "controller.json")
+            wrote_ctl = True
     if args.json:
         _print_json(res.to_dict())
     else:
         print(_summary(res))
         print(f"wrote {out}/report.json, {out}/launch.png"
-              + (f", {out}/schedule.csv" if res.schedule is not None else ""))
+              + (f", {out}/schedule.csv" if res.schedule is not None else "")
+              + (f", {out}/controller.json" if wrote_ctl else ""))
+        if args.closed_loop and not wrote_ctl:
+            print("no controller.json: there is no validated launch to start from")
     return EXIT_OK if res.ok else EXIT_INCOMPLETE
 
 

@@ -57,6 +57,8 @@ class ControllerSettings:
         Gauss-Newton iterations per decision.
     reg : float
         Pull towards the previous plan (amplitudes in units of ``A_max``).
+    n_free : int
+        Amplitudes a decision moves (the plan's last ones).
     fit_from : int
         First push at which the bell is refitted.
     max_pushes : int
@@ -68,6 +70,7 @@ class ControllerSettings:
     max_extra: int = 2
     max_iter: int = 4
     reg: float = 1e-3
+    n_free: int = 8
     fit_from: int = 2
     max_pushes: int = 120
 
@@ -188,7 +191,8 @@ class _Policy:
     def _improve(self, est, x0, plan, orbit):
         c, s = self.ctl, self.ctl.settings
         return improve_plan(est, c.torque, x0, plan, orbit, amin=c.amin, amax=c.amax,
-                            reg=s.reg, max_iter=s.max_iter, tol=0.1 * s.tol_land)
+                            reg=s.reg, max_iter=s.max_iter, tol=0.1 * s.tol_land,
+                            n_free=s.n_free)
 
     def _plan(self, k, est, x0, orbit):
         c, s = self.ctl, self.ctl.settings

@@ -67,7 +67,7 @@ class EstimatorSettings:
     sample_rate: float = 10.0
     min_samples: int = 10
     max_nfev: int = 30
-    restart_cost: float = 50.0
+    restart_cost: float = 10.0
 
     def __post_init__(self):
         bad = [p for p in self.parameters if p not in PARAMETERS]

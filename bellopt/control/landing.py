@@ -96,7 +96,7 @@ def miss_vector(x_exit, side: int, orbit, target=None) -> np.ndarray:
 
 
 def improve_plan(est, torque: float, x0, plan, orbit, *, amin: float, amax: float,
-                 reg: float = 1e-3, max_iter: int = 4, tol: float = 1e-4):
+                 reg: float = 1e-3, max_iter: int = 4, tol: float = 1e-4, n_free: int = 8):
     """Gauss-Newton improvement of ``plan`` (commanded amplitudes, N m).
 
     Parameters
@@ -117,6 +117,9 @@ def improve_plan(est, torque: float, x0, plan, orbit, *, amin: float, amax: floa
     max_iter : int
     tol : float
         Stop when the miss's max-norm is below this.
+    n_free : int
+        Only the plan's last ``n_free`` amplitudes move (the earlier ones are
+        revised at later pushes anyway, and this bounds the decision time).
 
     Returns
     -------
@@ -140,8 +143,9 @@ def improve_plan(est, torque: float, x0, plan, orbit, *, amin: float, amax: floa
         if x_tab is None:
             break
         r_tab = miss_vector(x_tab, pred.exit_side, orbit, target)
+        free = np.arange(max(0, len(a) - n_free), len(a))
         J = np.zeros((len(r), len(a)))
-        for j in range(len(a)):
+        for j in free:
             h = _FD * amax * (1 if a[j] + _FD * amax <= amax else -1)
             ap = a.copy()
             ap[j] += h
@@ -149,10 +153,12 @@ def improve_plan(est, torque: float, x0, plan, orbit, *, amin: float, amax: floa
             if xe is None:
                 continue
             J[:, j] = (miss_vector(xe, pred.exit_side, orbit, target) - r_tab) / (h / amax)
-        A = np.vstack([J, reg * np.eye(len(a))])
-        b = np.concatenate([-r, -reg * (a - a_ref) / amax])
-        lo, hi = (amin - a) / amax, (amax - a) / amax
-        step = lsq_linear(A, b, bounds=(np.minimum(lo, 0), np.maximum(hi, 0))).x * amax
+        J = J[:, free]
+        A = np.vstack([J, reg * np.eye(len(free))])
+        b = np.concatenate([-r, -reg * (a - a_ref)[free] / amax])
+        lo, hi = (amin - a[free]) / amax, (amax - a[free]) / amax
+        step = np.zeros(len(a))
+        step[free] = lsq_linear(A, b, bounds=(np.minimum(lo, 0), np.maximum(hi, 0))).x * amax
         improved = False
         for _ls in range(4):
             cand = np.clip(a + step, amin, amax)

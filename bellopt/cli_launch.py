@@ -1,0 +1,85 @@
+"""``bellopt launch``: run a closed-loop launch controller on a bell (registered by :mod:`bellopt.cli`).
+
+::
+
+    bellopt launch CONTROLLER.json [--bell PLANT.toml] [--lr LR] [--torque-gain G]
+                   [--duration S] --out DIR [--json]
+
+Writes ``DIR/schedule.csv`` (``t_start,t_end,amplitude``: what the plant
+received, gain times commanded; after the last row it receives gain times
+``T``), ``DIR/report.json`` and ``DIR/launch.png``. Exit code 1 when the
+target is not reached (the report says so), 2 for user errors (e.g. a
+controller file made for another bell).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from .cli import EXIT_INCOMPLETE, EXIT_OK, UsageError, _number, _positive, _print_json
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    """Add ``launch`` to the subparsers ``sub``."""
+    p = sub.add_parser("launch", help="run a closed-loop launch controller on a bell",
+                       description="Launch a bell from rest with a closed-loop controller "
+                                   "(controller.json from 'bellopt optimize --closed-loop'): it "
+                                   "learns the bell from the encoder while it launches.")
+    p.add_argument("controller", type=Path, metavar="CONTROLLER.json")
+    p.add_argument("--bell", type=Path, default=None, metavar="PLANT.toml",
+                   help="the bell really there (TOML); default the controller's nominal bell")
+    p.add_argument("--lr", type=_number, default=None, metavar="LR",
+                   help="its yoke offset l_r, m; default the controller's")
+    p.add_argument("--torque-gain", type=_positive, default=1.0, metavar="G",
+                   help="delivered torque per commanded torque (default 1)")
+    p.add_argument("--duration", type=_positive, default=2400.0, metavar="S",
+                   help="length of the run judged settled, s (default 2400)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output directory")
+    p.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    p.set_defaults(func=cmd_launch)
+
+
+def cmd_launch(args) -> int:
+    from .cli import bell_option
+    from .cli_optimize import _outdir, _save, _write_json
+    from .control import Plant, load_controller
+
+    ctl = load_controller(args.controller)
+    bell = ctl.bell if args.bell is None else bell_option(args.bell)
+    lr = ctl.lr if args.lr is None else bell.check_lr(args.lr, where="--lr")
+    if args.duration < 120.0:
+        raise UsageError(f"--duration must be at least 120 s (the 2-minute judgement), "
+                         f"got {args.duration:g}")
+    plant = Plant(bell=bell, lr=lr, torque_gain=args.torque_gain,
+                  label=str(args.bell or "nominal bell"))
+    ctl.check(plant, ctl.torque)
+    out = _outdir(args.out)
+    res = ctl.run(plant, t_end=args.duration)
+    res.schedule.to_csv(out / "schedule.csv")
+    report = res.to_dict()
+    report.update(controller=str(args.controller), target=ctl.target, torque=ctl.torque,
+                  plant={"bell": str(args.bell) if args.bell else "controller's nominal bell",
+                         "lr": lr, "torque_gain": args.torque_gain},
+                  replay=(f"bellopt simulate --launch {out / 'schedule.csv'} --torque "
+                          f"{args.torque_gain * ctl.torque!r} --lr {lr!r}"
+                          + (f" --bell {args.bell}" if args.bell else "")))
+    _write_json(out / "report.json", report)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from .control.plot import plot_closed_loop
+
+    _save(plot_closed_loop(res, ctl), out / "launch.png")
+    if args.json:
+        _print_json(report)
+    else:
+        tt = res.transient_time
+        print(f"status: {res.status} ({res.message})")
+        print(f"transient time: {tt:.4g} s" if math.isfinite(tt) else "transient time: -")
+        print(f"scheme at 2 min: {res.scheme_2min}; settled: {res.scheme_settled}")
+        print(f"pushes: {len(res.commanded)}; decision time median "
+              f"{report['decision_time_median']:.3g} s, max {report['decision_time_max']:.3g} s")
+        print(f"wrote {out}/schedule.csv, report.json, launch.png")
+    return EXIT_OK if res.status == "ok" else EXIT_INCOMPLETE

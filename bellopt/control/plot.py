@@ -1,0 +1,55 @@
+"""Figure of a closed-loop launch (consumes a :class:`ClosedLoopResult`)."""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["plot_closed_loop"]
+
+
+def plot_closed_loop(res, controller):
+    """Received amplitudes, the bell's speed at the zone exits, the estimates.
+
+    Parameters
+    ----------
+    res : ClosedLoopResult
+        With its simulation result ``res.run``.
+    controller : ClosedLoopLaunch
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 8), layout="constrained")
+    ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
+    rows = res.schedule.rows
+    t_end = (rows[-1][1] if rows else 0.0) + 20.0
+    if np.isfinite(res.transient_time):
+        t_end = max(t_end, res.transient_time + 10.0)
+    for a, b, amp in rows:
+        ax1.plot([a, b], [amp, amp], color="C0")
+    ax1.set_ylabel("received amplitude, N m")
+    ax1.set_title(f"{res.label}: {res.message}", fontsize=9)
+    ex = res.run.events.select("zone_exit").window(0.0, t_end)
+    ax2.plot(ex.t, np.abs(ex.x_before[:, 2]), ".", ms=4, label="bell |w1| at zone exits")
+    if np.isfinite(res.transient_time):
+        ax2.axvline(res.transient_time, color="k", lw=0.8, ls="--", label="transient time")
+    ax2.set_ylabel("rad/s")
+    ax2.legend(fontsize=8)
+    ts = [p["t"] for p in res.pushes]
+    prior = dict(zip(controller.estimator.parameters, controller.estimator.prior))
+    for name in controller.estimator.parameters:
+        if name == "lr":
+            v = [(p["estimates"][name] - controller.lr) / prior[name] for p in res.pushes]
+        elif name == "torque_gain":
+            v = [(p["estimates"][name] - 1.0) / prior[name] for p in res.pushes]
+        else:
+            nom = getattr(controller.bell, name)
+            v = [(p["estimates"][name] / nom - 1.0) / prior[name] for p in res.pushes]
+        ax3.plot(ts, v, ".-", ms=3, label=name)
+    ax3.set_ylabel("estimate - nominal, prior spreads")
+    ax3.set_xlabel("t, s")
+    ax3.legend(fontsize=7, ncol=3)
+    ax3.set_xlim(0, t_end)
+    return fig
