@@ -278,7 +278,7 @@ class Simulator:
         self._breaks = np.ascontiguousarray(breaks, dtype=float)
         self._coefs = np.ascontiguousarray(coefs, dtype=float)
 
-    def fork(self) -> "Simulator":
+    def fork(self) -> Simulator:
         """An independent copy of the run at its current time (a look-ahead probe).
 
         The copy shares the event log so far (read-only) and continues on its own.

@@ -26,13 +26,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from bellopt.classify import classify  # noqa: E402
-from bellopt.control import controller_from_schedule  # noqa: E402
-from bellopt.control.sample import sample_plants  # noqa: E402
-from bellopt.control.staged import table  # noqa: E402
-from bellopt.params import heart_of_lodz  # noqa: E402
-from bellopt.schedules import PiecewiseConstant  # noqa: E402
-from bellopt.simulate import simulate  # noqa: E402
+from bellopt.classify import classify
+from bellopt.control import controller_from_schedule
+from bellopt.control.sample import sample_plants
+from bellopt.control.staged import table
+from bellopt.params import heart_of_lodz
+from bellopt.schedules import PiecewiseConstant
+from bellopt.simulate import simulate
 
 PROBLEMS = {"falling_2_reference": "launch_falling_2_reference",
             "flying_2_low_lr": "launch_flying_2_low_lr", "double_kiss": "launch_double_kiss",
@@ -60,7 +60,7 @@ def _open_loop(plant, sched, torque, target):
 
 def _one(args):
     name, i, n_sobol, seed = args
-    ctl, sched, rep = _controller(name)
+    ctl, sched, _ = _controller(name)
     plant = sample_plants(ctl.bell, ctl.lr, n_sobol=n_sobol, seed=seed)[i]
     res = ctl.run(plant)
     ol, ol_scheme, ol_wall = _open_loop(plant, sched, ctl.torque, ctl.target)

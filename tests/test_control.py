@@ -1,6 +1,7 @@
 """Closed-loop launch controller: estimator, closed loop vs replay, end to end, CLI."""
 from __future__ import annotations
 
+import importlib
 import inspect
 import json
 import re
@@ -9,11 +10,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import bellopt.control as control
-from bellopt.cli import main
+from bellopt import control
 from bellopt.classify import classify
-from bellopt.control import (ControllerMismatch, EstimatorSettings, Plant, controller_from_schedule,
-                             estimate, load_controller, save_controller)
+from bellopt.cli import main
+from bellopt.control import (
+    ControllerMismatch,
+    EstimatorSettings,
+    Plant,
+    controller_from_schedule,
+    estimate,
+    load_controller,
+    save_controller,
+)
 from bellopt.control.staged import table
 from bellopt.params import heart_of_lodz, save_bell
 from bellopt.schedules import PiecewiseConstant
@@ -142,9 +150,14 @@ def test_a_controller_for_another_bell_or_torque_says_so(double_kiss, tmp_path, 
     assert main(["launch", str(tmp_path / "bad.json"), "--out", str(tmp_path / "o")]) == 2
 
 
-def test_public_api_is_documented():
-    for name in control.__all__:
-        obj = getattr(control, name)
+MODULES = [control] + [importlib.import_module(f"bellopt.control.{m}") for m in
+                       ("staged", "landing", "target", "estimator", "sample", "plot", "io")]
+
+
+@pytest.mark.parametrize("mod", MODULES, ids=lambda m: m.__name__)
+def test_public_api_is_documented(mod):
+    for name in mod.__all__:
+        obj = getattr(mod, name)
         if not (inspect.isclass(obj) or inspect.isfunction(obj)):
             continue
         assert obj.__doc__, name
@@ -154,5 +167,8 @@ def test_public_api_is_documented():
             assert f.__doc__, f"{name}.{f.__name__}"
             if inspect.isfunction(f) and f.__name__ not in ("to_dict", "from_dict", "to_pandas"):
                 params = [p for p in inspect.signature(f).parameters if p not in ("self", "cls")]
+                if params:
+                    assert "Parameters\n" in f.__doc__, f"{name}.{f.__name__}"
                 for p in params:
-                    assert re.search(rf"\b{p}\b", f.__doc__), f"{name}.{f.__name__}: {p}"
+                    assert re.search(rf"^\s+[\w, ]*\b{p}\b[\w, ]*( :|$)", f.__doc__, re.MULTILINE), \
+                        f"{name}.{f.__name__}: {p}"

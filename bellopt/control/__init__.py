@@ -7,12 +7,35 @@ the plant received), :func:`save_controller` / :func:`load_controller`.
 """
 from ._plant import Plant
 from .build import controller_from_schedule, push_plan
-from .controller import (VERSION, ClosedLoopLaunch, ClosedLoopResult, ControllerMismatch,
-                         ControllerSettings)
+from .controller import (
+    VERSION,
+    ClosedLoopLaunch,
+    ClosedLoopResult,
+    ControllerMismatch,
+    ControllerSettings,
+)
 from .estimator import Estimate, EstimatorSettings, estimate
-from .io import controller_from_dict, controller_to_dict, load_controller, save_controller
+from .io import (
+    controller_from_dict,
+    controller_to_dict,
+    load_controller,
+    save_controller,
+)
 
-__all__ = ["Plant", "ClosedLoopLaunch", "ClosedLoopResult", "ControllerSettings",
-           "ControllerMismatch", "EstimatorSettings", "Estimate", "estimate",
-           "controller_from_schedule", "push_plan", "VERSION", "save_controller",
-           "load_controller", "controller_to_dict", "controller_from_dict"]
+__all__ = [
+                         "VERSION",
+    "ClosedLoopLaunch",
+    "ClosedLoopResult",
+    "ControllerMismatch",
+    "ControllerSettings",
+    "Estimate",
+    "EstimatorSettings",
+    "Plant",
+    "controller_from_dict",
+    "controller_from_schedule",
+    "controller_to_dict",
+    "estimate",
+    "load_controller",
+    "push_plan",
+    "save_controller",
+]

@@ -20,6 +20,16 @@ def push_plan(bell, *, lr: float, torque: float, schedule) -> tuple:
     Pushes are counted as the controller counts them (rest, zone entries, motor
     reversals); each takes the schedule's amplitude in its middle. Only pushes
     starting before the schedule's last row ends belong to the plan.
+
+    Parameters
+    ----------
+    bell : Bell
+    lr : float
+        Yoke offset, m.
+    torque : float
+        ``T``, N m.
+    schedule : PiecewiseConstant
+        The open-loop launch.
     """
     t_last = schedule.rows[-1][1] if schedule.rows else 0.0
     run = simulate(bell, lr=lr, torque=torque, t_end=t_last + 10.0, schedule=schedule)

@@ -29,8 +29,13 @@ from .landing import improve_plan
 from .staged import nudge_into_zone, run_staged, table
 from .target import OrbitNotFound, TargetOrbit, poincare_orbit
 
-__all__ = ["ClosedLoopLaunch", "ControllerSettings", "ClosedLoopResult", "ControllerMismatch",
-           "VERSION"]
+__all__ = [
+    "VERSION",
+    "ClosedLoopLaunch",
+    "ClosedLoopResult",
+    "ControllerMismatch",
+    "ControllerSettings",
+]
 
 #: Format version of the controller file.
 VERSION = 1
@@ -155,7 +160,7 @@ def _observe(est, torque, rows, meas, alpha):
 class _Policy:
     """The controller's memory during one launch (estimate, orbit, plan)."""
 
-    def __init__(self, ctl: "ClosedLoopLaunch"):
+    def __init__(self, ctl: ClosedLoopLaunch):
         self.ctl = ctl
         self.z = np.zeros(len(ctl.estimator.parameters))
         self.plan = list(ctl.plan)
@@ -256,8 +261,8 @@ class ClosedLoopLaunch:
     plan: tuple
     orbit_exits: tuple
     symmetric: bool
-    estimator: EstimatorSettings = EstimatorSettings()
-    settings: ControllerSettings = ControllerSettings()
+    estimator: EstimatorSettings = field(default_factory=EstimatorSettings)
+    settings: ControllerSettings = field(default_factory=ControllerSettings)
     name = "closed_loop"
 
     def nominal_orbit(self) -> TargetOrbit:

@@ -23,7 +23,7 @@ from ..params import Bell, ParameterError
 from ..simulate import SimulationOptions, simulate
 from .staged import table
 
-__all__ = ["EstimatorSettings", "Estimate", "estimate", "PARAMETERS", "apply_estimate"]
+__all__ = ["PARAMETERS", "Estimate", "EstimatorSettings", "apply_estimate", "estimate"]
 
 #: Parameters the estimator may learn; ``lr`` is absolute (m), the others relative.
 PARAMETERS = ("torque_gain", "D_b", "D_c", "k", "B_b", "lr")
@@ -88,7 +88,7 @@ class EstimatorSettings:
                 "max_nfev": self.max_nfev, "restart_cost": self.restart_cost}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "EstimatorSettings":
+    def from_dict(cls, d: dict) -> EstimatorSettings:
         """Inverse of :meth:`to_dict`."""
         d = dict(d)
         d["parameters"] = tuple(d["parameters"])
@@ -126,7 +126,18 @@ class Estimate:
 
 
 def apply_estimate(bell: Bell, lr: float, settings: EstimatorSettings, z) -> Estimate:
-    """The bell, ``lr`` and gain for offsets ``z``."""
+    """The bell, ``lr`` and gain for offsets ``z``.
+
+    Parameters
+    ----------
+    bell : Bell
+        Nominal bell.
+    lr : float
+        Nominal yoke offset, m.
+    settings : EstimatorSettings
+    z : array_like
+        Offsets in prior spreads, one per estimated parameter.
+    """
     changes, gain, lr_e = {}, 1.0, float(lr)
     values = {}
     for name, s, zi in zip(settings.parameters, settings.prior, z):

@@ -9,11 +9,16 @@ from ..params import Bell, ParameterError
 from .controller import VERSION, ClosedLoopLaunch, ControllerSettings
 from .estimator import EstimatorSettings
 
-__all__ = ["controller_to_dict", "controller_from_dict", "save_controller", "load_controller"]
+__all__ = ["controller_from_dict", "controller_to_dict", "load_controller", "save_controller"]
 
 
 def controller_to_dict(ctl: ClosedLoopLaunch) -> dict:
-    """JSON-ready description of ``ctl`` (with the format version)."""
+    """JSON-ready description of a controller (with the format version).
+
+    Parameters
+    ----------
+    ctl : ClosedLoopLaunch
+    """
     bell = {f.name: getattr(ctl.bell, f.name) for f in dataclasses.fields(ctl.bell)}
     return {"kind": "bellopt closed-loop launch controller", "version": VERSION,
             "name": ctl.name, "bell": bell, "lr": ctl.lr, "torque": ctl.torque,
@@ -25,7 +30,14 @@ def controller_to_dict(ctl: ClosedLoopLaunch) -> dict:
 
 
 def controller_from_dict(d: dict, *, where: str = "controller") -> ClosedLoopLaunch:
-    """Inverse of :func:`controller_to_dict`; ``where`` names the source in errors.
+    """Inverse of :func:`controller_to_dict`.
+
+    Parameters
+    ----------
+    d : dict
+        As written by :func:`controller_to_dict`.
+    where : str
+        Names the source in error messages.
 
     Raises
     ------
@@ -54,7 +66,13 @@ def controller_from_dict(d: dict, *, where: str = "controller") -> ClosedLoopLau
 
 
 def save_controller(ctl: ClosedLoopLaunch, path) -> None:
-    """Write ``ctl`` as JSON to ``path`` (atomically: a temporary file renamed)."""
+    """Write a controller as JSON (atomically: a temporary file renamed).
+
+    Parameters
+    ----------
+    ctl : ClosedLoopLaunch
+    path : str or Path
+    """
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(json.dumps(controller_to_dict(ctl), indent=2) + "\n")
@@ -63,6 +81,11 @@ def save_controller(ctl: ClosedLoopLaunch, path) -> None:
 
 def load_controller(path) -> ClosedLoopLaunch:
     """Read a controller written by :func:`save_controller`.
+
+    Parameters
+    ----------
+    path : str or Path
+        ``controller.json``.
 
     Raises
     ------

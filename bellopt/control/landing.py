@@ -21,7 +21,7 @@ from scipy.optimize import lsq_linear
 from ..simulate import SimulationOptions, Simulator, simulate
 from .staged import nudge_into_zone, run_staged, table
 
-__all__ = ["Prediction", "predict", "miss_vector", "improve_plan"]
+__all__ = ["Prediction", "improve_plan", "miss_vector", "predict"]
 
 _OPTS = SimulationOptions(record_zero_passages=False)
 _FD = 1e-4  # relative amplitude step of the Jacobian
@@ -55,7 +55,19 @@ def _start(x0):
 
 
 def predict(est, torque: float, x0, amps) -> Prediction:
-    """Event-driven prediction of ``amps`` (commanded, N m) from state ``x0`` at a push start."""
+    """Event-driven prediction of the rest of a launch.
+
+    Parameters
+    ----------
+    est : Estimate
+        The bell believed in.
+    torque : float
+        Commanded ``T``, N m.
+    x0 : array_like, shape (4,)
+        State at the current push start.
+    amps : sequence of float
+        Commanded amplitudes of this and the next pushes, N m.
+    """
     sim = Simulator(est.bell, lr=est.lr, torque=est.gain * torque, x0=_start(x0), options=_OPTS)
     n = len(amps)
     run = run_staged(sim, lambda k, m, rows: float(amps[k]) if k < n else None, gain=est.gain,
@@ -82,9 +94,16 @@ def _predict_table(est, torque, x0, amps, bounds, side):
 
 
 def miss_vector(x_exit, side: int, orbit, target=None) -> np.ndarray:
-    """Miss of exit state ``x_exit`` on edge ``side``: ``(dphi2, dw1, dw2, w * slow)/scale``.
+    """Miss ``(dphi2, dw1, dw2, w * slow) / scale`` of a zone-exit state.
 
-    ``target`` is the exit state aimed at (default: the nearest of the orbit's candidates).
+    Parameters
+    ----------
+    x_exit : array_like, shape (4,)
+    side : int
+        Edge of the exit, +1/-1.
+    orbit : TargetOrbit
+    target : array_like, shape (4,), optional
+        Exit state aimed at (default: the nearest of the orbit's candidates).
     """
     if target is None:
         cands = orbit.candidates(side)

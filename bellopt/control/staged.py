@@ -19,7 +19,7 @@ from ..events import EVENT_KINDS, EventLog
 from ..model import MOTOR_ZONE
 from ..schedules import PiecewiseConstant
 
-__all__ = ["Measurements", "StagedRun", "run_staged", "table", "PUSH_STARTS", "ENCODER_KINDS", "nudge_into_zone"]
+__all__ = ["ENCODER_KINDS", "PUSH_STARTS", "Measurements", "StagedRun", "nudge_into_zone", "run_staged", "table"]
 
 #: Events that start a push.
 PUSH_STARTS = ("zone_enter", "motor_reverse")
@@ -31,13 +31,27 @@ _CODE = {k: EVENT_KINDS.index(k) for k in EVENT_KINDS}
 
 
 def table(rows, gain: float = 1.0) -> PiecewiseConstant:
-    """Rows ``(t_start, t_end, A)`` with every amplitude times ``gain``."""
+    """A time table with every amplitude times ``gain``.
+
+    Parameters
+    ----------
+    rows : sequence of (float, float, float)
+        ``(t_start, t_end, A)``, s, s, N m.
+    gain : float
+    """
     return PiecewiseConstant(tuple((a, b, gain * amp) for a, b, amp in rows))
 
 
 def nudge_into_zone(x) -> np.ndarray:
-    """A zone-entry state moved 1e-12 rad inside the zone, so a run started there
-    begins with the motor on instead of firing the entry again."""
+    """A zone-entry state moved 1e-12 rad inside the zone.
+
+    A run started there then begins with the motor on instead of firing the entry again.
+
+    Parameters
+    ----------
+    x : array_like, shape (4,)
+        ``(phi1, phi2, w1, w2)``.
+    """
     x = np.array(x, dtype=float)
     if abs(x[0]) >= MOTOR_ZONE - 1e-12:
         x[0] = np.sign(x[0]) * (MOTOR_ZONE - 1e-12)

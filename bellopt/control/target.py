@@ -17,7 +17,7 @@ import numpy as np
 from ..model import MOTOR_ZONE
 from ..simulate import SimulationOptions, Simulator
 
-__all__ = ["TargetOrbit", "poincare_orbit", "OrbitNotFound"]
+__all__ = ["OrbitNotFound", "TargetOrbit", "poincare_orbit"]
 
 _FD = 1e-7          # finite-difference step, rad and rad/s
 _OPTS = SimulationOptions(record_zero_passages=False)
@@ -56,7 +56,13 @@ class TargetOrbit:
     symmetric: bool
 
     def candidates(self, side: int):
-        """Exit states on edge ``side`` of this orbit and (if asymmetric) of its mirror image."""
+        """Exit states on edge ``side`` of this orbit and (if asymmetric) of its mirror image.
+
+        Parameters
+        ----------
+        side : int
+            +1 or -1.
+        """
         out = [self.exits[side]]
         if not self.symmetric:
             out.append(-self.exits[-side])
