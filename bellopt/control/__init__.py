@@ -23,7 +23,7 @@ from .io import (
 )
 
 __all__ = [
-                         "VERSION",
+    "VERSION",
     "ClosedLoopLaunch",
     "ClosedLoopResult",
     "ControllerMismatch",

@@ -27,7 +27,7 @@ from ..simulate import SimulationOptions, Simulator, simulate
 from .estimator import EstimatorSettings, estimate
 from .landing import improve_plan
 from .staged import nudge_into_zone, run_staged, table
-from .target import OrbitNotFound, TargetOrbit, poincare_orbit
+from .target import OrbitNotFound, TargetOrbit, poincare_orbit, target_orbit
 
 __all__ = [
     "VERSION",
@@ -66,8 +66,12 @@ class ControllerSettings:
         Amplitudes a decision moves (the plan's last ones).
     fit_from : int
         First push at which the bell is refitted.
+    budget : float
+        Wall time per decision, s, after which no further landing iteration,
+        refit from nominal or plan-length trial starts (bounds the decision time).
     max_pushes : int
-        Pushes at most in one launch.
+        Pushes at most in one launch; also at most twice the nominal plan's
+        pushes plus ``max_trim``.
     """
 
     tol_land: float = 2e-3
@@ -77,6 +81,7 @@ class ControllerSettings:
     reg: float = 1e-3
     n_free: int = 8
     fit_from: int = 2
+    budget: float = 0.5
     max_pushes: int = 120
 
     def to_dict(self) -> dict:
@@ -167,37 +172,50 @@ class _Policy:
         self.orbit = ctl.nominal_orbit()
         self.trims = 0
         self.log = []
+        self.deadline = math.inf
+        self.last_est = None
 
     def __call__(self, k, meas, rows):
         start = time.perf_counter()
         c, s = self.ctl, self.ctl.settings
         rows = [(a, min(b, meas.t), amp) for a, b, amp in rows]
+        self.deadline = start + s.budget
+        if k >= min(s.max_pushes, 2 * len(c.plan) + s.max_trim):
+            self._record(k, meas, None, np.nan, 0, self.last_est, start)
+            return None
         if k >= s.fit_from:
             est = estimate(c.bell, lr=c.lr, torque=c.torque, settings=c.estimator, rows=rows,
                            sample_t=meas.sample_t, sample_phi1=meas.sample_phi1,
-                           sample_w1=meas.sample_w1, z0=self.z)
+                           sample_w1=meas.sample_w1, z0=self.z,
+                           restart=time.perf_counter() < start + 0.3 * s.budget,
+                           deadline=start + 0.6 * s.budget)
         else:
             est = estimate(c.bell, lr=c.lr, torque=c.torque, settings=c.estimator, rows=rows,
                            sample_t=meas.sample_t[:0], sample_phi1=meas.sample_phi1[:0],
                            sample_w1=meas.sample_w1[:0], z0=self.z)
         try:
-            orbit = poincare_orbit(est.bell, lr=est.lr, torque=est.gain * c.torque,
-                                   guess=self.orbit.exits, symmetric=self.orbit.symmetric)
+            orbit = target_orbit(est.bell, lr=est.lr, torque=est.gain * c.torque,
+                                 guess=self.orbit.exits, target=c.target,
+                                 symmetric=self.orbit.symmetric)
             self.z, self.orbit = est.z, orbit
         except (OrbitNotFound, ParameterError):
             orbit = self.orbit  # keep the last estimate whose orbit was found
         x0 = _observe(est, c.torque, rows, meas, c.bell.alpha)
         amp, miss, n_plan = self._plan(k, est, x0, orbit)
+        self.last_est = est
+        self._record(k, meas, amp, miss, n_plan, est, start)
+        return amp
+
+    def _record(self, k, meas, amp, miss, n_plan, est, start):
         self.log.append({"k": k, "t": meas.t, "commanded": amp, "miss": miss,
                          "plan_length": n_plan, "estimates": dict(est.values),
                          "fit_cost": est.cost, "decision_time": time.perf_counter() - start})
-        return amp
 
     def _improve(self, est, x0, plan, orbit):
         c, s = self.ctl, self.ctl.settings
         return improve_plan(est, c.torque, x0, plan, orbit, amin=c.amin, amax=c.amax,
-                            reg=s.reg, max_iter=s.max_iter, tol=0.1 * s.tol_land,
-                            n_free=s.n_free)
+                            reg=s.reg, max_iter=s.max_iter, tol=0.5 * s.tol_land,
+                            n_free=s.n_free, deadline=self.deadline)
 
     def _plan(self, k, est, x0, orbit):
         c, s = self.ctl, self.ctl.settings
@@ -211,13 +229,13 @@ class _Policy:
             rest = [c.torque]
         best = self._improve(est, x0, rest, orbit)
         extra = 0
-        while best[1] > s.tol_land and extra < s.max_extra:
+        while best[1] > s.tol_land and extra < s.max_extra and time.perf_counter() < self.deadline:
             extra += 1
             longer = self._improve(est, x0, list(best[0]) + [best[0][-1]], orbit)
             if longer[1] < best[1]:
                 best = longer
-        if best[1] <= s.tol_land and len(best[0]) >= 2 and len(best[0]) <= 4 \
-                and best[0][-1] < c.torque:
+        if best[1] <= s.tol_land and 2 <= len(best[0]) <= 4 and best[0][-1] < c.torque \
+                and time.perf_counter() < self.deadline:
             shorter = self._improve(est, x0, list(best[0][:-1]), orbit)
             if shorter[1] <= s.tol_land:
                 best = shorter

@@ -14,6 +14,7 @@ previous push's estimate. The model run is the generated kernel of the CasADi mo
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -173,7 +174,8 @@ def _residual(z, bell, lr, torque, settings, rows, st, sphi, sw):
 
 
 def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSettings, rows,
-             sample_t, sample_phi1, sample_w1, z0=None) -> Estimate:
+             sample_t, sample_phi1, sample_w1, z0=None, restart: bool = True,
+             deadline: float = math.inf) -> Estimate:
     """Fit the bell to the encoder samples seen so far.
 
     Parameters
@@ -193,6 +195,11 @@ def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSetting
         Measured angle (rad) and angular velocity (rad/s).
     z0 : array_like, optional
         Warm start (default: nominal, ``z = 0``).
+    restart : bool
+        Allow the refit from nominal (see ``EstimatorSettings.restart_cost``).
+    deadline : float
+        ``time.perf_counter()`` value at which the fit stops with the best
+        point evaluated so far (bounds the decision time).
 
     Returns
     -------
@@ -205,16 +212,33 @@ def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSetting
         return apply_estimate(bell, lr, settings, z0)
     args = (bell, lr, torque, settings, rows, np.asarray(sample_t), np.asarray(sample_phi1),
             np.asarray(sample_w1))
-    def fit(start):
-        return least_squares(_residual, start, args=args, method="trf", diff_step=1e-6,
-                             bounds=(-settings.bound, settings.bound),
-                             max_nfev=settings.max_nfev, x_scale=1.0, xtol=1e-10, ftol=1e-10)
+    best = [math.inf, z0]
 
-    sol = fit(z0)
-    if sol.cost > settings.restart_cost and np.any(z0 != 0):
-        other = fit(np.zeros(npar))
-        if other.cost < sol.cost:
-            sol = other
-    e = apply_estimate(bell, lr, settings, sol.x)
+    def fun(z):
+        if time.perf_counter() > deadline:
+            raise _OutOfTime
+        r = _residual(z, *args)
+        cost = 0.5 * float(r @ r)
+        if cost < best[0]:
+            best[:] = [cost, np.array(z, float)]
+        return r
+
+    def fit(start):
+        try:
+            least_squares(fun, start, method="trf", diff_step=1e-6,
+                          bounds=(-settings.bound, settings.bound), max_nfev=settings.max_nfev,
+                          x_scale=1.0, xtol=1e-10, ftol=1e-10)
+        except _OutOfTime:
+            pass
+
+    fit(z0)
+    if restart and best[0] > settings.restart_cost and np.any(z0 != 0):
+        fit(np.zeros(npar))
+    cost, z = best
+    e = apply_estimate(bell, lr, settings, z)
     return Estimate(bell=e.bell, lr=e.lr, gain=e.gain, z=e.z, values=e.values,
-                    cost=float(sol.cost), n_samples=len(sample_t))
+                    cost=float(cost), n_samples=len(sample_t))
+
+
+class _OutOfTime(Exception):
+    """The fit's deadline passed."""

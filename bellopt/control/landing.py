@@ -13,6 +13,8 @@ small pull towards the previous plan.
 """
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -115,7 +117,8 @@ def miss_vector(x_exit, side: int, orbit, target=None) -> np.ndarray:
 
 
 def improve_plan(est, torque: float, x0, plan, orbit, *, amin: float, amax: float,
-                 reg: float = 1e-3, max_iter: int = 4, tol: float = 1e-4, n_free: int = 8):
+                 reg: float = 1e-3, max_iter: int = 4, tol: float = 1e-4, n_free: int = 8,
+                 deadline: float = math.inf):
     """Gauss-Newton improvement of ``plan`` (commanded amplitudes, N m).
 
     Parameters
@@ -139,6 +142,8 @@ def improve_plan(est, torque: float, x0, plan, orbit, *, amin: float, amax: floa
     n_free : int
         Only the plan's last ``n_free`` amplitudes move (the earlier ones are
         revised at later pushes anyway, and this bounds the decision time).
+    deadline : float
+        ``time.perf_counter()`` value after which no further iteration starts.
 
     Returns
     -------
@@ -156,7 +161,7 @@ def improve_plan(est, torque: float, x0, plan, orbit, *, amin: float, amax: floa
                  key=lambda c: float(np.max(np.abs(pred.exit_state - c))))
     r = miss_vector(pred.exit_state, pred.exit_side, orbit, target)
     for _ in range(max_iter):
-        if np.max(np.abs(r)) < tol:
+        if np.max(np.abs(r)) < tol or time.perf_counter() > deadline:
             break
         x_tab = _predict_table(est, torque, x0, a, pred.boundaries, pred.exit_side)
         if x_tab is None:

@@ -14,10 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..classify import classify
 from ..model import MOTOR_ZONE
-from ..simulate import SimulationOptions, Simulator
+from ..simulate import SimulationOptions, Simulator, simulate
 
-__all__ = ["OrbitNotFound", "TargetOrbit", "poincare_orbit"]
+__all__ = ["OrbitNotFound", "TargetOrbit", "orbit_scheme", "poincare_orbit", "target_orbit"]
 
 _FD = 1e-7          # finite-difference step, rad and rad/s
 _OPTS = SimulationOptions(record_zero_passages=False)
@@ -176,3 +177,70 @@ def poincare_orbit(bell, *, lr: float, torque: float, guess: dict, side: int = 1
         symmetric = bool(np.allclose(exits[1], -exits[-1], atol=1e-6))
     return TargetOrbit(exits=exits, slow_left={side: u, -side: u2}, multipliers=mult,
                        period=period, scale=scale, symmetric=symmetric)
+
+
+def orbit_scheme(bell, *, lr: float, torque: float, orbit: TargetOrbit,
+                 t_run: float = 150.0) -> str:
+    """Ringing scheme of ``orbit`` (the classifier's, on a run started on it).
+
+    Parameters
+    ----------
+    bell : Bell
+    lr : float
+        m.
+    torque : float
+        Delivered amplitude, N m.
+    orbit : TargetOrbit
+    t_run : float
+        Length of the run, s.
+    """
+    x0 = orbit.exits[1].copy()
+    x0[0] = MOTOR_ZONE + 1e-12
+    return classify(simulate(bell, lr=lr, torque=torque, x0=x0, t_end=t_run,
+                             options=_OPTS)).scheme
+
+
+def target_orbit(bell, *, lr: float, torque: float, guess: dict, target: str,
+                 symmetric: bool | None = None) -> TargetOrbit:
+    """The orbit of scheme ``target`` near ``guess``, else the one reached from rest.
+
+    Near a band edge the orbit continued from the nominal bell can change its
+    impact pattern while an orbit of the target scheme coexists; then the
+    attractor of a constant-torque (or quadratic) launch from rest is tried.
+
+    Parameters
+    ----------
+    bell : Bell
+    lr : float
+        m.
+    torque : float
+        Delivered amplitude, N m.
+    guess : dict
+        ``{side: state (4,)}`` of a nearby orbit's zone exits.
+    target : str
+        Required scheme.
+    symmetric : bool, optional
+
+    Raises
+    ------
+    OrbitNotFound
+    """
+    try:
+        orbit = poincare_orbit(bell, lr=lr, torque=torque, guess=guess, symmetric=symmetric)
+        if orbit_scheme(bell, lr=lr, torque=torque, orbit=orbit) == target:
+            return orbit
+    except OrbitNotFound:
+        pass
+    for sched in ("constant", "quadratic"):
+        run = simulate(bell, lr=lr, torque=torque, t_end=600.0, schedule=sched, options=_OPTS)
+        if run.status != "ok" or classify(run).scheme != target:
+            continue
+        ex = run.events.select("zone_exit")
+        near = {int(ex.side[i]): ex.x_before[i].copy() for i in (-2, -1)}
+        try:
+            orbit = poincare_orbit(bell, lr=lr, torque=torque, guess=near)
+        except OrbitNotFound:
+            continue
+        if orbit_scheme(bell, lr=lr, torque=torque, orbit=orbit) == target:
+            return orbit
+    raise OrbitNotFound(f"no {target} orbit found on the estimated bell")
