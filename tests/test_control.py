@@ -172,3 +172,15 @@ def test_public_api_is_documented(mod):
                 for p in params:
                     assert re.search(rf"^\s+[\w, ]*\b{p}\b[\w, ]*( :|$)", f.__doc__, re.MULTILINE), \
                         f"{name}.{f.__name__}: {p}"
+
+
+@pytest.mark.slow
+def test_optimize_closed_loop_writes_a_runnable_controller(tmp_path):
+    code = main(["optimize", "--lr", "0.15", "--torque", "275", "--target", "double_kiss",
+                 "--no-robustness", "--closed-loop", "--out", str(tmp_path)])
+    assert code == 0
+    ctl = load_controller(tmp_path / "controller.json")
+    assert (ctl.target, ctl.torque, ctl.lr) == ("double_kiss", 275.0, 0.15) and len(ctl.plan) >= 4
+    code = main(["launch", str(tmp_path / "controller.json"), "--torque-gain", "1.03",
+                 "--duration", "150", "--out", str(tmp_path / "launch")])
+    assert code == 0

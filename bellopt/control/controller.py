@@ -67,8 +67,11 @@ class ControllerSettings:
     fit_from : int
         First push at which the bell is refitted.
     budget : float
-        Wall time per decision, s, after which no further landing iteration,
-        refit from nominal or plan-length trial starts (bounds the decision time).
+        Wall time per decision, s: a safety net that bounds the decision time
+        on a loaded machine (the fit stops at 60 % of it with its best point,
+        no landing iteration or plan-length trial starts after it). Unloaded,
+        decisions take well under it and the run is deterministic; each push
+        logs ``budget_hit``.
     max_pushes : int
         Pushes at most in one launch; also at most twice the nominal plan's
         pushes plus ``max_trim``.
@@ -81,7 +84,7 @@ class ControllerSettings:
     reg: float = 1e-3
     n_free: int = 8
     fit_from: int = 2
-    budget: float = 0.5
+    budget: float = 0.8
     max_pushes: int = 120
 
     def to_dict(self) -> dict:
@@ -187,7 +190,7 @@ class _Policy:
             est = estimate(c.bell, lr=c.lr, torque=c.torque, settings=c.estimator, rows=rows,
                            sample_t=meas.sample_t, sample_phi1=meas.sample_phi1,
                            sample_w1=meas.sample_w1, z0=self.z,
-                           restart=time.perf_counter() < start + 0.3 * s.budget,
+                           restart=time.perf_counter() < start + 0.4 * s.budget,
                            deadline=start + 0.6 * s.budget)
         else:
             est = estimate(c.bell, lr=c.lr, torque=c.torque, settings=c.estimator, rows=rows,
@@ -207,9 +210,11 @@ class _Policy:
         return amp
 
     def _record(self, k, meas, amp, miss, n_plan, est, start):
+        now = time.perf_counter()
         self.log.append({"k": k, "t": meas.t, "commanded": amp, "miss": miss,
                          "plan_length": n_plan, "estimates": dict(est.values),
-                         "fit_cost": est.cost, "decision_time": time.perf_counter() - start})
+                         "fit_cost": est.cost, "decision_time": now - start,
+                         "budget_hit": bool(now > self.deadline or est.out_of_time)})
 
     def _improve(self, est, x0, plan, orbit):
         c, s = self.ctl, self.ctl.settings

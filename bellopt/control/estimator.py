@@ -52,7 +52,10 @@ class EstimatorSettings:
     min_samples : int
         Samples needed before the first fit.
     max_nfev : int
-        Residual evaluations per fit.
+        Residual evaluations of a fit from nominal.
+    max_nfev_warm : int
+        Residual evaluations of a fit warm-started from the last push's estimate
+        (one push of new data moves it little).
     restart_cost : float
         A warm-started fit ending above this cost (half the sum of squared
         residuals; about the number of parameters at the truth) is redone
@@ -68,6 +71,7 @@ class EstimatorSettings:
     sample_rate: float = 10.0
     min_samples: int = 10
     max_nfev: int = 30
+    max_nfev_warm: int = 12
     restart_cost: float = 10.0
 
     def __post_init__(self):
@@ -86,7 +90,8 @@ class EstimatorSettings:
         return {"parameters": list(self.parameters), "prior": list(self.prior),
                 "bound": self.bound, "sigma_phi": self.sigma_phi, "sigma_w": self.sigma_w,
                 "sample_rate": self.sample_rate, "min_samples": self.min_samples,
-                "max_nfev": self.max_nfev, "restart_cost": self.restart_cost}
+                "max_nfev": self.max_nfev, "max_nfev_warm": self.max_nfev_warm,
+                "restart_cost": self.restart_cost}
 
     @classmethod
     def from_dict(cls, d: dict) -> EstimatorSettings:
@@ -115,6 +120,8 @@ class Estimate:
     cost : float
         Half the sum of squared residuals.
     n_samples : int
+    out_of_time : bool
+        The fit stopped at its deadline.
     """
 
     bell: Bell
@@ -124,6 +131,7 @@ class Estimate:
     values: dict = field(default_factory=dict)
     cost: float = 0.0
     n_samples: int = 0
+    out_of_time: bool = False
 
 
 def apply_estimate(bell: Bell, lr: float, settings: EstimatorSettings, z) -> Estimate:
@@ -213,9 +221,11 @@ def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSetting
     args = (bell, lr, torque, settings, rows, np.asarray(sample_t), np.asarray(sample_phi1),
             np.asarray(sample_w1))
     best = [math.inf, z0]
+    late = [False]
 
     def fun(z):
         if time.perf_counter() > deadline:
+            late[0] = True
             raise _OutOfTime
         r = _residual(z, *args)
         cost = 0.5 * float(r @ r)
@@ -223,21 +233,22 @@ def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSetting
             best[:] = [cost, np.array(z, float)]
         return r
 
-    def fit(start):
+    def fit(start, nfev):
         try:
             least_squares(fun, start, method="trf", diff_step=1e-6,
-                          bounds=(-settings.bound, settings.bound), max_nfev=settings.max_nfev,
+                          bounds=(-settings.bound, settings.bound), max_nfev=nfev,
                           x_scale=1.0, xtol=1e-10, ftol=1e-10)
         except _OutOfTime:
             pass
 
-    fit(z0)
-    if restart and best[0] > settings.restart_cost and np.any(z0 != 0):
-        fit(np.zeros(npar))
+    warm = bool(np.any(z0 != 0))
+    fit(z0, settings.max_nfev_warm if warm else settings.max_nfev)
+    if restart and warm and best[0] > settings.restart_cost:
+        fit(np.zeros(npar), settings.max_nfev)
     cost, z = best
     e = apply_estimate(bell, lr, settings, z)
     return Estimate(bell=e.bell, lr=e.lr, gain=e.gain, z=e.z, values=e.values,
-                    cost=float(cost), n_samples=len(sample_t))
+                    cost=float(cost), n_samples=len(sample_t), out_of_time=late[0])
 
 
 class _OutOfTime(Exception):
