@@ -72,6 +72,7 @@ def _one(args):
            "within_bounds": bool(all(ctl.amin <= a <= ctl.amax for a in cmd)),
            "decision_median": float(np.median(res.decision_times)),
            "decision_max": float(np.max(res.decision_times)), "wall": res.wall_time,
+           "budget_hits": int(sum(p.get("budget_hit", False) for p in res.pushes)),
            "open_loop": ol, "open_loop_scheme": ol_scheme, "open_loop_wall": ol_wall}
     if res.status != "ok":
         # Does any launch reach the target on this plant? (constant and quadratic from rest)
@@ -124,13 +125,17 @@ def main(argv=None):
              "decision_max": float(max(r["decision_max"] for r in rs)),
              "wall_max": float(max(r["wall"] for r in rs)),
              "open_loop_wall": float(np.median([r["open_loop_wall"] for r in rs])),
-             "within_bounds": all(r["within_bounds"] for r in rs)}
+             "within_bounds": all(r["within_bounds"] for r in rs),
+             "budget_hits": sum(r["budget_hits"] for r in rs),
+             "decisions": sum(r["pushes"] + 1 for r in rs)}
         summary.append(s)
         print(f"| {p} | {opt:.1f} | {nom:.1f} | {s['median']:.1f} | {s['p95']:.1f} | "
               f"{s['worst']:.1f} | {s['ratio_worst']:.2f} | {s['on_target']}/{s['n']} | "
               f"{olw['worst']:.1f}{' (' + str(olw['n_failed']) + ' off target)' if olw['n_failed'] else ''} | "
               f"{s['decision_median']:.3f} / {s['decision_max']:.3f} | {s['wall_max']:.1f} | "
               f"{'ok' if s['within_bounds'] else 'VIOLATED'} |")
+    for s in summary:
+        print(f"{s['problem']}: {s['budget_hits']} of {s['decisions']} decisions hit the wall budget")
     for r in rows:
         if r["status"] != "ok":
             print(f"not reached: {r['problem']} {r['plant']}: settled {r['scheme_settled']}, "

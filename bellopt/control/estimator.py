@@ -8,8 +8,9 @@ Residuals: the encoder samples of the bell's angle and angular velocity
 minus the model's, each divided by its noise level, for the model run from
 rest on the same time table (the commanded amplitudes times the estimated
 gain), and ``z`` itself (the prior). Solved by ``scipy.optimize.least_squares``
-(trust-region reflective, bounds ``|z| <= bound``), warm-started from the
-previous push's estimate. The model run is the generated kernel of the CasADi model.
+(trust-region reflective, variables scaled by the Jacobian, bounds
+``|z| <= bound``), warm-started from the previous push's estimate. The model
+run is the generated kernel of the CasADi model.
 """
 from __future__ import annotations
 
@@ -38,7 +39,8 @@ class EstimatorSettings:
     Attributes
     ----------
     parameters : tuple of str
-        Which of :data:`PARAMETERS` to learn.
+        Which parameters to learn: default :data:`PARAMETERS`; any other
+        numeric :class:`~bellopt.params.Bell` field may be added (relative).
     prior : tuple of float
         Prior spread of each (relative; ``lr`` in m).
     bound : float
@@ -75,9 +77,11 @@ class EstimatorSettings:
     restart_cost: float = 10.0
 
     def __post_init__(self):
-        bad = [p for p in self.parameters if p not in PARAMETERS]
+        known = set(PARAMETERS) | {f for f in Bell.__dataclass_fields__ if f != "name"}
+        bad = [p for p in self.parameters if p not in known]
         if bad:
-            raise ParameterError(f"estimator: unknown parameter(s) {bad}; known: {PARAMETERS}")
+            raise ParameterError(f"estimator: unknown parameter(s) {bad}; known: torque_gain, "
+                                 f"lr and the Bell fields")
         if len(self.prior) != len(self.parameters):
             raise ParameterError("estimator: need one prior spread per parameter")
         for name in ("bound", "sigma_phi", "sigma_w", "sample_rate"):
@@ -237,7 +241,7 @@ def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSetting
         try:
             least_squares(fun, start, method="trf", diff_step=1e-6,
                           bounds=(-settings.bound, settings.bound), max_nfev=nfev,
-                          x_scale=1.0, xtol=1e-10, ftol=1e-10)
+                          x_scale="jac", xtol=1e-10, ftol=1e-10)
         except _OutOfTime:
             pass
 
