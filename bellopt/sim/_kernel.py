@@ -194,11 +194,19 @@ def _log_passages(n_pass, which, when, log, n_log, t, hh, x, F, p, c, gate, ds, 
 
 @njit(cache=True, inline='always')
 def _step_limit(t, t_end, hmax, breaks, k_int):
-    """Largest step from ``t``: ``hmax``, clipped to the next breakpoint and ``t_end``."""
-    h_lim = min(hmax, t_end - t)
-    if k_int < breaks.shape[0] - 1:
-        h_lim = min(h_lim, breaks[k_int + 1] - t)
-    return h_lim
+    """Largest step from ``t`` and where it ends: ``hmax``, clipped to the next breakpoint
+    and ``t_end``.
+
+    Returns ``(h_lim, t_lim)``. ``t_lim`` is the breakpoint or ``t_end`` itself when one
+    of them binds: ``t + (t_end - t)`` can fall one rounding short of ``t_end``, and a
+    step that stops there leaves a remainder too small to integrate.
+    """
+    h_lim, t_lim = hmax, t + hmax
+    if t_end - t <= h_lim:
+        h_lim, t_lim = t_end - t, t_end
+    if k_int < breaks.shape[0] - 1 and breaks[k_int + 1] - t <= h_lim:
+        h_lim, t_lim = breaks[k_int + 1] - t, breaks[k_int + 1]
+    return h_lim, t_lim
 
 
 @njit(cache=True, inline='always')
@@ -266,12 +274,16 @@ def run(st, model, opt, log, samples, t_end):
     n_log = 0
     status = DONE
     while True:
-        if t >= t_end:
+        # A step that ends on an event located just before t_end (or a breakpoint)
+        # can leave a remainder below the round-off limit of a step: it counts as reached.
+        tiny = 1e-14 * max(1.0, abs(t))
+        if t >= t_end - tiny:
+            t = max(t, t_end)
             break
         if n_log + N_GUARDS + 1 > cap:
             status = LOG_FULL
             break
-        while k_int < breaks.shape[0] - 1 and t >= breaks[k_int + 1]:
+        while k_int < breaks.shape[0] - 1 and t >= breaks[k_int + 1] - tiny:
             k_int += 1
             # The amplitude may jump here: f and the guards at t change.
             need_f = True
@@ -282,7 +294,7 @@ def run(st, model, opt, log, samples, t_end):
             _start_rates(t, x, p, c, ds, opt, K[0], g0)
             need_f = False
         # Step size: the controller's, within the limits and before a predicted contact.
-        h_lim = _step_limit(t, t_end, opt.hmax, breaks, k_int)
+        h_lim, t_lim = _step_limit(t, t_end, opt.hmax, breaks, k_int)
         hh = min(h, h_lim)
         if mode == 0:
             hh = contact_bound(x, K[0], p[7], hh)
@@ -317,7 +329,7 @@ def run(st, model, opt, log, samples, t_end):
         if best >= 0 and tau < hh:
             # The state at the event from a fresh step of that length, not the interpolant.
             _state_at(tau, t, x, p, c, gate, mode, sigma, K, Kr, xs, xnew)
-        t_new = t + tau
+        t_new = t_lim if tau == h_lim else t + tau
         if dense:
             n_samp = _emit_samples(samples, n_samp, F, x, t, hh, t_new, xt)
         for j in range(4):

@@ -7,6 +7,7 @@ output into a :class:`SimulationResult`.
 """
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass, field
 
@@ -281,6 +282,43 @@ class Simulator:
             Log the clapper's passages through ``phi2 = 0``.
         """
         self._opt = K.set_recording(self._state, self._opt, turns, zero_passages)
+
+    def set_schedule(self, schedule) -> None:
+        """Replace the amplitude schedule from now on (a controller extending its table).
+
+        The run so far is not redone, so ``schedule`` should agree with the old
+        one before :attr:`t`. The kernel re-reads the interval of ``t`` and the
+        vector field at each :meth:`advance`, so a run stopped at a breakpoint
+        and continued here takes the same steps as one given the whole table.
+
+        Parameters
+        ----------
+        schedule : Schedule or str
+            As in :func:`simulate`.
+        """
+        self.schedule = as_schedule(schedule)
+        breaks, coefs = self.schedule.pieces(self.torque, self.lr)
+        self._breaks = np.ascontiguousarray(breaks, dtype=float)
+        self._coefs = np.ascontiguousarray(coefs, dtype=float)
+        self._model = K.Model(self.p, self._breaks, self._coefs)
+
+    def fork(self) -> Simulator:
+        """An independent copy of the run at its current time (a look-ahead probe).
+
+        The copy shares the event log so far (read-only) and continues on its own.
+        """
+        other = copy.copy(self)
+        other.x0 = self.x0.copy()
+        # The kernel mutates the state's and the samples' arrays in place: copy them.
+        other._state = K.State(*(a.copy() for a in self._state))
+        other._samples = K.Samples(self._samples.t, self._samples.x.copy())
+        other._chunks = list(self._chunks)
+        return other
+
+    def samples(self) -> tuple[np.ndarray, np.ndarray]:
+        """Dense samples taken so far: times, s, shape (n,), and states, shape (n, 4)."""
+        n = int(self._state.counters[K.C_SAMPLES])
+        return self._samples.t[:n], self._samples.x[:n]
 
     def events_since(self, t0: float) -> EventLog:
         """Events with ``t >= t0``.

@@ -147,3 +147,25 @@ def test_to_pandas_and_dict():
     assert d["status"] == "ok" and len(d["impacts"]) == len(res.impacts)
     assert {"t", "side", "w1_before", "w2_before", "w1_after", "w2_after",
             "energy_dissipated"} <= set(d["impacts"][0])
+
+
+def test_staged_run_through_an_event_just_before_a_stage_end():
+    """A stage whose end falls a rounding after an event must not stop the run.
+
+    Found by the closed-loop controller: at ``t = 4.5467`` an event is located one
+    rounding before the stage end, and the remainder (1e-15 s) was below the
+    smallest step, so every later ``advance`` answered ``step_too_small``.
+    """
+    import numpy as np
+
+    from bellopt.sim import PiecewiseConstant, SimulationOptions, Simulator, simulate
+
+    sch = PiecewiseConstant([(0, 1.672134, 550.0), (1.672134, 21.6, 549.4466)])
+    opts = SimulationOptions(record_zero_passages=False)
+    s = Simulator(lr=0.15, torque=275, schedule=sch, options=opts)
+    status = [s.advance(t) for t in (1.61, *np.arange(3.5467, 22.0, 1.0), 30.0)]
+    assert set(status) == {"ok"} and s.t == 30.0
+    one = simulate(lr=0.15, torque=275, schedule=sch, t_end=30.0, options=opts)
+    staged = s.result()
+    assert len(staged.impacts) == len(one.impacts) > 10
+    np.testing.assert_allclose(staged.impacts.t, one.impacts.t, rtol=0, atol=1e-8)
