@@ -31,7 +31,7 @@ N_GUARDS = 7
 ZONE = math.pi / 15
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def lam(x, p, u, sigma):
     """Contact torque of the stuck phase on side ``sigma`` (the release guard)."""
     return G.stuck_rhs(x, p, u, float(sigma))[4]
@@ -247,7 +247,7 @@ def observer(i, ds):
     return i == G_CLAPPER_ZERO or i == G_CLAPPER_DIR or (i == G_BELL_DIR and ds[2] == 0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _crossing(i, limit, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt):
     """First time in ``(0, hh]`` at which guard ``i`` turns negative.
 
@@ -273,7 +273,7 @@ def _crossing(i, limit, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, x
     return 1, _illinois(i, lo, glo, hi, ghi, t, hh, x, F, p, c, gate, ds, opt, opt.ttol, xt)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def locate(t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt):
     """Earliest event that changes the dynamics inside ``(0, hh]``, on the interpolant ``F``.
 

@@ -54,7 +54,7 @@ def rhs(x, p, u, mode, sigma, out):
     return r[4]
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def step(t, x, h, p, c, gate, mode, sigma, K, xs, xnew):
     """One DOP853 step of length ``h`` from ``(t, x)`` into ``xnew``; ``K[0]`` holds f(t, x).
 

@@ -69,7 +69,7 @@ def _sgn(v):
     return 1 if v >= 0.0 else -1
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _start_rates(t, x, p, c, ds, opt, f, g):
     """f and the guards at ``(t, x)`` for the discrete state ``ds``."""
     u = amp(t, c) * float(ds[2] * ds[3])
@@ -213,7 +213,7 @@ def _carry_on(K, g0, g1, armed):
             armed[i] = 1
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _apply(best, t, x, xe, p, c, gate, ds, opt, log, n_log, f, g0, armed):
     """Transition of guard ``best`` at ``(t, x)``: log it, jump ``x``, and compute f and the
     guards in the new discrete state (for the next step and the re-arming: the guard
@@ -298,8 +298,10 @@ def run(st, model, opt, log, samples, t_end):
         if fired:
             best, tau = locate(t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt)
             # Passages up to the event (or the step end) are logged now; the step goes on.
-            n_pass = locate_passages(tau, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt,
-                                     xt, which, when)
+            n_pass = 0
+            if g1[G_BELL_DIR] < 0.0 or g1[G_CLAPPER_ZERO] < 0.0 or g1[G_CLAPPER_DIR] < 0.0:
+                n_pass = locate_passages(tau, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1,
+                                         opt, xt, which, when)
             if n_pass:
                 n_log, over = _log_passages(n_pass, which, when, log, n_log, t, hh, x, F, p, c,
                                             gate, ds, armed, g1, opt, counters, xt, xe)
