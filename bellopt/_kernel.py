@@ -69,7 +69,7 @@ def _sgn(v):
     return 1 if v >= 0.0 else -1
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _start_rates(t, x, p, c, ds, opt, f, g):
     """f and the guards at ``(t, x)`` for the discrete state ``ds``."""
     u = amp(t, c) * float(ds[2] * ds[3])
@@ -213,7 +213,7 @@ def _carry_on(K, g0, g1, armed):
             armed[i] = 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _apply(best, t, x, xe, p, c, gate, ds, opt, log, n_log, f, g0, armed):
     """Transition of guard ``best`` at ``(t, x)``: log it, jump ``x``, and compute f and the
     guards in the new discrete state (for the next step and the re-arming: the guard
