@@ -31,7 +31,8 @@ Logging
 Turning points (and, for one-parameter diagrams, ``phi2 = 0`` passages) are
 logged only over the windows that are analysed
 (:meth:`~bellopt.simulate.Simulator.set_recording`); elsewhere the log holds
-only the events that change the dynamics, which makes a run about 25 % faster.
+only the events that change the dynamics, which makes a run about 15 % faster (and changes
+nothing else: recorded passages do not alter the steps).
 """
 from __future__ import annotations
 

@@ -15,7 +15,7 @@ every cell whose scheme changes into one of
   may coexist (multistability) and the basin decides;
 - ``interior``: none of these (a real accuracy problem).
 
-Writes ``results/tolerance/<judge>_rtol<r>.csv`` (the diagram tables),
+Writes ``results/tolerance/<judge>_rtol<r>.csv`` (the diagram tables, not kept in git),
 ``results/tolerance/changes.csv`` (every changed cell with its class) and
 ``results/tolerance/summary.md`` (counts, agreement, wall times), and prints
 the summary. A looser tolerance qualifies for the diagrams only if at least
