@@ -27,13 +27,40 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from ._hybrid import (G_BELL_DIR, G_CLAPPER_DIR, G_CLAPPER_ZERO, N_GUARDS, ZONE, any_fired,
-                      contact_bound, guards, locate, locate_passages, transition)
+from ._hybrid import (
+    G_BELL_DIR,
+    G_CLAPPER_DIR,
+    G_CLAPPER_ZERO,
+    N_GUARDS,
+    ZONE,
+    any_fired,
+    contact_bound,
+    guards,
+    locate,
+    locate_passages,
+    transition,
+)
 from ._integrator import accepted_step, amp, dense_eval, dense_prepare, rhs, step
 
-__all__ = ["State", "Model", "Options", "Log", "Samples", "new_state", "new_log", "options",
-           "init_discrete", "set_recording", "run", "DONE", "LOG_FULL", "EVENT_RATE",
-           "STEP_TOO_SMALL", "NONFINITE", "N_GUARDS"]
+__all__ = [
+    "DONE",
+    "EVENT_RATE",
+    "LOG_FULL",
+    "NONFINITE",
+    "N_GUARDS",
+    "STEP_TOO_SMALL",
+    "Log",
+    "Model",
+    "Options",
+    "Samples",
+    "State",
+    "init_discrete",
+    "new_log",
+    "new_state",
+    "options",
+    "run",
+    "set_recording",
+]
 
 # Statuses.
 DONE, LOG_FULL, EVENT_RATE, STEP_TOO_SMALL, NONFINITE = range(5)

@@ -94,13 +94,13 @@ def main(argv=None):
     grid = _grid(args.every)
     OUT.mkdir(parents=True, exist_ok=True)
     bellopt.simulate(t_end=0.01)  # compile or load the kernel outside the timings
-    lines = [f"# Tolerance study of the default diagrams ({len(grid)} cells"
-             f"{'' if args.every == 1 else f', every {args.every}th l_r column'})", "",
-             f"Machine: {os.cpu_count()} CPUs shared with other work (load average at the start "
+    lines = [(f"# Tolerance study of the default diagrams ({len(grid)} cells"
+             f"{'' if args.every == 1 else f', every {args.every}th l_r column'})"), "",
+             (f"Machine: {os.cpu_count()} CPUs shared with other work (load average at the start "
              f"{os.getloadavg()[0]:.1f}); local worker processes, one per CPU. Each diagram "
-             f"compared cell by cell with the one at rtol = {REFERENCE:g}.", "",
-             "| judge | rtol | wall time, s | identical cells | irregular | near grazing | "
-             "scheme boundary | interior | qualifies |", "|---|---|---|---|---|---|---|---|---|"]
+             f"compared cell by cell with the one at rtol = {REFERENCE:g}."), "",
+             ("| judge | rtol | wall time, s | identical cells | irregular | near grazing | "
+             "scheme boundary | interior | qualifies |"), "|---|---|---|---|---|---|---|---|---|"]
     changes = []
     for judge in args.judges:
         ref_table, ref_wall = _run(grid, judge, REFERENCE)
@@ -128,9 +128,9 @@ def main(argv=None):
                                 "scheme_ref": ref[i], "scheme": other[i], "class": cls[i]})
     pd.DataFrame(changes, columns=["judge", "rtol", "cell", "lr", "torque", "scheme_ref",
                                    "scheme", "class"]).to_csv(OUT / "changes.csv", index=False)
-    lines += ["", f"A tolerance qualifies if at least {THRESHOLD:.1%} of the cells are identical "
+    lines += ["", (f"A tolerance qualifies if at least {THRESHOLD:.1%} of the cells are identical "
               "and no changed cell is `interior` (see the module notes of "
-              "`benchmarks/tolerance_study.py` for the classes)."]
+              "`benchmarks/tolerance_study.py` for the classes).")]
     (OUT / "summary.md").write_text("\n".join(lines) + "\n")
     print(f"wrote {OUT}/summary.md, changes.csv and the tables")
 
