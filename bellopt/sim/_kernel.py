@@ -42,9 +42,25 @@ from ._hybrid import (
 )
 from ._integrator import accepted_step, amp, dense_eval, dense_prepare, rhs, step
 
-__all__ = ["State", "Model", "Options", "Log", "Samples", "new_state", "new_log", "options",
-           "init_discrete", "set_recording", "run", "DONE", "LOG_FULL", "EVENT_RATE",
-           "STEP_TOO_SMALL", "NONFINITE", "N_GUARDS"]
+__all__ = [
+    "DONE",
+    "EVENT_RATE",
+    "LOG_FULL",
+    "NONFINITE",
+    "N_GUARDS",
+    "STEP_TOO_SMALL",
+    "Log",
+    "Model",
+    "Options",
+    "Samples",
+    "State",
+    "init_discrete",
+    "new_log",
+    "new_state",
+    "options",
+    "run",
+    "set_recording",
+]
 
 # Statuses.
 DONE, LOG_FULL, EVENT_RATE, STEP_TOO_SMALL, NONFINITE = range(5)
@@ -321,8 +337,10 @@ def run(st, model, opt, log, samples, t_end):
         if fired:
             best, tau = locate(t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt)
             # Passages up to the event (or the step end) are logged now; the step goes on.
-            n_pass = locate_passages(tau, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt,
-                                     xt, which, when)
+            n_pass = 0
+            if g1[G_BELL_DIR] < 0.0 or g1[G_CLAPPER_ZERO] < 0.0 or g1[G_CLAPPER_DIR] < 0.0:
+                n_pass = locate_passages(tau, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1,
+                                         opt, xt, which, when)
             if n_pass:
                 n_log, over = _log_passages(n_pass, which, when, log, n_log, t, hh, x, F, p, c,
                                             gate, ds, armed, g1, opt, counters, xt, xe)
