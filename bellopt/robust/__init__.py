@@ -1,0 +1,18 @@
+"""Robustness of launches to a bell that is not known exactly.
+
+Modules: ``uncertainty`` (uncertainty sets, plants, sampling), ``evaluate``
+(the :class:`~bellopt.robust.evaluate.Launch` abstraction and the replay of
+every launch on every plant, with the "robust" verdict), ``schedule`` (the
+robust open-loop schedule: one time table for a scenario set), ``plot``
+(figures; the only module that imports matplotlib).
+"""
+from .evaluate import (PERCEIVED_AT, ROBUST_LIMIT, ROBUST_RATIO, Launch, LaunchRobustness,
+                       OpenLoopLaunch, RealisedSchedule, RobustnessResult, evaluate_launches,
+                       robust_verdict)
+from .uncertainty import (DEFAULT_RANGES, Plant, UncertaintyError, UncertaintySet, nominal_plant,
+                          sample_plants)
+
+__all__ = ["UncertaintySet", "Plant", "UncertaintyError", "sample_plants", "nominal_plant",
+           "DEFAULT_RANGES", "Launch", "OpenLoopLaunch", "RealisedSchedule", "evaluate_launches",
+           "RobustnessResult", "LaunchRobustness", "robust_verdict", "ROBUST_RATIO",
+           "ROBUST_LIMIT", "PERCEIVED_AT"]

@@ -1,0 +1,416 @@
+"""Robustness of launches: replay each launch on every sampled plant.
+
+A launch is anything with a ``name`` and a ``realise(plant, torque)`` that
+returns the torque schedule the *plant* actually receives (the drive's gain
+included); after the schedule's last piece the plant receives
+``plant.torque_gain * torque``. :class:`OpenLoopLaunch` is a fixed time table
+scaled by the gain; a closed-loop controller realises a different schedule on
+each plant. :func:`evaluate_launches` simulates every realised schedule from
+rest on its plant (``t_settle`` s), judges it as the launch validation does
+(perceived at 2 minutes, settled at the end, transient time by the
+classifier) and summarises per launch.
+
+A launch is **robust** when it reaches the target on every plant of the set
+and its worst transient over the set is at most :data:`ROBUST_RATIO` times its
+nominal one and at most :data:`ROBUST_LIMIT` s.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from ..schedules import PiecewiseConstant, Schedule
+from .uncertainty import Plant, UncertaintySet, nominal_plant
+
+__all__ = ["Launch", "OpenLoopLaunch", "RealisedSchedule", "evaluate_launches",
+           "RobustnessResult", "LaunchRobustness", "robust_verdict", "ROBUST_RATIO",
+           "ROBUST_LIMIT", "PERCEIVED_AT"]
+
+#: A robust launch's worst transient is at most this many times its nominal one ...
+ROBUST_RATIO = 1.5
+#: ... and at most this long, s.
+ROBUST_LIMIT = 120.0
+#: When the "after 2 minutes" (perceived) judgement is made, s.
+PERCEIVED_AT = 120.0
+
+
+@runtime_checkable
+class Launch(Protocol):
+    """A way of launching a bell, as the plant experiences it.
+
+    Attributes
+    ----------
+    name : str
+        ``"constant"``, ``"quadratic"``, ``"energy_pumping"``, ``"optimised"``,
+        ``"robust_open_loop"``, ``"closed_loop"``, ...
+    """
+
+    name: str
+
+    def realise(self, plant: Plant, torque: float) -> Schedule:
+        """The torque schedule the plant actually receives (gain included).
+
+        Parameters
+        ----------
+        plant : Plant
+        torque : float
+            Nominal (commanded) torque ``T`` after the launch, N m.
+
+        Returns
+        -------
+        Schedule
+            Simulated with ``torque = plant.torque_gain * torque``; after its last
+            piece the plant receives ``plant.torque_gain * torque``.
+        """
+        ...
+
+
+@dataclass(frozen=True)
+class RealisedSchedule(Schedule):
+    """A fixed piecewise polynomial ``A(t)`` (N m), then the simulation's ``torque``.
+
+    Attributes
+    ----------
+    breaks : tuple of float
+        ``breaks[0] = 0``; piece ``i`` holds on ``[breaks[i], breaks[i+1])``, s.
+        One more break than pieces; after the last break the amplitude is the
+        ``torque`` passed to :meth:`pieces`.
+    coefs : tuple of (float, float, float)
+        ``A(t) = c0 + c1 t + c2 t^2`` per piece (N m, t in s).
+    """
+
+    breaks: tuple
+    coefs: tuple
+    name = "realised"
+
+    def pieces(self, torque, lr):
+        """Breakpoints and coefficients (see :meth:`bellopt.schedules.Schedule.pieces`).
+
+        Parameters
+        ----------
+        torque : float
+            Amplitude after the last break, N m.
+        lr : float
+            Unused (the schedule is already realised), m.
+
+        Returns
+        -------
+        breaks : ndarray, shape (n+1,)
+        coefs : ndarray, shape (n+1, 3)
+        """
+        return (np.array(self.breaks, float),
+                np.vstack([np.array(self.coefs, float).reshape(-1, 3),
+                           [[float(torque), 0.0, 0.0]]]))
+
+
+def _scaled(schedule: Schedule, gain: float, torque: float, lr: float) -> Schedule:
+    if isinstance(schedule, PiecewiseConstant):  # stays a table (writable as CSV)
+        return PiecewiseConstant(tuple((a, b, gain * amp) for a, b, amp in schedule.rows))
+    breaks, coefs = schedule.pieces(torque, lr)
+    if len(breaks) == 1:
+        return RealisedSchedule((0.0,), ())
+    return RealisedSchedule(tuple(float(b) for b in breaks),
+                            tuple(tuple(gain * c) for c in coefs[:-1]))
+
+
+@dataclass(frozen=True)
+class OpenLoopLaunch:
+    """A fixed commanded schedule; the plant receives it times its torque gain.
+
+    Attributes
+    ----------
+    name : str
+    schedule : Schedule
+        The commanded ``A(t)`` (N m), evaluated for the nominal ``T``.
+    lr : float or None
+        The yoke offset the drive's schedule is programmed for, m (the
+        quadratic launch depends on it); None: the plant's own.
+    """
+
+    name: str
+    schedule: Schedule
+    lr: float | None = None
+
+    def realise(self, plant: Plant, torque: float) -> Schedule:
+        """The commanded schedule scaled by ``plant.torque_gain``.
+
+        Parameters
+        ----------
+        plant : Plant
+        torque : float
+            Nominal torque ``T``, N m.
+
+        Returns
+        -------
+        Schedule
+        """
+        lr = plant.lr if self.lr is None else self.lr
+        return _scaled(self.schedule, plant.torque_gain, float(torque), lr)
+
+
+def robust_verdict(nominal: float, worst: float, n_missed: int) -> tuple[bool, str]:
+    """The robustness criterion (see the module docstring).
+
+    Parameters
+    ----------
+    nominal : float
+        Transient time on the nominal plant, s (NaN: not reached).
+    worst : float
+        Worst transient over the set, s (inf when a plant misses the target).
+    n_missed : int
+        Plants of the set on which the target is not reached.
+
+    Returns
+    -------
+    robust : bool
+    reason : str
+        Why (not).
+    """
+    if not math.isfinite(nominal):
+        return False, "the nominal plant does not reach the target"
+    if n_missed:
+        return False, f"{n_missed} plant(s) do not reach the target"
+    if worst > ROBUST_RATIO * nominal:
+        return False, (f"worst transient {worst:.4g} s > {ROBUST_RATIO:g} x nominal "
+                       f"{nominal:.4g} s")
+    if worst > ROBUST_LIMIT:
+        return False, f"worst transient {worst:.4g} s > {ROBUST_LIMIT:g} s"
+    return True, (f"worst transient {worst:.4g} s <= {ROBUST_RATIO:g} x nominal {nominal:.4g} s "
+                  f"and <= {ROBUST_LIMIT:g} s")
+
+
+@dataclass(frozen=True)
+class LaunchRobustness:
+    """Summary of one launch over the plants.
+
+    Attributes
+    ----------
+    launch : str
+    nominal, median, p95, worst : float
+        Transient times, s: on the nominal plant, and the median, 95th percentile
+        (the ``ceil(0.95 n)``-th smallest) and largest over the set; a plant that
+        misses the target counts as infinite (NaN nominal: missed).
+    on_target_2min_share, on_target_settled_share : float
+        Share of the set's plants on the target scheme at 2 minutes (perceived)
+        and at the end of the run (settled).
+    n_plants, n_missed : int
+        Plants in the set; those not settled on the target.
+    worst_peak_torque : float
+        Largest delivered amplitude over the plants, N m.
+    robust : bool
+    reason : str
+    """
+
+    launch: str
+    nominal: float
+    median: float
+    p95: float
+    worst: float
+    on_target_2min_share: float
+    on_target_settled_share: float
+    n_plants: int
+    n_missed: int
+    worst_peak_torque: float
+    robust: bool
+    reason: str
+
+    def to_dict(self) -> dict:
+        """Plain dict (JSON: infinite values become None)."""
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class RobustnessResult:
+    """What :func:`evaluate_launches` returns.
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"``; ``"incomplete"`` when a replay raised (its row says why).
+    message : str
+    target : str
+    torque : float
+        Nominal torque ``T``, N m.
+    lr : float
+        Nominal yoke offset, m.
+    uncertainty : dict
+        :meth:`UncertaintySet.to_dict` of the set, with the plant count and seed.
+    summaries : tuple of LaunchRobustness
+        One per launch, in the order given.
+    rows : tuple of dict
+        One per (launch, plant), the nominal plant included (``in_set`` False):
+        ``launch, plant, in_set, torque_gain, lr, <offsets>, status, transient_time,
+        scheme_2min, scheme_settled, on_target_2min, on_target_settled, peak_torque``.
+    """
+
+    status: str
+    message: str
+    target: str
+    torque: float
+    lr: float
+    uncertainty: dict
+    summaries: tuple
+    rows: tuple
+
+    def summary(self, launch: str) -> LaunchRobustness:
+        """The summary of the launch named ``launch``.
+
+        Parameters
+        ----------
+        launch : str
+
+        Returns
+        -------
+        LaunchRobustness
+        """
+        for s in self.summaries:
+            if s.launch == launch:
+                return s
+        raise KeyError(launch)
+
+    def to_dict(self) -> dict:
+        """Everything as plain Python objects."""
+        return {"status": self.status, "message": self.message, "target": self.target,
+                "torque": self.torque, "lr": self.lr, "uncertainty": self.uncertainty,
+                "criterion": {"ratio_to_nominal": ROBUST_RATIO, "limit_s": ROBUST_LIMIT},
+                "launches": [s.to_dict() for s in self.summaries], "plants": list(self.rows)}
+
+    def to_pandas(self):
+        """The per-plant rows as a DataFrame."""
+        import pandas as pd
+
+        return pd.DataFrame(list(self.rows))
+
+    def summary_frame(self):
+        """The per-launch summaries as a DataFrame."""
+        import pandas as pd
+
+        return pd.DataFrame([s.to_dict() for s in self.summaries])
+
+
+def _replay_one(task):
+    """Simulate one (launch, plant) pair; a dict row. Module level so it pickles."""
+    from ..optimize.validate import replay
+
+    launch, plant, torque, target, t_settle, nominal_bell, nominal_lr = task
+    row = {"launch": launch.name, "plant": plant.label, "in_set": plant.label != "nominal",
+           "torque_gain": plant.torque_gain, "lr": plant.lr}
+    row.update({f"d_{k}": v for k, v in plant.offsets(nominal_bell, nominal_lr).items()
+                if k not in ("torque_gain", "lr")})
+    try:
+        sched = launch.realise(plant, torque)
+        delivered = plant.torque_gain * torque
+        r = replay(plant.bell, lr=plant.lr, torque=delivered, schedule=sched, t_settle=t_settle,
+                   t_perceived=PERCEIVED_AT)
+    except Exception as exc:  # a failing plant is a row, never a lost run
+        row.update(status="error", message=f"{type(exc).__name__}: {exc}",
+                   transient_time=math.nan, scheme_2min=None, scheme_settled=None,
+                   on_target_2min=False, on_target_settled=False, peak_torque=math.nan)
+        return row
+    settled = r["status"] == "ok" and r["scheme_settled"] == target
+    ttr = float(r["transient_time"])
+    if r["status"] != "ok":
+        status = r["status"]
+    elif not settled:
+        status = "missed_target"
+    elif not math.isfinite(ttr):
+        status = "not_periodic"
+    else:
+        status = "ok"
+    row.update(status=status, transient_time=ttr if status == "ok" else math.nan,
+               scheme_2min=r["scheme_2min"], scheme_settled=r["scheme_settled"],
+               on_target_2min=r["scheme_2min"] == target, on_target_settled=settled,
+               peak_torque=float(sched.peak(delivered, plant.lr)))
+    return row
+
+
+def _summarise(name, rows) -> LaunchRobustness:
+    nom = [r for r in rows if not r["in_set"]]
+    inset = [r for r in rows if r["in_set"]]
+    t = np.array([r["transient_time"] if r["status"] == "ok" else math.inf for r in inset])
+    nominal = nom[0]["transient_time"] if nom and nom[0]["status"] == "ok" else math.nan
+    n_missed = int(np.count_nonzero(~np.isfinite(t)))
+    if len(t):
+        median = float(np.percentile(t, 50, method="higher"))
+        p95 = float(np.percentile(t, 95, method="higher"))
+        worst = float(t.max())
+    else:
+        median = p95 = worst = math.nan
+    robust, reason = robust_verdict(nominal, worst, n_missed)
+    peaks = [r["peak_torque"] for r in rows if math.isfinite(r["peak_torque"])]
+    share = (lambda k: float(np.mean([bool(r[k]) for r in inset])) if inset else math.nan)
+    return LaunchRobustness(launch=name, nominal=float(nominal), median=median, p95=p95,
+                            worst=worst, on_target_2min_share=share("on_target_2min"),
+                            on_target_settled_share=share("on_target_settled"),
+                            n_plants=len(inset), n_missed=n_missed,
+                            worst_peak_torque=float(max(peaks)) if peaks else math.nan,
+                            robust=robust, reason=reason)
+
+
+def _run(tasks, workers):
+    if workers <= 1 or len(tasks) < 4:
+        return [_replay_one(t) for t in tasks]
+    from ..diagram_run import _local_executor
+
+    with _local_executor(workers) as ex:
+        # map keeps the input order, so the result does not depend on scheduling
+        return list(ex.map(_replay_one, tasks, chunksize=max(1, len(tasks) // (4 * workers))))
+
+
+def evaluate_launches(launches, plants, *, torque: float, target: str, bell,
+                      lr: float, t_settle: float = 2400.0, workers: int = 2,
+                      uncertainty: UncertaintySet | None = None, seed: int | None = None,
+                      ) -> RobustnessResult:
+    """Replay every launch on the nominal plant and on every plant of the set.
+
+    Parameters
+    ----------
+    launches : sequence of Launch
+        Distinct names.
+    plants : sequence of Plant
+        The set (from :func:`~bellopt.robust.uncertainty.sample_plants`).
+    torque : float
+        Nominal torque ``T``, N m.
+    target : str
+        The target scheme.
+    bell : Bell
+        The nominal bell.
+    lr : float
+        The nominal yoke offset, m.
+    t_settle : float
+        Length of each run, s (the settled judgement is at its end).
+    workers : int
+        Worker processes (1: in this process). The rows do not depend on it.
+    uncertainty : UncertaintySet, optional
+        Recorded in the result.
+    seed : int, optional
+        Recorded in the result.
+
+    Returns
+    -------
+    RobustnessResult
+    """
+    plants = tuple(plants)
+    if not plants:
+        raise ValueError("evaluate_launches needs at least one plant")
+    names = [launch.name for launch in launches]
+    if len(set(names)) != len(names):
+        raise ValueError(f"launch names must be distinct, got {names}")
+    lr = float(lr)
+    everyone = (nominal_plant(bell, lr),) + plants
+    tasks = [(launch, p, float(torque), target, float(t_settle), bell, lr)
+             for launch in launches for p in everyone]
+    rows = _run(tasks, int(workers))
+    summaries = tuple(_summarise(n, [r for r in rows if r["launch"] == n]) for n in names)
+    errors = sum(r["status"] == "error" for r in rows)
+    status = "incomplete" if errors else "ok"
+    msg = (f"{len(launches)} launch(es) on {len(plants)} plant(s) + nominal; "
+           + ", ".join(f"{s.launch}: {'robust' if s.robust else 'not robust'}" for s in summaries)
+           + (f"; {errors} replay(s) raised" if errors else ""))
+    unc = (uncertainty.to_dict() if uncertainty is not None else {})
+    unc = dict(unc, plants=len(plants), seed=seed)
+    return RobustnessResult(status=status, message=msg, target=target, torque=float(torque),
+                            lr=lr, uncertainty=unc, summaries=summaries, rows=tuple(rows))
