@@ -4,15 +4,19 @@
 
     bellopt optimize --lr LR --torque T [--target SCHEME] [--amax A] [--amin A] [--braking]
                      [--free-lr LO HI] [--passes N] [--time-limit S] [--no-robustness]
+                     [--robust] [--uncertainty K=V,...] [--plants N] [--seed S]
                      [--bell B.toml] --out DIR [--json]
-    bellopt compare-launch --lr LR --torque T [--target SCHEME] [--amax A]
+    bellopt compare-launch --lr LR --torque T [--target SCHEME] [--amax A] [--robust]
+                     [--uncertainty K=V,...] [--plants N] [--seed S]
                      [--time-limit S] [--passes N] [--bell B.toml] --out DIR [--json]
 
 ``optimize`` writes ``DIR/schedule.csv`` (``t_start,t_end,amplitude``; the
 amplitude is ``T`` after the last row; only for a validated launch),
-``DIR/report.json`` and ``DIR/launch.png``. ``compare-launch`` writes
-``DIR/comparison.json``, ``DIR/comparison.csv``, ``DIR/comparison.png`` and
-the optimised launch's ``schedule.csv`` and ``report.json``. Exit code 1 when
+``DIR/report.json``, ``DIR/launch.png`` and ``DIR/robustness.png`` (the
+transient over the sampled plants); with ``--robust`` the schedule is the
+robust open-loop one (:mod:`bellopt.robust.schedule`). ``compare-launch`` writes
+``DIR/comparison.json``, ``DIR/comparison.csv``, ``DIR/comparison.png``,
+``DIR/robustness.png`` and the optimised launch's ``schedule.csv`` and ``report.json``. Exit code 1 when
 no validated launch was found (the report says why), 2 for user errors.
 """
 from __future__ import annotations
@@ -25,7 +29,7 @@ from pathlib import Path
 
 from .cli import (EXIT_INCOMPLETE, EXIT_OK, UsageError, _json_safe, _number, _positive,
                   _print_json)
-from .params import REFERENCE_TORQUE
+from .params import REFERENCE_TORQUE, ParameterError
 
 __all__ = ["register"]
 
@@ -47,6 +51,20 @@ def _add_common(p):
                    help="bell parameters (TOML); default the reference bell")
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="output directory (created)")
+    p.add_argument("--uncertainty", default=None, metavar="K=V,...",
+                   help="uncertainty set for the robustness replays: relative +- per Bell field "
+                        "and for torque_gain (the delivered torque), absolute m for lr; e.g. "
+                        "torque_gain=0.05,D_b=0.2 ('none': nominal only); default "
+                        "torque_gain=0.05,D_b=0.2,D_c=0.2,k=0.2,B_b=0.03,lr=0.01")
+    p.add_argument("--plants", type=int, default=64, metavar="N",
+                   help="plants sampled from the set (default 64)")
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="seed of the plant sample (default 0)")
+    p.add_argument("--robust", action="store_true",
+                   help="the robust open-loop schedule (one time table with the smallest "
+                        "worst-case transient over scenarios of the uncertainty set): optimize "
+                        "writes it instead of the nominal optimum; compare-launch adds it as "
+                        "the launch robust_open_loop")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
 
 
@@ -65,7 +83,7 @@ def register(sub) -> None:
     p.add_argument("--passes", type=int, default=None, metavar="N",
                    help="try only launches of N zone exits (default: search)")
     p.add_argument("--no-robustness", action="store_true",
-                   help="skip the +-5%% T and l_r robustness replays")
+                   help="skip the robustness replays over the sampled plants")
     p.set_defaults(func=cmd_optimize)
 
     p = sub.add_parser("compare-launch", help="compare constant, quadratic, energy-pumping and "
@@ -83,8 +101,18 @@ def _bell(args):
     """The bell of the common options, after checking them (before any work)."""
     from .cli import bell_option
 
+    from .robust import UncertaintySet
+
     bell = bell_option(args.bell)
     bell.check_lr(args.lr, where="--lr")
+    args.uset = (UncertaintySet() if args.uncertainty is None
+                 else UncertaintySet.parse(args.uncertainty))
+    try:
+        args.uset.check(bell, args.lr)
+    except ParameterError as exc:
+        raise UsageError(f"--uncertainty: {exc}") from None
+    if args.plants < 1:
+        raise UsageError(f"--plants must be >= 1, got {args.plants}")
     if args.passes is not None and args.passes < 1:
         raise UsageError(f"--passes must be >= 1, got {args.passes}")
     if args.target is not None:
@@ -132,6 +160,14 @@ def _write_launch(out: Path, res, bell) -> None:
         t_end = max(60.0, 1.5 * res.transient_time) if math.isfinite(res.transient_time) else 120.0
         rep = simulate(bell, lr=res.lr, torque=res.torque, t_end=t_end, schedule=res.schedule)
     _save(plot_launch(res, rep), out / "launch.png")
+    rob = res.validation.get("robustness") if res.validation else None
+    (out / "robustness.png").unlink(missing_ok=True)
+    if rob:
+        from .robust.evaluate import result_from_entry
+        from .robust.plot import plot_robustness
+
+        ev = result_from_entry(rob, target=res.target, torque=res.torque, lr=res.lr)
+        _save(plot_robustness(ev), out / "robustness.png")
 
 
 def _summary(res) -> str:
@@ -146,11 +182,9 @@ def _summary(res) -> str:
                   f"; ratio {b.get('ratio', float('nan')):.3g}",
                   f"scheme at 2 min: {res.validation['scheme_2min']}; settled: "
                   f"{res.validation['scheme_settled']}"]
-        rob = res.validation.get("robustness") or []
+        rob = res.validation.get("robustness") or {}
         if rob:
-            lines.append("robustness (+-5%): " + ", ".join(
-                f"{c['parameter']}={c['value']:.4g}: {'reached' if c['reached'] else 'missed'}"
-                for c in rob))
+            lines.append(_robust_line(rob))
     s = res.solver
     if "status" in s:
         lines.append(f"IPOPT: {s['status']}, {s['iterations']} iterations, {s['wall_time']:.3g} s, "
@@ -159,16 +193,31 @@ def _summary(res) -> str:
     return "\n".join(lines)
 
 
+def _robust_line(rob) -> str:
+    return (f"robustness over {rob['n_plants']} plants: nominal / median / p95 / worst = "
+            f"{_f(rob['nominal'])} / {_f(rob['median'])} / {_f(rob['p95'])} / "
+            f"{_f(rob['worst'])} s; on target at 2 min {rob['on_target_2min_share']:.0%}, "
+            f"settled {rob['on_target_settled_share']:.0%}; "
+            f"{'robust' if rob['robust'] else 'not robust'} ({rob['reason']})")
+
+
 def cmd_optimize(args) -> int:
     from .optimize import optimize_launch
 
     bell = _bell(args)
+    if args.robust and args.free_lr:
+        raise UsageError("--robust and --free-lr cannot be combined")
     out = _outdir(args.out)
-    res = optimize_launch(bell, lr=args.lr, torque=args.torque, target=args.target,
-                          amax=args.amax, amin=args.amin, braking=args.braking,
-                          free_lr=tuple(args.free_lr) if args.free_lr else None,
-                          time_limit=args.time_limit, passes=args.passes,
-                          robustness=not args.no_robustness)
+    kw = dict(lr=args.lr, torque=args.torque, target=args.target, amax=args.amax,
+              amin=args.amin, braking=args.braking, time_limit=args.time_limit,
+              passes=args.passes, robustness=not args.no_robustness, uncertainty=args.uset,
+              plants=args.plants, seed=args.seed)
+    if args.robust:
+        from .robust.schedule import optimize_robust_launch
+
+        res = optimize_robust_launch(bell, **kw)
+    else:
+        res = optimize_launch(bell, free_lr=tuple(args.free_lr) if args.free_lr else None, **kw)
     _write_launch(out, res, bell)
     if args.json:
         _print_json(res.to_dict())
@@ -180,7 +229,8 @@ def cmd_optimize(args) -> int:
 
 
 _COLUMNS = ("launch", "transient_time", "scheme_2min", "scheme_settled", "reaches_target",
-            "peak_torque", "motor_energy")
+            "peak_torque", "motor_energy", "transient_median", "transient_p95", "transient_worst",
+            "on_target_2min_share", "on_target_settled_share", "worst_peak_torque", "robust")
 
 
 def cmd_compare(args) -> int:
@@ -188,8 +238,24 @@ def cmd_compare(args) -> int:
 
     bell = _bell(args)
     out = _outdir(args.out)
+    extra = []
+    if args.robust:
+        from .robust import OpenLoopLaunch
+        from .robust.schedule import optimize_robust_launch
+
+        rob = optimize_robust_launch(bell, lr=args.lr, torque=args.torque, target=args.target,
+                                     amax=args.amax, time_limit=args.time_limit,
+                                     passes=args.passes, robustness=False,
+                                     uncertainty=args.uset, seed=args.seed)
+        if rob.ok:
+            extra.append(OpenLoopLaunch("robust_open_loop", rob.schedule, lr=args.lr))
+            rob.schedule.to_csv(out / "robust_schedule.csv")
+        else:
+            print(f"robust open-loop schedule: {rob.status}: {rob.message}")
     cmp = compare_launches(bell, lr=args.lr, torque=args.torque, target=args.target,
-                           amax=args.amax, time_limit=args.time_limit, passes=args.passes)
+                           amax=args.amax, time_limit=args.time_limit, passes=args.passes,
+                           uncertainty=args.uset, plants=args.plants, seed=args.seed,
+                           extra_launches=extra)
     res = cmp["optimisation"]
     _write_launch(out, res, bell)
     table = [{k: r.get(k) for k in _COLUMNS} for r in cmp["rows"]]
@@ -200,34 +266,49 @@ def cmd_compare(args) -> int:
     report = {"lr": cmp["lr"], "torque": cmp["torque"], "target": cmp["target"],
               "amax": cmp["amax"], "launches": table, "ratios": cmp["ratios"],
               "bound": cmp["bound"], "optimisation_status": res.status,
-              "optimisation_message": res.message, "solve_time": res.wall_time}
+              "optimisation_message": res.message, "solve_time": res.wall_time,
+              "robustness": cmp["robustness"].to_dict()}
     _write_json(out / "comparison.json", report)
     import matplotlib
 
     matplotlib.use("Agg")
     from .plot_optimize import plot_comparison
+    from .robust.plot import plot_robustness
 
     _save(plot_comparison(cmp), out / "comparison.png")
+    _save(plot_robustness(cmp["robustness"]), out / "robustness.png")
     if args.json:
         _print_json(report)
     else:
         print(f"launches onto {cmp['target']}: l_r = {cmp['lr']:g} m, T = {cmp['torque']:g} N m, "
               f"A_max = {cmp['amax']:g} N m")
-        print(f"{'launch':<16}{'transient s':>12}{'peak N m':>10}{'motor J':>10}  2 min / settled")
+        n = cmp["robustness"].uncertainty["plants"]
+        print(f"{'launch':<18}{'transient s':>12}{'peak N m':>10}{'motor J':>10}  2 min / settled"
+              f"  | over {n} plants: median / p95 / worst s, on target 2 min / settled, robust")
         for r in table:
-            print(f"{r['launch']:<16}{_f(r['transient_time']):>12}{_f(r['peak_torque']):>10}"
-                  f"{_f(r['motor_energy']):>10}  {r['scheme_2min']} / {r['scheme_settled']}")
+            print(f"{r['launch']:<18}{_f(r['transient_time']):>12}{_f(r['peak_torque']):>10}"
+                  f"{_f(r['motor_energy']):>10}  {r['scheme_2min']} / {r['scheme_settled']}"
+                  f"  | {_f(r['transient_median'])} / {_f(r['transient_p95'])} / "
+                  f"{_f(r['transient_worst'])}, {_pct(r['on_target_2min_share'])} / "
+                  f"{_pct(r['on_target_settled_share'])}, {'yes' if r['robust'] else 'no'}")
         q = cmp["ratios"]
         print(f"optimised / quadratic = {_f(q['optimised_over_quadratic'], 3)}; "
               f"/ energy pumping = {_f(q['optimised_over_energy_pumping'], 3)}; "
               f"/ lower bound = {_f(q['optimised_over_bound'], 3)}")
         if not res.ok:
             print(f"optimiser: {res.status}: {res.message}")
-        print(f"wrote {out}/comparison.csv, comparison.json, comparison.png, report.json, launch.png")
+        print(f"wrote {out}/comparison.csv, comparison.json, comparison.png, robustness.png, "
+              f"report.json, launch.png")
     return EXIT_OK if res.ok else EXIT_INCOMPLETE
 
 
 def _f(v, digits=4):
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+    if v is None or (isinstance(v, float) and math.isnan(v)):
         return "-"
+    if isinstance(v, float) and math.isinf(v):
+        return "missed"
     return f"{v:.{digits}g}"
+
+
+def _pct(v):
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.0%}"

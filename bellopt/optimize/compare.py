@@ -6,7 +6,11 @@ when settled, the peak torque amplitude and the energy the motor spends
 until the transient is over (the integral of ``M_t w1``, from dense samples
 at ``SAMPLE_RATE`` Hz). All non-constant launches share the amplitude bound
 ``A_max`` (the quadratic launch keeps its own formula, which is within it by
-the default ``A_max = max(2 T, peak of the quadratic launch)``).
+the default ``A_max = max(2 T, peak of the quadratic launch)``). With
+``robustness`` every launch is also replayed on plants sampled from an
+uncertainty set (:func:`bellopt.robust.evaluate_launches`); each row gets
+its median, 95th-percentile and worst transient, its on-target shares and
+the "robust" verdict.
 """
 from __future__ import annotations
 
@@ -23,11 +27,14 @@ from .orbit import find_orbit
 from .schedules import energy_pumping
 from .validate import replay
 
-__all__ = ["compare_launches", "motor_energy", "LAUNCH_NAMES", "SAMPLE_RATE"]
+__all__ = ["compare_launches", "motor_energy", "LAUNCH_NAMES", "SAMPLE_RATE", "ROBUST_COLUMNS"]
 
 LAUNCH_NAMES = ("constant", "quadratic", "energy_pumping", "optimised")
 #: Samples per second for the motor-energy integral.
 SAMPLE_RATE = 200.0
+#: Row fields from the evaluation over the plants (s, shares, N m, bool).
+ROBUST_COLUMNS = ("transient_median", "transient_p95", "transient_worst", "on_target_2min_share",
+                  "on_target_settled_share", "worst_peak_torque", "robust")
 
 
 def motor_energy(bell, *, lr, torque, schedule, t_end: float) -> float:
@@ -65,7 +72,8 @@ def _row(bell, name, schedule, *, lr, torque, target, t_settle):
 def compare_launches(bell=None, *, lr: float, torque: float, target: str | None = None,
                      amax: float | None = None, time_limit: float = 60.0,
                      t_settle: float = 2400.0, optimised=None, robustness: bool = True,
-                     passes: int | None = None) -> dict:
+                     passes: int | None = None, uncertainty=None, plants: int = 64,
+                     seed: int = 0, extra_launches=(), workers: int = 2) -> dict:
     """Simulate the four launches and tabulate them.
 
     Parameters
@@ -85,9 +93,18 @@ def compare_launches(bell=None, *, lr: float, torque: float, target: str | None 
     optimised : LaunchResult, optional
         Use this result instead of optimising.
     robustness : bool
-        Run the optimiser's +-5 % robustness replays.
+        Replay every launch on plants sampled from ``uncertainty``.
     passes : int, optional
         Passed to :func:`~bellopt.optimize.launch.optimize_launch`.
+    uncertainty : UncertaintySet, optional
+        Default: the default set of :class:`bellopt.robust.UncertaintySet`.
+    plants, seed : int
+        Number of sampled plants and their seed.
+    extra_launches : sequence of Launch
+        More launches to compare (e.g. ``robust_open_loop``, ``closed_loop``); their
+        nominal row is the schedule they realise on the nominal plant.
+    workers : int
+        Processes for the replays over the plants.
 
     Returns
     -------
@@ -96,9 +113,16 @@ def compare_launches(bell=None, *, lr: float, torque: float, target: str | None 
         scheme_settled, reaches_target, peak_torque, motor_energy, schedule,
         turn_t, turn_amplitude``), ``optimisation`` (the LaunchResult),
         ``target``, ``amax``, ``lr``, ``torque``, ``ratios`` (optimised over
-        quadratic and over energy pumping, and over the bound).
+        quadratic and over energy pumping, and over the bound), ``robustness``
+        (the :class:`~bellopt.robust.evaluate.RobustnessResult`, or None); with
+        ``robustness`` each row also has :data:`ROBUST_COLUMNS`.
     """
+    from ..robust import OpenLoopLaunch, UncertaintySet, nominal_plant
+
     bell = heart_of_lodz() if bell is None else bell
+    uset = UncertaintySet() if uncertainty is None else uncertainty
+    if robustness:
+        uset.check(bell, lr)
     amax = default_amax(torque, lr) if amax is None else float(amax)
     orbit = find_orbit(bell, lr=lr, torque=torque, target=target)
     target = orbit.scheme
@@ -108,7 +132,7 @@ def compare_launches(bell=None, *, lr: float, torque: float, target: str | None 
             _row(bell, "energy_pumping", pump, **kw)]
     if optimised is None:
         optimised = optimize_launch(bell, lr=lr, torque=torque, target=target, amax=amax,
-                                    time_limit=time_limit, robustness=robustness, passes=passes)
+                                    time_limit=time_limit, robustness=False, passes=passes)
     if optimised.ok:
         rows.append(_row(bell, "optimised", optimised.schedule, **dict(kw, lr=optimised.lr)))
     else:
@@ -116,10 +140,48 @@ def compare_launches(bell=None, *, lr: float, torque: float, target: str | None 
                      "scheme_settled": None, "reaches_target": False, "peak_torque": math.nan,
                      "motor_energy": math.nan, "schedule": None, "turn_t": np.zeros(0),
                      "turn_amplitude": np.zeros(0), "note": optimised.message})
+    extra = list(extra_launches)
+    for launch in extra:
+        rows.append(_row(bell, launch.name, launch.realise(nominal_plant(bell, lr), torque), **kw))
+    ev = None
+    if robustness:
+        launches = [OpenLoopLaunch(r["launch"], r["schedule"], lr=lr if r["launch"] != "optimised"
+                                   else optimised.lr)
+                    for r in rows[:4] if r["schedule"] is not None] + extra
+        ev = _evaluate(launches, rows, bell, uset, optimised, lr=lr, torque=torque,
+                       target=target, t_settle=t_settle, plants=plants, seed=seed,
+                       workers=workers)
     t = {r["launch"]: r["transient_time"] for r in rows}
     bound = optimised.bound.get("time", math.nan) if optimised.bound else math.nan
     ratios = {"optimised_over_quadratic": t["optimised"] / t["quadratic"],
               "optimised_over_energy_pumping": t["optimised"] / t["energy_pumping"],
               "optimised_over_bound": t["optimised"] / bound if bound and bound > 0 else math.nan}
     return {"lr": lr, "torque": torque, "target": target, "amax": amax, "rows": rows,
-            "optimisation": optimised, "ratios": ratios, "bound": optimised.bound}
+            "optimisation": optimised, "ratios": ratios, "bound": optimised.bound,
+            "robustness": ev}
+
+
+def _evaluate(launches, rows, bell, uset, optimised, *, lr, torque, target, t_settle, plants,
+              seed, workers):
+    """Replay the launches over the plants; fill the rows' robustness columns and the
+    optimised launch's validation."""
+    from ..robust import evaluate_launches, sample_plants
+    from .validate import robustness_entry
+
+    ev = evaluate_launches(launches, sample_plants(uset, bell, lr, n=plants, seed=seed),
+                           torque=torque, target=target, bell=bell, lr=lr, t_settle=t_settle,
+                           uncertainty=uset, seed=seed, workers=workers)
+    names = {s.launch for s in ev.summaries}
+    for r in rows:
+        if r["launch"] not in names:
+            r.update(dict.fromkeys(ROBUST_COLUMNS, math.nan), robust=False)
+            continue
+        s = ev.summary(r["launch"])
+        r.update(transient_median=s.median, transient_p95=s.p95, transient_worst=s.worst,
+                 on_target_2min_share=s.on_target_2min_share,
+                 on_target_settled_share=s.on_target_settled_share,
+                 worst_peak_torque=s.worst_peak_torque, robust=s.robust)
+    if optimised.ok:
+        optimised.validation["robustness"] = robustness_entry(ev, "optimised")
+        optimised.validation["robust"] = optimised.validation["robustness"]["robust"]
+    return ev

@@ -249,6 +249,7 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
                     braking: bool = False, free_lr=None, transcription=None,
                     time_limit: float = 60.0, passes: int | None = None,
                     max_extra_passes: int = 10, robustness: bool = True,
+                    uncertainty=None, plants: int = 64, seed: int = 0,
                     print_level: int = 0) -> LaunchResult:
     """Time-optimal launch from rest onto the target ringing scheme.
 
@@ -279,7 +280,12 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
     max_extra_passes : int
         How far above the energy-pumping launch's pass count the search goes.
     robustness : bool
-        Run the +-5 % robustness replays.
+        Replay the validated schedule on plants sampled from ``uncertainty``
+        (:mod:`bellopt.robust`) and give the "robust" verdict.
+    uncertainty : UncertaintySet, optional
+        Default: the default set of :class:`bellopt.robust.UncertaintySet`.
+    plants, seed : int
+        Number of sampled plants and their seed.
     print_level : int
         IPOPT's print level.
 
@@ -310,6 +316,11 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
         if not lo <= lr <= hi:
             raise ParameterError(f"lr = {lr:g} m must lie within free_lr = ({lo:g}, {hi:g})")
         free_lr = (lo, hi)
+    if robustness:  # an impossible plant is refused before any work
+        from ..robust import UncertaintySet
+
+        uncertainty = UncertaintySet() if uncertainty is None else uncertainty
+        uncertainty.check(bell, lr)
     tr = MultipleShooting() if transcription is None else transcription
     settings = {"amax": amax, "amin": amin, "braking": braking, "free_lr": free_lr,
                 "transcription": tr.describe(), "time_limit": time_limit}
@@ -407,7 +418,8 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
     solver.update({k: sol[k] for k in ("status", "iterations", "wall_time", "n_variables",
                                        "n_constraints", "g_violation")})
     val = validate_schedule(bell, lr=lr_opt, torque=torque, schedule=sched, target=orbit.scheme,
-                            robustness=robustness)
+                            robustness=robustness, uncertainty=uncertainty, plants=plants,
+                            seed=seed)
     base.update(lr=lr_opt)
     if free_lr is not None:
         try:

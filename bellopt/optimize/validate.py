@@ -4,9 +4,9 @@ Every optimised schedule is replayed from rest: the transient time is the
 classifier's (:func:`bellopt.classify.transient_time` on a run of
 ``t_settle`` seconds), the scheme is judged at 2 minutes (perceived) and at
 the end of the run (settled); both must be the target. The robustness check
-replays the same time table with ``T`` and ``l_r`` perturbed by +-5 %
-(``l_r = 0`` is perturbed by +-5 % of the bell's ``L``, since 5 % of zero is
-no perturbation).
+replays the same time table on plants sampled from an uncertainty set
+(:mod:`bellopt.robust`: the default set, 64 plants) and applies the stated
+"robust" criterion of :mod:`bellopt.robust.evaluate`.
 """
 from __future__ import annotations
 
@@ -15,10 +15,7 @@ import math
 from ..classify import classify
 from ..simulate import Simulator
 
-__all__ = ["replay", "validate_schedule", "PERTURBATION"]
-
-#: Relative size of the robustness perturbations.
-PERTURBATION = 0.05
+__all__ = ["replay", "validate_schedule"]
 
 
 def replay(bell, *, lr, torque, schedule, t_settle: float = 2400.0, t_perceived: float = 120.0):
@@ -41,16 +38,33 @@ def replay(bell, *, lr, torque, schedule, t_settle: float = 2400.0, t_perceived:
 
 
 def validate_schedule(bell, *, lr, torque, schedule, target: str, robustness: bool = True,
-                      t_settle: float = 2400.0) -> dict:
+                      t_settle: float = 2400.0, uncertainty=None, plants: int = 64,
+                      seed: int = 0) -> dict:
     """Replay ``schedule`` and judge it against ``target``.
+
+    Parameters
+    ----------
+    bell : Bell
+    lr, torque : float
+        m, N m.
+    schedule : Schedule
+    target : str
+    robustness : bool
+        Replay on the plants of ``uncertainty`` too.
+    t_settle : float
+        Length of each run, s.
+    uncertainty : UncertaintySet, optional
+        Default :class:`bellopt.robust.UncertaintySet` (the default set).
+    plants, seed : int
+        Number of sampled plants and their seed.
 
     Returns
     -------
     dict
         ``passed`` (bool), ``transient_time`` (s), ``scheme_2min``, ``scheme_settled``,
-        ``reasons`` (why it failed), ``robustness`` (list of dicts per perturbed
-        run: ``parameter``, ``value``, ``reached``, ``scheme_settled``,
-        ``transient_time``), ``robust`` (all perturbed runs reach the target).
+        ``reasons`` (why it failed), ``robustness`` (the launch's
+        :class:`~bellopt.robust.evaluate.LaunchRobustness` as a dict, with the
+        ``uncertainty`` and the per-plant rows ``plants``), ``robust`` (the verdict).
     """
     r = replay(bell, lr=lr, torque=torque, schedule=schedule, t_settle=t_settle)
     reasons = []
@@ -64,24 +78,35 @@ def validate_schedule(bell, *, lr, torque, schedule, target: str, robustness: bo
         reasons.append("no transient time: the end of the replay is not periodic")
     out = {"passed": not reasons, "transient_time": r["transient_time"],
            "scheme_2min": r["scheme_2min"], "scheme_settled": r["scheme_settled"],
-           "reasons": reasons, "robustness": [], "robust": None}
+           "reasons": reasons, "robustness": {}, "robust": None}
     if robustness:
-        dl = PERTURBATION * (abs(lr) if lr != 0 else bell.L)
-        cases = [("torque", torque * (1 - PERTURBATION)), ("torque", torque * (1 + PERTURBATION)),
-                 ("lr", lr - dl), ("lr", lr + dl)]
-        for name, v in cases:
-            kw = {"lr": lr, "torque": torque}
-            kw[name] = v
-            try:
-                q = replay(bell, schedule=schedule, t_settle=t_settle, **kw)
-            except ValueError as exc:  # e.g. l_r beyond L
-                out["robustness"].append({"parameter": name, "value": v, "reached": False,
-                                          "note": str(exc)})
-                continue
-            out["robustness"].append({
-                "parameter": name, "value": v,
-                "reached": q["scheme_settled"] == target and q["status"] == "ok",
-                "scheme_2min": q["scheme_2min"], "scheme_settled": q["scheme_settled"],
-                "transient_time": q["transient_time"]})
-        out["robust"] = all(c["reached"] for c in out["robustness"])
+        from ..robust import OpenLoopLaunch, UncertaintySet, evaluate_launches, sample_plants
+
+        uset = UncertaintySet() if uncertainty is None else uncertainty
+        ev = evaluate_launches([OpenLoopLaunch("optimised", schedule, lr=lr)],
+                               sample_plants(uset, bell, lr, n=plants, seed=seed),
+                               torque=torque, target=target, bell=bell, lr=lr,
+                               t_settle=t_settle, uncertainty=uset, seed=seed)
+        out["robustness"] = robustness_entry(ev, "optimised")
+        out["robust"] = out["robustness"]["robust"]
     return out
+
+
+def robustness_entry(ev, launch: str) -> dict:
+    """One launch of a :class:`~bellopt.robust.evaluate.RobustnessResult` for a report.
+
+    Parameters
+    ----------
+    ev : RobustnessResult
+    launch : str
+        The launch's name.
+
+    Returns
+    -------
+    dict
+        The launch's summary, ``uncertainty``, ``criterion`` and its per-plant rows ``plants``.
+    """
+    d = ev.to_dict()
+    return dict(ev.summary(launch).to_dict(), uncertainty=d["uncertainty"],
+                criterion=d["criterion"],
+                plants=[r for r in d["plants"] if r["launch"] == launch])

@@ -27,7 +27,7 @@ from .uncertainty import Plant, UncertaintySet, nominal_plant
 
 __all__ = ["Launch", "OpenLoopLaunch", "RealisedSchedule", "evaluate_launches",
            "RobustnessResult", "LaunchRobustness", "robust_verdict", "ROBUST_RATIO",
-           "ROBUST_LIMIT", "PERCEIVED_AT"]
+           "ROBUST_LIMIT", "PERCEIVED_AT", "result_from_entry"]
 
 #: A robust launch's worst transient is at most this many times its nominal one ...
 ROBUST_RATIO = 1.5
@@ -414,3 +414,28 @@ def evaluate_launches(launches, plants, *, torque: float, target: str, bell,
     unc = dict(unc, plants=len(plants), seed=seed)
     return RobustnessResult(status=status, message=msg, target=target, torque=float(torque),
                             lr=lr, uncertainty=unc, summaries=summaries, rows=tuple(rows))
+
+
+def result_from_entry(entry: dict, *, target: str, torque: float, lr: float) -> RobustnessResult:
+    """A one-launch :class:`RobustnessResult` from a report entry (the inverse of
+    :func:`bellopt.optimize.validate.robustness_entry`, before JSON).
+
+    Parameters
+    ----------
+    entry : dict
+        The launch's summary fields, ``uncertainty`` and ``plants`` (rows).
+    target : str
+    torque : float
+        N m.
+    lr : float
+        m.
+
+    Returns
+    -------
+    RobustnessResult
+    """
+    names = [f for f in LaunchRobustness.__dataclass_fields__]
+    summary = LaunchRobustness(**{k: entry[k] for k in names})
+    return RobustnessResult(status="ok", message="", target=target, torque=float(torque),
+                            lr=float(lr), uncertainty=entry.get("uncertainty", {}),
+                            summaries=(summary,), rows=tuple(entry.get("plants", ())))
