@@ -1,0 +1,295 @@
+"""The robust open-loop schedule: one time table for every plant of a scenario set.
+
+For drives without an encoder. Multi-scenario NLP with shared amplitudes:
+the scenarios are plants of the uncertainty set (the corners of its most
+influential keys, plus the nominal plant); each has its own multiple-shooting
+chain (its own parameters, its own phase sequence, its delivered amplitudes
+``gain_s * A_j``), all chains share the commanded amplitudes ``A_j``. After
+the launch the motor runs at ``T`` and each plant converges to *its own*
+orbit with its slowest Floquet multiplier ``rho_s``, so the NLP minimises the
+worst (epigraph) estimated transient over the scenarios,
+
+    t_s = launch_s + P_s log(sqrt(|e_s|^2 + tol^2) / tol) / log(1 / rho_s),
+
+with ``e_s`` the miss at the launch's last zone exit from plant ``s``'s own
+orbit (relative to the orbit's state scale), propagated ``K_PERIODS`` periods
+by the linearised Poincaré map and rescaled by ``rho_s^-K_PERIODS`` (so that
+fast-decaying directions weigh nothing) and ``tol`` the classifier's
+transient tolerance. The launch's pass count is searched (the nominal
+optimum's and :data:`EXTRA_PASSES` more); every candidate, and the nominal
+optimum itself, is replayed by the simulator on the scenario plants and the
+one with the smallest simulated *worst* transient there is kept, then
+validated on the evaluation plants like any optimised launch.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+
+from ..classify import ClassifierOptions, classify
+from ..params import heart_of_lodz
+from ..simulate import simulate
+from .evaluate import OpenLoopLaunch, evaluate_launches
+from .uncertainty import UncertaintySet, nominal_plant, sample_plants
+
+__all__ = ["optimize_robust_launch", "EXTRA_PASSES", "K_PERIODS", "SCENARIOS"]
+
+#: Pass counts tried beyond the nominal optimum's.
+EXTRA_PASSES = (0, 2)
+#: Periods of the linearised Poincaré map applied to each scenario's miss.
+K_PERIODS = 6
+#: Scenario plants besides the nominal one: the corners of the two most influential keys.
+SCENARIOS = 4
+#: Transcription of the multi-scenario NLP (coarser than the nominal optimiser's: several
+#: chains share one solve; the candidates are judged by simulation anyway).
+TRANSCRIPTION = dict(node_dt=0.5, substeps=10)
+
+
+def _on_guard(ph, x, p, amp):
+    """Projection of a perturbation at fixed time onto the guard ending ``ph`` (the
+    perturbation of the event's state, which is what the classifier compares)."""
+    from ..optimize.phases import phase_guard, phase_rhs
+
+    xs = ca.SX.sym("x", 4)
+    f = np.asarray(ca.Function("f", [xs], [phase_rhs(ph, xs, p, amp)])(x)).ravel()
+    gh = np.asarray(ca.Function("g", [xs], [ca.jacobian(phase_guard(ph, xs, p, amp), xs)])(x)
+                    ).ravel()
+    return np.eye(4) - np.outer(f, gh) / float(gh @ f)
+
+
+def _sensitivity(orbit, side, p):
+    """Linear maps of a miss at the orbit's zone exit on edge ``side``: the Poincaré map
+    there ``PM`` (4, 4), its slowest multiplier's modulus ``rho``, and the maps to the
+    state before each impact of the following period (stacked, (4 m, 4)), all projected
+    onto the events' guards (a pure time shift is no miss for the classifier)."""
+    from ..optimize.orbit import flow_jacobian, saltation
+
+    n = len(orbit.phases)
+    i = next(k for k, ph in enumerate(orbit.phases) if ph.end == "zone_exit" and ph.end_side == side)
+    order = [(i + 1 + k) % n for k in range(n)]
+    p = np.asarray(p, float)
+    M, E = np.eye(4), []
+    for k, idx in enumerate(order):
+        ph = orbit.phases[idx]
+        x_end, J = flow_jacobian(ph, orbit.states[idx], orbit.durations[idx], p, orbit.torque)
+        if ph.end in ("impact", "stick"):
+            E.append(_on_guard(ph, x_end, p, orbit.torque) @ J @ M)
+        S, _ = saltation(ph, orbit.phases[order[(k + 1) % n]], x_end, p, orbit.torque)
+        M = S @ J @ M
+    last = orbit.phases[order[-1]]
+    x_last = orbit.states[order[0]]
+    PM = _on_guard(last, x_last, p, orbit.torque) @ M
+    rho = float(np.max(np.abs(np.linalg.eigvals(PM))))
+    E = np.vstack(E) if E else PM
+    return PM, min(max(rho, 1e-3), 0.999), E
+
+
+def _scenario(plant, torque, target, nominal_sched, lr_nom):
+    """(plant, orbit, realised nominal schedule) or a reason string."""
+    from ..optimize.orbit import TargetError, find_orbit, orbit_from_run
+
+    sched = OpenLoopLaunch("nominal", nominal_sched, lr=lr_nom).realise(plant, torque)
+    T = plant.torque_gain * torque
+    run = simulate(plant.bell, lr=plant.lr, torque=T, t_end=2400.0, schedule=sched)
+    try:
+        if run.ok and classify(run).scheme == target:  # the target where the launch leads
+            orbit = orbit_from_run(run, scheme=target)
+        else:
+            orbit = find_orbit(plant.bell, lr=plant.lr, torque=T, target=target)
+    except TargetError as exc:
+        return f"{plant.label}: no {target} orbit ({exc})"
+    return plant, orbit, sched, run
+
+
+def _phases(plant, sched, torque, n_pass, t_end):
+    from ..optimize.phases import phases_from_events
+
+    run = simulate(plant.bell, lr=plant.lr, torque=plant.torque_gain * torque, t_end=t_end,
+                   schedule=sched)
+    ph = phases_from_events(run.events, n_passes=n_pass)
+    return ph if sum(p.end == "zone_exit" for p in ph) == n_pass else None
+
+
+def _solve(scen, n_pass, amp_guess, amin, amax, torque, t_end, tr, time_limit):
+    """The multi-scenario NLP for ``n_pass`` passes; (schedule, info) or (None, info)."""
+    from ..optimize.nlp import NLPBuilder, add_phase_chain, solve_ipopt
+    from ..optimize.schedules import schedule_from_pushes
+
+    chains = []
+    for plant, orbit, sched, _ in scen:
+        ph = _phases(plant, sched, torque, n_pass, t_end)
+        if ph is None:
+            return None, {"passes": n_pass, "status": f"{plant.label}: fewer passes"}
+        chains.append(ph)
+    n_push = {max(p.push for p in ph) + 1 for ph in chains}
+    if len(n_push) != 1:
+        return None, {"passes": n_pass, "status": "scenarios differ in the number of pushes"}
+    n_push = n_push.pop()
+    guess = np.full(n_push, float(torque))
+    guess[:len(amp_guess)] = amp_guess[:n_push]
+    b = NLPBuilder(alpha=min(s[0].bell.alpha for s in scen))
+    lb = np.full(n_push, amin / amax)
+    lb[0] = max(lb[0], 0.01)  # the first push starts the bell in +phi1 (sgn(0) = +1)
+    a = b.var("a", n_push, lb, 1.0, np.clip(guess / amax, lb, 1.0))
+    z = b.var("z", 1, 0.0, math.inf, 0.0)
+    tol = ClassifierOptions().transient_tol
+    est, nominal_chain = [], None
+    for s, ((plant, orbit, _, run), ph) in enumerate(zip(scen, chains)):
+        g = plant.torque_gain
+        p_num = plant.bell.vector(plant.lr)
+        amps = [g * amax * a[j] for j in range(n_push)]
+        ch = add_phase_chain(b, tr, ph, ca.DM.zeros(4), ca.DM(p_num), amps, p_guess=p_num,
+                             amp_guess=g * guess, name=f"s{s}_")
+        side = ph[-1].end_side
+        cand = [orbit, orbit.mirrored()] if not orbit.symmetric else [orbit]
+        o = min(cand, key=lambda c: np.max(np.abs(np.asarray(ph[-1].x1) - c.zone_exits[side])))
+        PM, rho, E = _sensitivity(o, side, p_num)
+        # the classifier's scale: bell amplitude or largest angular speed at the events
+        scale = float(max(np.max(np.abs(o.states[:, 0])), np.max(np.abs(o.states[:, 2:]))))
+        Mk = E @ np.linalg.matrix_power(PM, K_PERIODS) / rho ** K_PERIODS
+        e = ca.mtimes(ca.DM(Mk), (ch.end_before - ca.DM(o.zone_exits[side])) / scale)
+        def estimate(launch, e):
+            return launch + o.period * 0.5 * ca.log((ca.sumsqr(e) + tol ** 2) / tol ** 2) / (
+                math.log(1.0 / rho))
+
+        # Calibration: the estimate's error for the nominal optimum, measured by simulation.
+        ex = run.events.select("zone_exit")
+        e0 = Mk @ (ex.x_before[n_pass - 1] - o.zone_exits[side]) / scale
+        offset = float(classify(run).transient_time) - float(estimate(ex.t[n_pass - 1], e0))
+        offset = offset if math.isfinite(offset) else 0.0
+        b.constrain(z - estimate(sum(ch.durations), e) - offset, 0.0, math.inf)
+        est.append((plant.label, rho, o.period, offset))
+        if plant.label == "nominal":
+            nominal_chain = (ph, ch)
+    b.objective = z
+    b.finalize()
+    sol = solve_ipopt(b, time_limit=time_limit)
+    info = {k: sol[k] for k in ("status", "iterations", "wall_time", "n_variables",
+                                "n_constraints", "g_violation")}
+    info.update(passes=n_pass, estimated_worst=float(sol["f"]),
+                scenarios=[{"plant": lab, "slowest_multiplier": r, "period": P,
+                            "calibration_offset": c} for lab, r, P, c in est])
+    if not sol["success"]:
+        return None, info
+    w = ca.vertcat(*b.w)
+    ph, ch = nominal_chain
+    out = ca.Function("out", [w], [a * amax, ca.vertcat(*ch.durations)])
+    A, d = (np.asarray(v).ravel() for v in out(sol["w"]))
+    A = np.clip(A, amin, amax)
+    t0 = np.concatenate([[0.0], np.cumsum(d)[:-1]])
+    return schedule_from_pushes(ph, t0, d, A), info
+
+
+def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str | None = None,
+                           amax: float | None = None, amin: float = 0.0, braking: bool = False,
+                           time_limit: float = 60.0, passes: int | None = None,
+                           robustness: bool = True, uncertainty: UncertaintySet | None = None,
+                           plants: int = 64, seed: int = 0, scenarios: int = SCENARIOS,
+                           solve_limit: float = 90.0):
+    """One open-loop schedule with the smallest worst-case transient over a scenario set.
+
+    Parameters
+    ----------
+    bell : Bell, optional
+        Nominal bell; default the reference bell.
+    lr, torque : float
+        Nominal yoke offset (m) and torque ``T`` (N m).
+    target : str, optional
+        Target scheme (default: the attractor at ``T``).
+    amax, amin : float, optional
+        Amplitude bounds, N m (as :func:`~bellopt.optimize.launch.optimize_launch`).
+    braking : bool
+        Allow negative amplitudes.
+    time_limit : float
+        For the nominal optimisation (the starting point), s.
+    passes : int, optional
+        Pass count of the nominal optimisation (default: searched).
+    robustness : bool
+        Validate the result on ``plants`` plants of ``uncertainty`` (seed ``seed``).
+    uncertainty : UncertaintySet, optional
+        Default: the default set.
+    plants, seed : int
+        Evaluation plants and their seed (the scenarios use ``seed + 1``).
+    scenarios : int
+        Scenario plants besides the nominal one (the first ones are corners).
+    solve_limit : float
+        Wall-time cap of each multi-scenario IPOPT solve, s.
+
+    Returns
+    -------
+    LaunchResult
+        As :func:`~bellopt.optimize.launch.optimize_launch`; ``settings["robust"]``
+        holds the scenarios, the candidates (simulated worst transient over the
+        scenarios) and which one was kept.
+    """
+    from ..optimize.launch import default_amax, optimize_launch
+    from ..optimize.schedules import push_amplitudes
+    from ..optimize.phases import phases_from_events
+    from ..optimize.transcription import MultipleShooting
+    from ..optimize.validate import validate_schedule
+
+    start = time.perf_counter()
+    bell = heart_of_lodz() if bell is None else bell
+    uset = UncertaintySet() if uncertainty is None else uncertainty
+    uset.check(bell, lr)
+    amax = default_amax(torque, lr) if amax is None else float(amax)
+    nom = optimize_launch(bell, lr=lr, torque=torque, target=target, amax=amax, amin=amin,
+                          braking=braking, time_limit=time_limit, passes=passes,
+                          robustness=False)
+    if not nom.ok:
+        nom.message = f"robust schedule: the nominal optimisation failed: {nom.message}"
+        return nom
+    amin = nom.settings["amin"]
+    target = nom.target
+    scen, dropped = [], []
+    s_set = replace(uset, corner_keys=uset.corners()[:2])
+    for plant in (nominal_plant(bell, lr),) + sample_plants(s_set, bell, lr, n=scenarios,
+                                                            seed=seed + 1):
+        got = _scenario(plant, torque, target, nom.schedule, lr)
+        (dropped if isinstance(got, str) else scen).append(got)
+    run = simulate(bell, lr=lr, torque=torque, t_end=nom.objective + 2.0, schedule=nom.schedule)
+    ph_nom = phases_from_events(run.events, n_passes=nom.passes)
+    amp_guess = push_amplitudes(ph_nom, nom.schedule, torque, lr)
+    half = nom.orbit["period"] / 2.0
+    cands, log = {"nominal_optimum": nom.schedule}, []
+    tr = MultipleShooting(**TRANSCRIPTION)
+    for extra in EXTRA_PASSES:
+        n = nom.passes + extra
+        sched, info = _solve(scen, n, amp_guess, amin, amax, torque,
+                             nom.objective + (extra + 3) * half * 1.3, tr, solve_limit)
+        log.append(info)
+        if sched is not None:
+            cands[f"robust_{n}_passes"] = sched
+    scen_plants = [s[0] for s in scen if s[0].label != "nominal"]
+    scen = [s for s in scen]
+    ev = evaluate_launches([OpenLoopLaunch(k, v, lr=lr) for k, v in cands.items()],
+                           scen_plants, torque=torque, target=target, bell=bell, lr=lr,
+                           uncertainty=uset, seed=seed + 1)
+    table = [{"candidate": s.launch, "scenario_worst": s.worst, "scenario_p95": s.p95,
+              "nominal": s.nominal, "missed": s.n_missed} for s in ev.summaries]
+    best = min(ev.summaries, key=lambda s: (s.worst, s.p95, s.nominal))
+    sched = cands[best.launch]
+    val = validate_schedule(bell, lr=lr, torque=torque, schedule=sched, target=target,
+                            robustness=robustness, uncertainty=uset, plants=plants, seed=seed)
+    settings = dict(nom.settings, robust={
+        "objective": "worst-case transient over the scenarios",
+        "scenarios": [s[0].label for s in scen], "dropped_scenarios": dropped,
+        "solves": log, "candidates": table, "kept": best.launch, "k_periods": K_PERIODS})
+    kept_n = nom.passes if best.launch == "nominal_optimum" else int(best.launch.split("_")[1])
+    res = type(nom)(status="ok" if val["passed"] else "failed_validation",
+                    message=(f"robust open-loop launch ({best.launch}): simulated worst transient "
+                             f"over {len(scen_plants)} scenario plants {best.worst:.4g} s "
+                             f"(nominal optimum: {ev.summary('nominal_optimum').worst:.4g} s)"
+                             if val["passed"] else "the robust schedule failed validation: "
+                             + "; ".join(val["reasons"])),
+                    schedule=sched if val["passed"] else None, objective=math.nan,
+                    transient_time=val["transient_time"], lr=lr, torque=torque, target=target,
+                    passes=kept_n, amplitudes=np.array([r[2] for r in sched.rows]),
+                    validation=val, solver={"nominal": nom.solver, "robust": log},
+                    orbit=nom.orbit, bound=nom.bound, settings=settings,
+                    wall_time=time.perf_counter() - start)
+    return res
