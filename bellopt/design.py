@@ -14,7 +14,8 @@ __all__ = ["DesignTable", "robustness_margins", "DESIGN_COLUMNS"]
 DESIGN_COLUMNS = ("l_r", "T", "scheme", "scheme_2min", "scheme_38min", "robustness_margin_lr",
                   "robustness_margin_T", "margin_is_lower_bound", "transient_constant",
                   "transient_quadratic", "transient_optimised", "max_energy_dissipated",
-                  "peak_motor_torque")
+                  "peak_motor_torque", "recommended_launch", "transient_worst", "transient_p95",
+                  "on_target_2min_share")
 
 
 def robustness_margins(cells, lr0: float, T0: float, scheme: str, *, column="scheme_38min"):
@@ -69,7 +70,10 @@ class DesignTable:
         Columns :data:`DESIGN_COLUMNS`: ``l_r`` m, ``T`` N m, schemes, margins
         (m, N m), transient times of the constant, quadratic and optimised
         launches (s; NaN where not computed or not reached), largest energy
-        dissipated at one impact (J), peak motor amplitude of the best launch (N m).
+        dissipated at one impact (J), peak motor amplitude of the best launch (N m),
+        the recommended (fastest nominal) launch and, over the sampled plants of the
+        problem's uncertainty set, its worst and 95th-percentile transient (s; inf
+        when a plant misses the target) and its share on the target after 2 minutes.
     objective : str
     """
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from .classify import SCHEMES
 from .params import Bell, ParameterError, heart_of_lodz, load_bell
+from .robust.uncertainty import UncertaintySet
 
 __all__ = ["Problem", "Range", "MotorLimits", "load_problem", "ProblemError", "OBJECTIVES"]
 
@@ -99,6 +100,10 @@ class Problem:
     source : str
         The file's text (for provenance).
     path : Path or None
+    uncertainty : UncertaintySet
+        The ``[uncertainty]`` table (default: the default set of :mod:`bellopt.robust`).
+    plants, seed : int
+        Plants sampled from it for the robustness figures, and their seed.
     """
 
     name: str
@@ -116,6 +121,9 @@ class Problem:
     figures: bool = True
     source: str = ""
     path: Path | None = None
+    uncertainty: UncertaintySet = field(default_factory=UncertaintySet)
+    plants: int = 64
+    seed: int = 0
 
 
 # -- schema ----------------------------------------------------------------
@@ -123,6 +131,7 @@ _NUM = (int, float)
 _SCHEMA = {
     "": {"name": str, "description": str},
     "bell": None,  # Bell fields plus "file"; checked separately
+    "uncertainty": None,  # ranges plus "plants", "seed"; checked separately
     "design": {"lr": (_NUM, list), "lr_step": _NUM, "torque": (_NUM, list), "torque_step": _NUM},
     "motor": {"amax": _NUM, "amin": _NUM, "braking": bool},
     "target": {"schemes": list},
@@ -282,13 +291,38 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
     name = data.get("name") or (path.stem if path else "problem")
     if not name.replace("_", "").replace("-", "").isalnum():
         raise ProblemError(f"{where}: name {name!r} may hold only letters, digits, - and _")
+    uset, plants, seed = _uncertainty(data.get("uncertainty"), where, bell, lr)
     return Problem(name=name, description=data.get("description", ""), bell=bell, lr=lr,
                    torque=torque, motor=MotorLimits(amax=None if amax is None else float(amax),
                                                     amin=amin, braking=braking),
                    schemes=tuple(schemes), objective=objective, candidates=int(candidates),
                    optimise_launch=out.get("optimise_launch", True), settled_at=settled_at,
                    perceived_at=perceived_at, figures=out.get("figures", True),
-                   source=source, path=path)
+                   source=source, path=path, uncertainty=uset, plants=plants, seed=seed)
+
+
+def _uncertainty(table, where: str, bell: Bell, lr: Range):
+    """The ``[uncertainty]`` table: the set, the plant count and the seed (checked
+    against the bell at both ends of the ``lr`` range)."""
+    if table is None:
+        uset, plants, seed = UncertaintySet(), 64, 0
+    else:
+        table = dict(table)
+        plants, seed = table.pop("plants", 64), table.pop("seed", 0)
+        for key, v in (("plants", plants), ("seed", seed)):
+            if isinstance(v, bool) or not isinstance(v, int) or v < (1 if key == "plants" else 0):
+                raise ProblemError(f"{where}: uncertainty.{key} must be an integer >= "
+                                   f"{1 if key == 'plants' else 0}, got {v!r}")
+        try:
+            uset = UncertaintySet.from_table(table)
+        except ParameterError as exc:
+            raise ProblemError(f"{where}: {exc}") from None
+    for v in (lr.lo, lr.hi):
+        try:
+            uset.check(bell, v)
+        except ParameterError as exc:
+            raise ProblemError(f"{where}: [uncertainty] at lr = {v:g} m: {exc}") from None
+    return uset, plants, seed
 
 
 def _bell(table: dict, where: str, path: Path | None) -> Bell:

@@ -220,6 +220,9 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
                      "transient_quadratic": q[0], "transient_optimised": math.nan,
                      "max_energy_dissipated": float(c["max_energy_dissipated"]),
                      "peak_motor_torque": q[1] if math.isfinite(q[0]) else T,
+                     "recommended_launch": "quadratic" if math.isfinite(q[0]) else "constant",
+                     "transient_worst": math.nan, "transient_p95": math.nan,
+                     "on_target_2min_share": math.nan,
                      "_launch": "quadratic" if math.isfinite(q[0]) else "constant"})
     timings["candidates"] = time.perf_counter() - t0
     frame = pd.DataFrame(rows, columns=list(DESIGN_COLUMNS) + ["_launch"])
@@ -245,6 +248,12 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
                     frame.loc[idx, "transient_best"] = comp["transient_time"]
                     frame.loc[idx, "peak_motor_torque"] = comp["peak_torque"]
                     frame.loc[idx, "_launch"] = "optimised"
+            rec = frame.loc[idx, "_launch"]
+            frame.loc[idx, "recommended_launch"] = rec
+            stats = comp.get("robustness", {}).get(rec)
+            if stats:
+                frame.loc[idx, ["transient_worst", "transient_p95", "on_target_2min_share"]] = [
+                    _inf(stats["worst"]), _inf(stats["p95"]), stats["on_target_2min_share"]]
         timings["launch_optimisation"] = time.perf_counter() - t0
         frame = _sort(frame, problem.objective)
 
@@ -275,6 +284,11 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     return SolveResult(status, message, problem, table, out, summary)
 
 
+def _inf(v):
+    """A transient from the cache: None (a plant missed the target) is infinite."""
+    return math.inf if v is None else float(v)
+
+
 def _json_default(v):
     if isinstance(v, (np.floating, np.integer)):
         return v.item()
@@ -297,7 +311,8 @@ def _ipopt_version() -> str:
 
 def _launch(problem, lr, T, scheme, cache, time_limit, out):
     """The launch comparison (constant, quadratic, energy pumping, optimised), cached."""
-    key = _key("launch", problem.bell, lr, T, scheme, problem.motor, time_limit)
+    key = _key("launch", problem.bell, lr, T, scheme, problem.motor, time_limit,
+               problem.uncertainty.to_dict(), problem.plants, problem.seed)
     hit = cache.get(key)
     if hit is not None:
         return hit
@@ -305,7 +320,8 @@ def _launch(problem, lr, T, scheme, cache, time_limit, out):
 
     comp = compare_launches(problem.bell, lr=lr, torque=T, target=scheme,
                             amax=problem.motor.amax, time_limit=time_limit,
-                            t_settle=problem.settled_at)
+                            t_settle=problem.settled_at, uncertainty=problem.uncertainty,
+                            plants=problem.plants, seed=problem.seed)
     opt = comp["optimisation"]
     rows = {r["launch"]: r for r in comp["rows"]}
     best = rows.get("optimised", {})
@@ -315,7 +331,8 @@ def _launch(problem, lr, T, scheme, cache, time_limit, out):
              "launches": [{k: r[k] for k in ("launch", "transient_time", "scheme_2min",
                                              "scheme_settled", "reaches_target", "peak_torque",
                                              "motor_energy")} for r in comp["rows"]],
-             "solver": opt.solver, "bound": opt.bound, "validation": opt.validation}
+             "solver": opt.solver, "bound": opt.bound, "validation": opt.validation,
+             "robustness": {sm.launch: sm.to_dict() for sm in comp["robustness"].summaries}}
     if opt.ok and opt.schedule is not None:
         sched = out / "launches" / f"lr{lr:+.3f}_T{T:g}_schedule.csv"
         sched.parent.mkdir(parents=True, exist_ok=True)

@@ -93,8 +93,9 @@ def main(argv=None) -> int:
         print(f"  lower bound {res.bound.get('time', math.nan):.2f} s ({res.bound.get('passes')} "
               f"passes); optimised / bound = {q['optimised_over_bound']:.2f} (aim <= 2); "
               f"{res.passes} passes")
-        print(f"  solve time {res.wall_time:.1f} s (<= 60); robust to +-5% T, l_r: "
-              f"{res.validation.get('robust')}; {'OK' if ok else 'TARGET MISSED'}")
+        print(f"  solve time {res.wall_time:.1f} s (<= 60); robust over the default uncertainty "
+              f"set (bellopt.robust): {res.validation.get('robust')}; "
+              f"{'OK' if ok else 'TARGET MISSED'}")
         if "scipy_over_bellopt" in row:
             print(f"  validation replay (0-{row['scipy_t_end']:.0f} s): scipy reference "
                   f"{row['scipy_over_bellopt']:.0f}x slower; final states differ by "

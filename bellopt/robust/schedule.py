@@ -152,8 +152,8 @@ def _solve(scen, n_pass, amp_guess, amin, amax, torque, t_end, tr, time_limit):
         scale = float(max(np.max(np.abs(o.states[:, 0])), np.max(np.abs(o.states[:, 2:]))))
         Mk = E @ np.linalg.matrix_power(PM, K_PERIODS) / rho ** K_PERIODS
         e = ca.mtimes(ca.DM(Mk), (ch.end_before - ca.DM(o.zone_exits[side])) / scale)
-        def estimate(launch, e):
-            return launch + o.period * 0.5 * ca.log((ca.sumsqr(e) + tol ** 2) / tol ** 2) / (
+        def estimate(launch, e, period=o.period, rho=rho):
+            return launch + period * 0.5 * ca.log((ca.sumsqr(e) + tol ** 2) / tol ** 2) / (
                 math.log(1.0 / rho))
 
         # Calibration: the estimate's error for the nominal optimum, measured by simulation.
@@ -227,8 +227,8 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
         scenarios) and which one was kept.
     """
     from ..optimize.launch import default_amax, optimize_launch
-    from ..optimize.schedules import push_amplitudes
     from ..optimize.phases import phases_from_events
+    from ..optimize.schedules import push_amplitudes
     from ..optimize.transcription import MultipleShooting
     from ..optimize.validate import validate_schedule
 
@@ -265,7 +265,6 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
         if sched is not None:
             cands[f"robust_{n}_passes"] = sched
     scen_plants = [s[0] for s in scen if s[0].label != "nominal"]
-    scen = [s for s in scen]
     ev = evaluate_launches([OpenLoopLaunch(k, v, lr=lr) for k, v in cands.items()],
                            scen_plants, torque=torque, target=target, bell=bell, lr=lr,
                            uncertainty=uset, seed=seed + 1)

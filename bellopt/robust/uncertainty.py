@@ -148,7 +148,7 @@ class UncertaintySet:
         return {"ranges": self.mapping, "corner_keys": list(self.corners())}
 
     @classmethod
-    def parse(cls, text: str, *, where: str = "--uncertainty") -> "UncertaintySet":
+    def parse(cls, text: str, *, where: str = "--uncertainty") -> UncertaintySet:
         """From a CLI string ``key=value,key=value`` (e.g. ``torque_gain=0.05,D_b=0.2``).
 
         Parameters
@@ -183,7 +183,7 @@ class UncertaintySet:
             raise UncertaintyError(f"{where}: {exc}") from None
 
     @classmethod
-    def from_table(cls, table: dict, *, where: str = "[uncertainty]") -> "UncertaintySet":
+    def from_table(cls, table: dict, *, where: str = "[uncertainty]") -> UncertaintySet:
         """From a problem file's ``[uncertainty]`` table (keys as in :meth:`parse`).
 
         Parameters

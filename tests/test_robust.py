@@ -1,0 +1,201 @@
+"""Robustness of launches (bellopt.robust): uncertainty sets, sampled plants, the
+evaluation over plants, the "robust" verdict, and the CLI end to end."""
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from bellopt import heart_of_lodz, simulate
+from bellopt.classify import classify
+from bellopt.cli import main
+from bellopt.optimize.validate import replay
+from bellopt.problem import ProblemError, problem_from_dict
+from bellopt.robust import (ROBUST_LIMIT, ROBUST_RATIO, OpenLoopLaunch, Plant, UncertaintyError,
+                            UncertaintySet, evaluate_launches, robust_verdict, sample_plants)
+from bellopt.robust.evaluate import RealisedSchedule
+from bellopt.schedules import Constant, PiecewiseConstant, QuadraticLaunch
+
+BELL = heart_of_lodz()
+
+
+def test_default_set_is_the_stated_one():
+    assert UncertaintySet().mapping == {"torque_gain": 0.05, "D_b": 0.2, "D_c": 0.2, "k": 0.2,
+                                        "B_b": 0.03, "lr": 0.01}
+    assert UncertaintySet().corners() == ("torque_gain", "D_b", "B_b")
+
+
+def test_sampling_is_reproducible_from_the_seed_and_stays_in_the_box():
+    u = UncertaintySet()
+    a = sample_plants(u, BELL, 0.0, n=20, seed=3)
+    b = sample_plants(u, BELL, 0.0, n=20, seed=3)
+    c = sample_plants(u, BELL, 0.0, n=20, seed=4)
+    assert a == b and len(a) == 20
+    assert a[:8] == c[:8]  # the corners do not depend on the seed
+    assert a[8:] != c[8:]
+    labels = [p.label for p in a]
+    assert labels[0] == "corner:torque_gain-,D_b-,B_b-" and labels[8] == "sobol:0"
+    assert len(set(labels)) == 20
+    for p in a:
+        assert 0.95 - 1e-12 <= p.torque_gain <= 1.05 + 1e-12 and abs(p.lr) <= 0.01 + 1e-12
+        assert abs(p.bell.D_b / BELL.D_b - 1) <= 0.2 + 1e-12
+        assert abs(p.bell.B_b / BELL.B_b - 1) <= 0.03 + 1e-12
+        assert p.bell.M == BELL.M  # not in the set
+    # the corners are exactly at the ends of their ranges
+    assert {p.torque_gain for p in a[:8]} == {0.95, 1.05}
+    gains = np.array([p.torque_gain for p in a[8:]])
+    assert gains.min() < 0.97 and gains.max() > 1.03  # the Sobol points spread over the range
+
+
+@pytest.mark.parametrize("ranges, key", [
+    ({"k": 25.0}, "k"),                    # relative >= 1
+    ({"torque_gain": 1.2}, "torque_gain"),
+    ({"M": -0.1}, "M"),                    # negative half-width
+    ({"lr": 0.3}, "lr"),                   # l_r + 0.3 >= L
+    ({"B_b": 0.95}, "B_b"),                # B_b below M L^2
+    ({"wobble": 0.1}, "wobble"),           # unknown key
+])
+def test_impossible_ranges_are_refused_naming_the_key(ranges, key):
+    with pytest.raises(UncertaintyError, match=key):
+        u = UncertaintySet(ranges=ranges)
+        sample_plants(u, BELL, 0.0, n=4)
+
+
+def test_k_range_reaching_above_one_is_refused():
+    bell = BELL.replace(k=0.9)
+    with pytest.raises(UncertaintyError, match="k = \\+0.2"):
+        UncertaintySet(ranges={"k": 0.2}).check(bell, 0.0)
+
+
+def test_parse_cli_and_problem_table():
+    u = UncertaintySet.parse("torque_gain=0.05, D_b=0.2")
+    assert u.mapping == {"torque_gain": 0.05, "D_b": 0.2}
+    assert UncertaintySet.parse("none").mapping == {}
+    with pytest.raises(UncertaintyError, match="--uncertainty: D_b"):
+        UncertaintySet.parse("D_b=abc")
+    base = {"design": {"lr": 0.0, "torque": 229.6}, "target": {"schemes": ["falling_2"]}}
+    p = problem_from_dict(dict(base, uncertainty={"torque_gain": 0.1, "plants": 8, "seed": 2}))
+    assert p.uncertainty.mapping == {"torque_gain": 0.1} and p.plants == 8 and p.seed == 2
+    assert problem_from_dict(base).uncertainty == UncertaintySet()
+    with pytest.raises(ProblemError, match="lr"):
+        problem_from_dict(dict(base, design={"lr": [0.0, 0.2], "torque": 229.6},
+                               uncertainty={"lr": 0.05}))
+
+
+def test_open_loop_launch_realises_the_gain_on_every_amplitude():
+    plant = Plant(bell=BELL, lr=-0.3, torque_gain=1.1, label="x")
+    q = OpenLoopLaunch("quadratic", QuadraticLaunch(), lr=-0.3).realise(plant, 400.0)
+    assert isinstance(q, RealisedSchedule)
+    t = np.array([0.0, 30.0, 119.0, 200.0])
+    want = 1.1 * QuadraticLaunch().amplitude(t, 400.0, -0.3)
+    np.testing.assert_allclose(q.amplitude(t, 1.1 * 400.0, -0.3), want, rtol=1e-12)
+    tab = OpenLoopLaunch("t", PiecewiseConstant(((0.0, 5.0, 600.0),))).realise(plant, 400.0)
+    assert tab.rows == ((0.0, 5.0, 660.0),)
+    np.testing.assert_allclose(tab.amplitude([1.0, 9.0], 440.0), [660.0, 440.0])
+    c = OpenLoopLaunch("c", Constant()).realise(plant, 400.0)
+    assert c.amplitude(50.0, 440.0) == pytest.approx(440.0)
+
+
+@pytest.fixture(scope="module")
+def small_eval():
+    u = UncertaintySet()
+    plants = sample_plants(u, BELL, 0.0, n=3, seed=0)
+    pump = PiecewiseConstant(((0.0, 20.0, 459.2),))
+    launches = [OpenLoopLaunch("constant", Constant(), lr=0.0),
+                OpenLoopLaunch("pump", pump, lr=0.0)]
+    ev = evaluate_launches(launches, plants, torque=229.6, target="falling_2", bell=BELL,
+                           lr=0.0, workers=2, uncertainty=u, seed=0)
+    return ev, plants, pump
+
+
+def test_nominal_row_equals_a_plain_replay(small_eval):
+    ev, _, pump = small_eval
+    r = replay(BELL, lr=0.0, torque=229.6, schedule=pump)
+    row = next(x for x in ev.rows if x["launch"] == "pump" and x["plant"] == "nominal")
+    assert row["transient_time"] == r["transient_time"]
+    assert row["scheme_settled"] == r["scheme_settled"] == "falling_2"
+    assert ev.summary("pump").nominal == r["transient_time"]
+
+
+def test_a_plant_row_equals_a_replay_with_the_gain_applied(small_eval):
+    ev, plants, pump = small_eval
+    p = plants[1]
+    res = simulate(p.bell, lr=p.lr, torque=p.torque_gain * 229.6, t_end=2400.0,
+                   schedule=PiecewiseConstant(((0.0, 20.0, p.torque_gain * 459.2),)))
+    c = classify(res)
+    row = next(x for x in ev.rows if x["launch"] == "pump" and x["plant"] == p.label)
+    want = c.transient_time if c.scheme == "falling_2" else math.nan
+    assert row["transient_time"] == pytest.approx(want, abs=1e-9, nan_ok=True)
+    assert row["peak_torque"] == pytest.approx(p.torque_gain * 459.2)
+
+
+def test_summary_is_consistent_with_the_rows(small_eval):
+    ev, plants, _ = small_eval
+    df = ev.to_pandas()
+    assert len(df) == 2 * (len(plants) + 1)  # every plant kept, misses included
+    for s in ev.summaries:
+        g = df[(df.launch == s.launch) & df.in_set]
+        t = np.where(g.status == "ok", g.transient_time, np.inf)
+        assert s.worst == t.max() and s.n_missed == int(np.sum(~np.isfinite(t)))
+        assert s.median <= s.p95 <= s.worst
+        assert s.on_target_settled_share == pytest.approx(g.on_target_settled.mean())
+        assert s.robust == robust_verdict(s.nominal, s.worst, s.n_missed)[0]
+    d = ev.to_dict()
+    assert d["criterion"] == {"ratio_to_nominal": ROBUST_RATIO, "limit_s": ROBUST_LIMIT}
+    assert len(d["plants"]) == len(df)
+
+
+def test_evaluation_does_not_depend_on_the_worker_count(small_eval):
+    ev, plants, pump = small_eval
+    again = evaluate_launches([OpenLoopLaunch("pump", pump, lr=0.0)], plants, torque=229.6,
+                              target="falling_2", bell=BELL, lr=0.0, workers=1)
+    mine = [r for r in ev.rows if r["launch"] == "pump"]
+    assert [r["transient_time"] for r in again.rows] == pytest.approx(
+        [r["transient_time"] for r in mine], nan_ok=True)
+
+
+def test_robust_verdict():
+    assert robust_verdict(40.0, 60.0, 0)[0]
+    assert not robust_verdict(40.0, 60.1, 0)[0]           # > 1.5 x nominal
+    assert not robust_verdict(100.0, 121.0, 0)[0]         # > 120 s
+    assert robust_verdict(100.0, 120.0, 0)[0]
+    assert not robust_verdict(40.0, math.inf, 1)[0]       # a plant missed the target
+    ok, why = robust_verdict(math.nan, 50.0, 0)
+    assert not ok and "nominal" in why
+
+
+def test_compare_launch_writes_robustness_fields(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    code = main(["compare-launch", "--lr", "0.15", "--torque", "275", "--passes", "7",
+                 "--plants", "2", "--uncertainty", "torque_gain=0.05,D_b=0.2", "--out", str(out),
+                 "--json"])
+    rep = json.loads(capsys.readouterr().out)
+    assert code == 0
+    rob = rep["robustness"]
+    assert rob["uncertainty"]["ranges"] == {"torque_gain": 0.05, "D_b": 0.2}
+    assert [s["launch"] for s in rob["launches"]] == ["constant", "quadratic", "energy_pumping",
+                                                      "optimised"]
+    assert len(rob["plants"]) == 4 * 3
+    with (out / "comparison.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    for k in ("transient_median", "transient_p95", "transient_worst", "on_target_2min_share",
+              "on_target_settled_share", "worst_peak_torque", "robust"):
+        assert k in rows[0]
+    report = json.loads((out / "report.json").read_text())
+    v = report["validation"]["robustness"]
+    assert v["n_plants"] == 2 and len(v["plants"]) == 3 and isinstance(report["validation"]["robust"], bool)
+    assert (out / "robustness.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("spec, words", [("k=25", "k"), ("lr=0.5", "lr"), ("D_b=x", "D_b"),
+                                         ("foo=0.1", "foo")])
+def test_cli_refuses_bad_uncertainty_with_exit_2(tmp_path, capsys, spec, words):
+    code = main(["compare-launch", "--lr", "0.15", "--torque", "275", "--uncertainty", spec,
+                 "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("bellopt: error:") and words in err
+    assert err.count("\n") == 1
+    assert not (tmp_path / "x").exists()  # refused before any work
