@@ -25,7 +25,7 @@ BELL = heart_of_lodz()
 def test_default_set_is_the_stated_one():
     assert UncertaintySet().mapping == {"torque_gain": 0.05, "D_b": 0.2, "D_c": 0.2, "k": 0.2,
                                         "B_b": 0.03, "lr": 0.01}
-    assert UncertaintySet().corners() == ("torque_gain", "D_b", "B_b")
+    assert UncertaintySet().corners() == ("D_b", "lr", "torque_gain")
 
 
 def test_sampling_is_reproducible_from_the_seed_and_stays_in_the_box():
@@ -37,7 +37,7 @@ def test_sampling_is_reproducible_from_the_seed_and_stays_in_the_box():
     assert a[:8] == c[:8]  # the corners do not depend on the seed
     assert a[8:] != c[8:]
     labels = [p.label for p in a]
-    assert labels[0] == "corner:torque_gain-,D_b-,B_b-" and labels[8] == "sobol:0"
+    assert labels[0] == "corner:D_b-,lr-,torque_gain-" and labels[8] == "sobol:0"
     assert len(set(labels)) == 20
     for p in a:
         assert 0.95 - 1e-12 <= p.torque_gain <= 1.05 + 1e-12 and abs(p.lr) <= 0.01 + 1e-12
@@ -46,6 +46,7 @@ def test_sampling_is_reproducible_from_the_seed_and_stays_in_the_box():
         assert p.bell.M == BELL.M  # not in the set
     # the corners are exactly at the ends of their ranges
     assert {p.torque_gain for p in a[:8]} == {0.95, 1.05}
+    assert {p.lr for p in a[:8]} == {-0.01, 0.01}
     gains = np.array([p.torque_gain for p in a[8:]])
     assert gains.min() < 0.97 and gains.max() > 1.03  # the Sobol points spread over the range
 

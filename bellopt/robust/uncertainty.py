@@ -23,10 +23,11 @@ __all__ = ["UncertaintySet", "Plant", "UncertaintyError", "sample_plants", "nomi
 
 #: The default set: relative +- for the torque gain and the bell fields, absolute m for lr.
 DEFAULT_RANGES = {"torque_gain": 0.05, "D_b": 0.2, "D_c": 0.2, "k": 0.2, "B_b": 0.03, "lr": 0.01}
-#: Keys whose corners are sampled first, most influential first: the delivered torque and
-#: the bell's damping set the energy balance the launch must hit; the inertia sets the
-#: timing of the pushes (measured one at a time in the README's robustness section).
-CORNER_PRIORITY = ("torque_gain", "D_b", "B_b", "k", "D_c", "lr")
+#: Keys whose corners are sampled first, most influential first: ranked by the optimised
+#: launches' worst transient with one key at a time at either end of the default set,
+#: over the four benchmark launch problems (the README's robustness section): the bell's
+#: damping, the yoke offset and the delivered torque, then the inertia.
+CORNER_PRIORITY = ("D_b", "lr", "torque_gain", "B_b", "D_c", "k")
 #: Bell fields an uncertainty range may be given for.
 BELL_KEYS = tuple(f.name for f in fields(Bell) if f.name != "name")
 _KEYS = ("torque_gain", "lr") + BELL_KEYS
