@@ -200,3 +200,34 @@ def test_cli_refuses_bad_uncertainty_with_exit_2(tmp_path, capsys, spec, words):
     assert code == 2 and err.startswith("bellopt: error:") and words in err
     assert err.count("\n") == 1
     assert not (tmp_path / "x").exists()  # refused before any work
+
+
+def test_section_map_of_the_robust_nlp_has_the_floquet_multipliers():
+    from bellopt.optimize import find_orbit
+    from bellopt.robust.schedule import _sensitivity
+
+    o = find_orbit(BELL, lr=0.0, torque=229.6)
+    for side in (1, -1):
+        PM, rho, E = _sensitivity(o, side, BELL.vector(0.0))
+        ev = np.sort(np.abs(np.linalg.eigvals(PM)))
+        # the flow direction is projected out (eigenvalue 0); the rest are the multipliers
+        np.testing.assert_allclose(ev, np.sort(np.r_[0.0, np.abs(o.multipliers)]), atol=1e-6)
+        assert rho == pytest.approx(np.max(np.abs(o.multipliers)), rel=1e-6)
+        assert E.shape == (4 * 2, 4)  # falling_2: two impacts per period
+
+
+@pytest.mark.slow
+def test_robust_open_loop_schedule_end_to_end(tmp_path, capsys):
+    out = tmp_path / "rob"
+    code = main(["optimize", "--lr", "0.15", "--torque", "275", "--passes", "7", "--robust",
+                 "--plants", "4", "--out", str(out), "--json"])
+    rep = json.loads(capsys.readouterr().out)
+    assert code == 0 and rep["status"] == "ok"
+    rob = rep["settings"]["robust"]
+    cands = {c["candidate"]: c for c in rob["candidates"]}
+    assert "nominal_optimum" in cands and rob["kept"] in cands
+    kept = cands[rob["kept"]]["scenario_worst"]
+    assert all(kept <= c["scenario_worst"] for c in cands.values() if c["scenario_worst"])
+    sched = PiecewiseConstant.from_csv(out / "schedule.csv")
+    assert all(0.0 <= a <= 550.0 + 1e-9 for _, _, a in sched.rows)
+    assert rep["validation"]["robustness"]["n_plants"] == 4
