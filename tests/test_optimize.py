@@ -156,8 +156,11 @@ def test_optimised_launch_is_validated_by_simulation(dk_launch):
     # amplitudes within the bounds, physical lower bound respected
     assert np.all(r.amplitudes <= default_amax(275.0, 0.15)) and np.all(r.amplitudes >= 0)
     assert r.bound["time"] <= r.transient_time
-    # robustness was run (+-5 % in T and l_r) and is reported per case
-    assert len(v["robustness"]) == 4 and v["robust"] in (True, False)
+    # robustness was run on the default set's 64 plants and is reported per plant
+    rob = v["robustness"]
+    assert rob["n_plants"] == 64 and len(rob["plants"]) == 65 and v["robust"] in (True, False)
+    assert rob["nominal"] == pytest.approx(r.transient_time)
+    assert rob["median"] <= rob["p95"] <= rob["worst"]
     d = r.to_dict()
     assert d["status"] == "ok" and d["schedule"] and d["solver"]["status"] == "Solve_Succeeded"
 

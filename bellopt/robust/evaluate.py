@@ -218,7 +218,13 @@ class LaunchRobustness:
     reason: str
 
     def to_dict(self) -> dict:
-        """Plain dict (JSON: infinite values become None)."""
+        """The summary as a plain dict.
+
+        Returns
+        -------
+        dict
+            The fields; infinite transients stay ``inf`` (JSON writers make them null).
+        """
         return dict(self.__dict__)
 
 
@@ -272,20 +278,39 @@ class RobustnessResult:
         raise KeyError(launch)
 
     def to_dict(self) -> dict:
-        """Everything as plain Python objects."""
+        """Everything as plain Python objects.
+
+        Returns
+        -------
+        dict
+            ``status, message, target, torque, lr, uncertainty, criterion, launches``
+            (the summaries) and ``plants`` (every row).
+        """
         return {"status": self.status, "message": self.message, "target": self.target,
                 "torque": self.torque, "lr": self.lr, "uncertainty": self.uncertainty,
                 "criterion": {"ratio_to_nominal": ROBUST_RATIO, "limit_s": ROBUST_LIMIT},
                 "launches": [s.to_dict() for s in self.summaries], "plants": list(self.rows)}
 
     def to_pandas(self):
-        """The per-plant rows as a DataFrame."""
+        """The per-plant rows as a table.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per (launch, plant), the nominal plant included.
+        """
         import pandas as pd
 
         return pd.DataFrame(list(self.rows))
 
     def summary_frame(self):
-        """The per-launch summaries as a DataFrame."""
+        """The per-launch summaries as a table.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per launch, the fields of :class:`LaunchRobustness`.
+        """
         import pandas as pd
 
         return pd.DataFrame([s.to_dict() for s in self.summaries])

@@ -138,14 +138,25 @@ class UncertaintySet:
         return tuple(k for k, v in self.ranges if v > 0)
 
     def corners(self) -> tuple:
-        """The keys whose corners :func:`sample_plants` takes (see ``corner_keys``)."""
+        """The keys whose corners :func:`sample_plants` takes (see ``corner_keys``).
+
+        Returns
+        -------
+        tuple of str
+        """
         if self.corner_keys is not None:
             return tuple(k for k in self.corner_keys if self.mapping[k] > 0)
         act = self.active
         return tuple(k for k in CORNER_PRIORITY if k in act)[:3]
 
     def to_dict(self) -> dict:
-        """``{"ranges": {...}, "corner_keys": [...]}`` (JSON-ready)."""
+        """The set as plain data.
+
+        Returns
+        -------
+        dict
+            ``{"ranges": {key: half-width}, "corner_keys": [...]}`` (JSON-ready).
+        """
         return {"ranges": self.mapping, "corner_keys": list(self.corners())}
 
     @classmethod
