@@ -40,10 +40,14 @@ from bellopt.robust import OpenLoopLaunch, UncertaintySet, sample_plants  # noqa
 from bellopt.robust.schedule import optimize_robust_launch  # noqa: E402
 
 
+#: Optimiser budget, s: generous, since the machine is shared (the solves time out under load).
+TIME_LIMIT = 180.0
+
+
 def _robust_open_loop(pb, uset, seed):
     res = optimize_robust_launch(pb["bell"], lr=pb["lr"], torque=pb["torque"],
                                  target=pb["target"], amax=pb["amax"], robustness=False,
-                                 uncertainty=uset, seed=seed)
+                                 uncertainty=uset, seed=seed, time_limit=TIME_LIMIT)
     if not res.ok:
         return None, f"robust open loop: {res.status}: {res.message}"
     return OpenLoopLaunch("robust_open_loop", res.schedule, lr=pb["lr"]), res.message
@@ -119,7 +123,7 @@ def main(argv=None) -> int:
                 extra.append(launch)
         c = compare_launches(pb["bell"], lr=pb["lr"], torque=pb["torque"], target=pb["target"],
                              amax=pb["amax"], uncertainty=uset, plants=args.plants,
-                             seed=args.seed, extra_launches=extra)
+                             seed=args.seed, extra_launches=extra, time_limit=TIME_LIMIT)
         ev = c["robustness"]
         worst = {s.launch: s.worst for s in ev.summaries}
         q, r, n_common = _common_worst(ev, "quadratic", "robust_open_loop")
@@ -145,6 +149,8 @@ def main(argv=None) -> int:
             print(f"  {s.launch:<18}{_f(s.nominal):>9}{_f(s.median):>9}{_f(s.p95):>9}"
                   f"{_f(s.worst):>9}{s.on_target_2min_share:>7.0%}{s.on_target_settled_share:>8.0%}"
                   f"  {'yes' if s.robust else 'no'}")
+        if not c["optimisation"].ok:
+            print(f"  {'optimised':<18} failed: {c['optimisation'].message}")
         for name, n in notes.items():
             print(f"  {name}: {n['note']} ({n['wall_time']:.0f} s)")
         print(f"  robust open loop worst / quadratic worst = {_f(ratio, 3)} (target <= 0.5); over "

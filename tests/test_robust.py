@@ -226,8 +226,9 @@ def test_robust_open_loop_schedule_end_to_end(tmp_path, capsys):
     rob = rep["settings"]["robust"]
     cands = {c["candidate"]: c for c in rob["candidates"]}
     assert "nominal_optimum" in cands and rob["kept"] in cands
-    kept = cands[rob["kept"]]["scenario_worst"]
-    assert all(kept <= c["scenario_worst"] for c in cands.values() if c["scenario_worst"])
+    kept = cands[rob["kept"]]["selection_worst"]
+    assert kept is not None  # a candidate that reaches the target on every selection plant
+    assert all(kept <= c["selection_worst"] for c in cands.values() if c["selection_worst"])
     sched = PiecewiseConstant.from_csv(out / "schedule.csv")
     assert all(0.0 <= a <= 550.0 + 1e-9 for _, _, a in sched.rows)
     assert rep["validation"]["robustness"]["n_plants"] == 4

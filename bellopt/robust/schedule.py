@@ -17,9 +17,10 @@ by the linearised Poincaré map and rescaled by ``rho_s^-K_PERIODS`` (so that
 fast-decaying directions weigh nothing) and ``tol`` the classifier's
 transient tolerance. The launch's pass count is searched (the nominal
 optimum's and :data:`EXTRA_PASSES` more); every candidate, and the nominal
-optimum itself, is replayed by the simulator on the scenario plants and the
-one with the smallest simulated *worst* transient there is kept, then
-validated on the evaluation plants like any optimised launch.
+optimum itself, is replayed by the simulator on :data:`SELECTION_PLANTS`
+plants of the set (its corners and a Sobol sample seeded apart from the
+evaluation's) and the one with the smallest simulated *worst* transient there
+is kept, then validated on the evaluation plants like any optimised launch.
 """
 from __future__ import annotations
 
@@ -44,6 +45,9 @@ EXTRA_PASSES = (0, 2)
 K_PERIODS = 6
 #: Scenario plants besides the nominal one: the corners of the two most influential keys.
 SCENARIOS = 4
+#: Plants on which the candidates are judged by simulation: the corners of the set's three
+#: most influential keys and a Sobol sample (seeded apart from the evaluation's).
+SELECTION_PLANTS = 16
 #: Transcription of the multi-scenario NLP (coarser than the nominal optimiser's: several
 #: chains share one solve; the candidates are judged by simulation anyway).
 TRANSCRIPTION = dict(node_dt=0.5, substeps=10)
@@ -264,11 +268,11 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
         log.append(info)
         if sched is not None:
             cands[f"robust_{n}_passes"] = sched
-    scen_plants = [s[0] for s in scen if s[0].label != "nominal"]
+    sel = sample_plants(uset, bell, lr, n=SELECTION_PLANTS, seed=seed + 1)
     ev = evaluate_launches([OpenLoopLaunch(k, v, lr=lr) for k, v in cands.items()],
-                           scen_plants, torque=torque, target=target, bell=bell, lr=lr,
+                           sel, torque=torque, target=target, bell=bell, lr=lr,
                            uncertainty=uset, seed=seed + 1)
-    table = [{"candidate": s.launch, "scenario_worst": s.worst, "scenario_p95": s.p95,
+    table = [{"candidate": s.launch, "selection_worst": s.worst, "selection_p95": s.p95,
               "nominal": s.nominal, "missed": s.n_missed} for s in ev.summaries]
     best = min(ev.summaries, key=lambda s: (s.worst, s.p95, s.nominal))
     sched = cands[best.launch]
@@ -277,11 +281,12 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
     settings = dict(nom.settings, robust={
         "objective": "worst-case transient over the scenarios",
         "scenarios": [s[0].label for s in scen], "dropped_scenarios": dropped,
+        "selection_plants": [p.label for p in sel],
         "solves": log, "candidates": table, "kept": best.launch, "k_periods": K_PERIODS})
     kept_n = nom.passes if best.launch == "nominal_optimum" else int(best.launch.split("_")[1])
     res = type(nom)(status="ok" if val["passed"] else "failed_validation",
                     message=(f"robust open-loop launch ({best.launch}): simulated worst transient "
-                             f"over {len(scen_plants)} scenario plants {best.worst:.4g} s "
+                             f"over {len(sel)} selection plants {best.worst:.4g} s "
                              f"(nominal optimum: {ev.summary('nominal_optimum').worst:.4g} s)"
                              if val["passed"] else "the robust schedule failed validation: "
                              + "; ".join(val["reasons"])),
