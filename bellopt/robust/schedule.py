@@ -16,8 +16,9 @@ orbit (relative to the orbit's state scale), propagated ``K_PERIODS`` periods
 by the linearised Poincaré map and rescaled by ``rho_s^-K_PERIODS`` (so that
 fast-decaying directions weigh nothing) and ``tol`` the classifier's
 transient tolerance. The launch's pass count is searched (the nominal
-optimum's and :data:`EXTRA_PASSES` more); every candidate, and the nominal
-optimum itself, is replayed by the simulator on :data:`SELECTION_PLANTS`
+optimum's and :data:`EXTRA_PASSES` more); every candidate, the nominal
+optimum and the energy-pumping launch (``A_max`` until the orbit's energy,
+then ``T``) too, is replayed by the simulator on :data:`SELECTION_PLANTS`
 plants of the set (its corners and a Sobol sample seeded apart from the
 evaluation's) and the one with the smallest simulated *worst* transient there
 is kept, then validated on the evaluation plants like any optimised launch.
@@ -259,7 +260,12 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
     ph_nom = phases_from_events(run.events, n_passes=nom.passes)
     amp_guess = push_amplitudes(ph_nom, nom.schedule, torque, lr)
     half = nom.orbit["period"] / 2.0
-    cands, log = {"nominal_optimum": nom.schedule}, []
+    from ..optimize.orbit import find_orbit
+    from ..optimize.schedules import energy_pumping
+
+    pump, _ = energy_pumping(bell, lr=lr, torque=torque, amax=amax,
+                             orbit=find_orbit(bell, lr=lr, torque=torque, target=target))
+    cands, log = {"nominal_optimum": nom.schedule, "energy_pumping": pump}, []
     tr = MultipleShooting(**TRANSCRIPTION)
     for extra in EXTRA_PASSES:
         n = nom.passes + extra
@@ -283,7 +289,8 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
         "scenarios": [s[0].label for s in scen], "dropped_scenarios": dropped,
         "selection_plants": [p.label for p in sel],
         "solves": log, "candidates": table, "kept": best.launch, "k_periods": K_PERIODS})
-    kept_n = nom.passes if best.launch == "nominal_optimum" else int(best.launch.split("_")[1])
+    kept_n = (int(best.launch.split("_")[1]) if best.launch.startswith("robust_")
+              else nom.passes if best.launch == "nominal_optimum" else 0)
     res = type(nom)(status="ok" if val["passed"] else "failed_validation",
                     message=(f"robust open-loop launch ({best.launch}): simulated worst transient "
                              f"over {len(sel)} selection plants {best.worst:.4g} s "
