@@ -219,13 +219,16 @@ def test_section_map_of_the_robust_nlp_has_the_floquet_multipliers():
 @pytest.mark.slow
 def test_robust_open_loop_schedule_end_to_end(tmp_path, capsys):
     out = tmp_path / "rob"
+    # without the lr range: +1 cm of l_r has no double kiss at all (see the README)
     code = main(["optimize", "--lr", "0.15", "--torque", "275", "--passes", "7", "--robust",
-                 "--plants", "4", "--out", str(out), "--json"])
+                 "--uncertainty", "torque_gain=0.05,D_b=0.2", "--plants", "4", "--out", str(out),
+                 "--json"])
     rep = json.loads(capsys.readouterr().out)
     assert code == 0 and rep["status"] == "ok"
     rob = rep["settings"]["robust"]
     cands = {c["candidate"]: c for c in rob["candidates"]}
     assert "nominal_optimum" in cands and rob["kept"] in cands
+    assert {"nominal_optimum", "energy_pumping"} <= set(cands)
     kept = cands[rob["kept"]]["selection_worst"]
     assert kept is not None  # a candidate that reaches the target on every selection plant
     assert all(kept <= c["selection_worst"] for c in cands.values() if c["selection_worst"])
