@@ -122,7 +122,7 @@ def test_nominal_row_equals_a_plain_replay(small_eval):
 
 
 def test_a_plant_row_equals_a_replay_with_the_gain_applied(small_eval):
-    ev, plants, pump = small_eval
+    ev, plants, _ = small_eval
     p = plants[1]
     res = simulate(p.bell, lr=p.lr, torque=p.torque_gain * 229.6, t_end=2400.0,
                    schedule=PiecewiseConstant(((0.0, 20.0, p.torque_gain * 459.2),)))

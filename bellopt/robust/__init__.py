@@ -6,13 +6,42 @@ every launch on every plant, with the "robust" verdict), ``schedule`` (the
 robust open-loop schedule: one time table for a scenario set), ``plot``
 (figures; the only module that imports matplotlib).
 """
-from .evaluate import (PERCEIVED_AT, ROBUST_LIMIT, ROBUST_RATIO, Launch, LaunchRobustness,
-                       OpenLoopLaunch, RealisedSchedule, RobustnessResult, evaluate_launches,
-                       robust_verdict)
-from .uncertainty import (DEFAULT_RANGES, Plant, UncertaintyError, UncertaintySet, nominal_plant,
-                          sample_plants)
+from .evaluate import (
+    PERCEIVED_AT,
+    ROBUST_LIMIT,
+    ROBUST_RATIO,
+    Launch,
+    LaunchRobustness,
+    OpenLoopLaunch,
+    RealisedSchedule,
+    RobustnessResult,
+    evaluate_launches,
+    robust_verdict,
+)
+from .uncertainty import (
+    DEFAULT_RANGES,
+    Plant,
+    UncertaintyError,
+    UncertaintySet,
+    nominal_plant,
+    sample_plants,
+)
 
-__all__ = ["UncertaintySet", "Plant", "UncertaintyError", "sample_plants", "nominal_plant",
-           "DEFAULT_RANGES", "Launch", "OpenLoopLaunch", "RealisedSchedule", "evaluate_launches",
-           "RobustnessResult", "LaunchRobustness", "robust_verdict", "ROBUST_RATIO",
-           "ROBUST_LIMIT", "PERCEIVED_AT"]
+__all__ = [
+    "DEFAULT_RANGES",
+    "PERCEIVED_AT",
+    "ROBUST_LIMIT",
+    "ROBUST_RATIO",
+    "Launch",
+    "LaunchRobustness",
+    "OpenLoopLaunch",
+    "Plant",
+    "RealisedSchedule",
+    "RobustnessResult",
+    "UncertaintyError",
+    "UncertaintySet",
+    "evaluate_launches",
+    "nominal_plant",
+    "robust_verdict",
+    "sample_plants",
+]

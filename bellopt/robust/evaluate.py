@@ -25,9 +25,19 @@ import numpy as np
 from ..schedules import PiecewiseConstant, Schedule
 from .uncertainty import Plant, UncertaintySet, nominal_plant
 
-__all__ = ["Launch", "OpenLoopLaunch", "RealisedSchedule", "evaluate_launches",
-           "RobustnessResult", "LaunchRobustness", "robust_verdict", "ROBUST_RATIO",
-           "ROBUST_LIMIT", "PERCEIVED_AT", "result_from_entry"]
+__all__ = [
+    "PERCEIVED_AT",
+    "ROBUST_LIMIT",
+    "ROBUST_RATIO",
+    "Launch",
+    "LaunchRobustness",
+    "OpenLoopLaunch",
+    "RealisedSchedule",
+    "RobustnessResult",
+    "evaluate_launches",
+    "result_from_entry",
+    "robust_verdict",
+]
 
 #: A robust launch's worst transient is at most this many times its nominal one ...
 ROBUST_RATIO = 1.5
@@ -330,7 +340,7 @@ def _replay_one(task):
         delivered = plant.torque_gain * torque
         r = replay(plant.bell, lr=plant.lr, torque=delivered, schedule=sched, t_settle=t_settle,
                    t_perceived=PERCEIVED_AT)
-    except Exception as exc:  # a failing plant is a row, never a lost run
+    except Exception as exc:  # noqa: BLE001 - a failing plant is a row, never a lost run
         row.update(status="error", message=f"{type(exc).__name__}: {exc}",
                    transient_time=math.nan, scheme_2min=None, scheme_settled=None,
                    on_target_2min=False, on_target_settled=False, peak_torque=math.nan)

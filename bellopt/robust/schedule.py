@@ -38,7 +38,7 @@ from ..simulate import simulate
 from .evaluate import OpenLoopLaunch, evaluate_launches
 from .uncertainty import UncertaintySet, nominal_plant, sample_plants
 
-__all__ = ["optimize_robust_launch", "EXTRA_PASSES", "K_PERIODS", "SCENARIOS"]
+__all__ = ["EXTRA_PASSES", "K_PERIODS", "SCENARIOS", "optimize_robust_launch"]
 
 #: Pass counts tried beyond the nominal optimum's.
 EXTRA_PASSES = (0, 2)
@@ -51,7 +51,7 @@ SCENARIOS = 4
 SELECTION_PLANTS = 16
 #: Transcription of the multi-scenario NLP (coarser than the nominal optimiser's: several
 #: chains share one solve; the candidates are judged by simulation anyway).
-TRANSCRIPTION = dict(node_dt=0.5, substeps=10)
+TRANSCRIPTION = {"node_dt": 0.5, "substeps": 10}
 
 
 def _on_guard(ph, x, p, amp):

@@ -18,8 +18,16 @@ import numpy as np
 
 from ..params import Bell, ParameterError
 
-__all__ = ["UncertaintySet", "Plant", "UncertaintyError", "sample_plants", "nominal_plant",
-           "DEFAULT_RANGES", "CORNER_PRIORITY", "BELL_KEYS"]
+__all__ = [
+    "BELL_KEYS",
+    "CORNER_PRIORITY",
+    "DEFAULT_RANGES",
+    "Plant",
+    "UncertaintyError",
+    "UncertaintySet",
+    "nominal_plant",
+    "sample_plants",
+]
 
 #: The default set: relative +- for the torque gain and the bell fields, absolute m for lr.
 DEFAULT_RANGES = {"torque_gain": 0.05, "D_b": 0.2, "D_c": 0.2, "k": 0.2, "B_b": 0.03, "lr": 0.01}
