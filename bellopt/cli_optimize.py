@@ -16,7 +16,8 @@ amplitude is ``T`` after the last row; only for a validated launch),
 transient over the sampled plants); with ``--robust`` the schedule is the
 robust open-loop one (:mod:`bellopt.robust.schedule`). ``compare-launch`` writes
 ``DIR/comparison.json``, ``DIR/comparison.csv``, ``DIR/comparison.png``,
-``DIR/robustness.png`` and the optimised launch's ``schedule.csv`` and ``report.json``. Exit code 1 when
+``DIR/robustness.png`` and the optimised launch's ``schedule.csv`` and ``report.json``
+(with ``--robust`` also ``DIR/robust_schedule.csv``). Exit code 1 when
 no validated launch was found (the report says why), 2 for user errors.
 """
 from __future__ import annotations
