@@ -289,8 +289,9 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
         "scenarios": [s[0].label for s in scen], "dropped_scenarios": dropped,
         "selection_plants": [p.label for p in sel],
         "solves": log, "candidates": table, "kept": best.launch, "k_periods": K_PERIODS})
-    kept_n = (int(best.launch.split("_")[1]) if best.launch.startswith("robust_")
-              else nom.passes if best.launch == "nominal_optimum" else 0)
+    # zone exits while the kept time table runs (energy pumping has no pass count of its own)
+    kept_run = simulate(bell, lr=lr, torque=torque, t_end=sched.rows[-1][1], schedule=sched)
+    kept_n = len(kept_run.events.select("zone_exit"))
     res = type(nom)(status="ok" if val["passed"] else "failed_validation",
                     message=(f"robust open-loop launch ({best.launch}): simulated worst transient "
                              f"over {len(sel)} selection plants {best.worst:.4g} s "
