@@ -2,14 +2,14 @@
 
 For each ``problems/launch_*.toml`` the controller is made from the shipped
 open-loop optimum (``results/launch/<name>/schedule.csv``) and run in closed
-loop on the nominal plant, the 8 corners of (torque gain, D_b, l_r) and
-Sobol plants over the default uncertainty set; the open-loop optimum is
+loop on the nominal plant and the plants of ``bellopt.robust.sample_plants`` over
+the default uncertainty set (corners, then Sobol); the open-loop optimum is
 replayed on the same plants. Prints a Markdown table and writes
 ``results/closed_loop/bench.json``. Timings are wall times on a shared
 machine (other jobs running): compare them with the open-loop replay time
 printed next to them, measured in the same process.
 
-    python benchmarks/bench_closed_loop.py [--sobol N] [--seed S] [--jobs J] [PROBLEM ...]
+    python benchmarks/bench_closed_loop.py [--plants N] [--seed S] [--jobs J] [PROBLEM ...]
 """
 from __future__ import annotations
 
@@ -28,9 +28,9 @@ sys.path.insert(0, str(ROOT))
 
 from bellopt.classify import classify
 from bellopt.control import controller_from_schedule
-from bellopt.control.sample import sample_plants
 from bellopt.control.staged import table
 from bellopt.params import heart_of_lodz
+from bellopt.robust import UncertaintySet, nominal_plant, sample_plants
 from bellopt.sim.schedules import PiecewiseConstant
 from bellopt.sim.simulator import simulate
 
@@ -58,10 +58,16 @@ def _open_loop(plant, sched, torque, target):
     return (c.transient_time if c.scheme == target else math.nan), c.scheme, wall
 
 
+def _plants(ctl, n: int, seed: int) -> list:
+    """The nominal plant, then the robustness package's sample of the default set."""
+    return [nominal_plant(ctl.bell, ctl.lr),
+            *sample_plants(UncertaintySet(), ctl.bell, ctl.lr, n=n, seed=seed)]
+
+
 def _one(args):
-    name, i, n_sobol, seed = args
+    name, i, n_plants, seed = args
     ctl, sched, _ = _controller(name)
-    plant = sample_plants(ctl.bell, ctl.lr, n_sobol=n_sobol, seed=seed)[i]
+    plant = _plants(ctl, n_plants, seed)[i]
     res = ctl.run(plant)
     ol, ol_scheme, ol_wall = _open_loop(plant, sched, ctl.torque, ctl.target)
     cmd = [a for _, _, a in res.commanded]
@@ -97,13 +103,13 @@ def _stats(v):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("problems", nargs="*", default=list(PROBLEMS))
-    ap.add_argument("--sobol", type=int, default=8)
+    ap.add_argument("--plants", type=int, default=64,
+                    help="plants sampled from the default uncertainty set (plus the nominal one)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=Path, default=ROOT / "results/closed_loop/bench.json")
     a = ap.parse_args(argv)
-    n_plants = 1 + 8 + a.sobol
-    tasks = [(p, i, a.sobol, a.seed) for p in a.problems for i in range(n_plants)]
+    tasks = [(p, i, a.plants, a.seed) for p in a.problems for i in range(1 + a.plants)]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(a.jobs) as ex:
         rows = list(ex.map(_one, tasks))

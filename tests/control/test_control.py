@@ -128,7 +128,7 @@ def test_cli_launch_output_replays_identically(double_kiss, tmp_path, capsys):
                  str(tmp_path / "plant.toml"), "--duration", "150", "--json"])
     assert code == 0
     replay = json.loads(capsys.readouterr().out)["impacts"]
-    again = ctl.run(Plant(plant.bell, ctl.lr, 0.97), t_end=150.0).run.impacts
+    again = ctl.run(Plant(plant.bell, ctl.lr, 0.97, "plant"), t_end=150.0).run.impacts
     assert len(replay) == len(again) > 50
     np.testing.assert_allclose([i["t"] for i in replay], again.t, rtol=0, atol=1e-9)
     np.testing.assert_allclose([i["w1_before"] for i in replay], again.x_before[:, 2], atol=1e-9)
@@ -151,7 +151,7 @@ def test_a_controller_for_another_bell_or_torque_says_so(double_kiss, tmp_path, 
 
 
 MODULES = [control] + [importlib.import_module(f"bellopt.control.{m}") for m in
-                       ("staged", "landing", "target", "estimator", "sample", "plot", "io")]
+                       ("staged", "landing", "target", "estimator", "plot", "io")]
 
 
 @pytest.mark.parametrize("mod", MODULES, ids=lambda m: m.__name__)
