@@ -33,7 +33,7 @@ from ..simulate import simulate
 from .phases import Phase, phase_guard, phase_reset, phase_rhs, phases_from_events
 from .transcription import _interval_function
 
-__all__ = ["PeriodicOrbit", "TargetError", "find_orbit", "orbit_from_run", "monodromy",
+__all__ = ["PeriodicOrbit", "TargetError", "find_orbit", "orbit_from_run", "period_phases", "monodromy",
            "saltation", "flow_jacobian"]
 
 #: Integrator step for the orbit (RK4), s: residuals ~1e-12.
@@ -236,6 +236,42 @@ def _multipliers(M, f0):
     return rest[np.argsort(-np.abs(rest))]
 
 
+def period_phases(events, period: float, *, side: int | None = None):
+    """The phases of the last period of a run, from one zone exit to the one a period later.
+
+    Parameters
+    ----------
+    events : EventLog
+        The run's events; the motion at their end is (close to) periodic, free at zone exits.
+    period : float
+        The period, s.
+    side : int, optional
+        Zone edge (+1/-1) of the section; default the edge of the last zone exit.
+
+    Returns
+    -------
+    list of Phase
+        Starting just after a zone exit, ending at a zone exit on the same edge.
+
+    Raises
+    ------
+    TargetError
+        If the bell leaves the motor zone fewer than four times.
+    """
+    ex = events.select("zone_exit")
+    if side is not None:
+        keep = ex.side == side
+        ex = type(ex)(ex.t[keep], ex.kind[keep], ex.side[keep], ex.x_before[keep],
+                      ex.x_after[keep], ex.energy_dissipated[keep])
+    if len(ex) < (2 if side is not None else 4):
+        raise TargetError("the bell never leaves the motor zone on the attractor: no orbit to aim at")
+    t_end = float(ex.t[-1])
+    k = int(np.argmin(np.abs(ex.t - (t_end - period))))
+    state = dict(mode="free", sigma=0, zone=0, sign=0)
+    return phases_from_events(events, t_from=float(ex.t[k]), x_from=ex.x_after[k],
+                              t_until=t_end + 1e-9, state=state)
+
+
 def orbit_from_run(run, *, scheme: str | None = None) -> PeriodicOrbit:
     """The periodic orbit at the end of a long constant-torque run (Newton-refined).
 
@@ -259,15 +295,7 @@ def orbit_from_run(run, *, scheme: str | None = None) -> PeriodicOrbit:
     if c.scheme == "sticking" or run.events.window(run.t - c.period - 1, run.t).count("stick"):
         raise TargetError("sticking targets are not supported by the optimiser (the clapper "
                           "rests on the bell on the attractor)")
-    ex = run.events.select("zone_exit")
-    if len(ex) < 4:
-        raise TargetError("the bell never leaves the motor zone on the attractor: no orbit to aim at")
-    t_end = float(ex.t[-1])
-    k = int(np.argmin(np.abs(ex.t - (t_end - c.period))))
-    t_start = float(ex.t[k])
-    state = dict(mode="free", sigma=0, zone=0, sign=0)
-    phases = phases_from_events(run.events, t_from=t_start, x_from=ex.x_after[k],
-                                t_until=t_end + 1e-9, state=state)
+    phases = period_phases(run.events, c.period)
     p = run.bell.vector(run.lr)
     amp = float(run.torque)
     Y0 = np.array([ph.x0 for ph in phases])

@@ -1,0 +1,14 @@
+"""Continuation of a ringing scheme's periodic orbit in ``T``, ``l_r`` or a bell field.
+
+:func:`continue_orbit` follows the orbit of a scheme as a parameter changes,
+with its Floquet multipliers at every point, and locates where it loses
+stability (fold, period doubling, torus), where an impact is lost or a
+contact appears (grazing), and where its phase sequence changes (followed
+when the orbit lives on).
+"""
+from .api import StartError, StartOrbit, continue_orbit, orbit_at, start_orbit
+from .result import (BranchPoint, ContinuationOptions, ContinuationResult, SpecialPoint,
+                     SPECIAL_KINDS, STABILITY_KINDS)
+
+__all__ = ["continue_orbit", "start_orbit", "orbit_at", "StartOrbit", "StartError", "BranchPoint", "ContinuationOptions",
+           "ContinuationResult", "SpecialPoint", "SPECIAL_KINDS", "STABILITY_KINDS"]

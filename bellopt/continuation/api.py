@@ -1,0 +1,224 @@
+"""Entry points: the starting orbit of a scheme, and :func:`continue_orbit`."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..classify import classify
+from ..optimize.orbit import PeriodicOrbit, TargetError, period_phases
+from ..params import Bell, ParameterError, heart_of_lodz
+from ..simulate import simulate
+from .branch import run_branch
+from .orbits import (SEQUENCE_OPTIONS, newton, orbit_scheme, parameter_vector,
+                     system_from_phases, to_periodic_orbit, update_phases)
+from .result import ContinuationOptions, ContinuationResult
+from .system import PARAM_INDEX, PhaseSystem
+
+__all__ = ["StartError", "StartOrbit", "start_orbit", "continue_orbit", "orbit_at",
+           "PARAMETERS"]
+
+#: Names accepted as the continuation parameter.
+PARAMETERS = tuple(PARAM_INDEX)
+
+
+class StartError(TargetError):
+    """No orbit of the requested scheme could be found near the starting point."""
+
+
+@dataclass(frozen=True)
+class StartOrbit:
+    """A converged orbit to start a continuation from.
+
+    Attributes
+    ----------
+    system : PhaseSystem
+    z : ndarray
+        Solution vector of ``system``.
+    q : ndarray, shape (14,)
+        Parameters ``(p, T)``.
+    scheme : str
+    info : str
+        How it was found.
+    """
+
+    system: PhaseSystem
+    z: np.ndarray
+    q: np.ndarray
+    scheme: str
+    info: str
+
+    def periodic_orbit(self) -> PeriodicOrbit:
+        """As the launch optimiser's :class:`~bellopt.optimize.orbit.PeriodicOrbit`."""
+        return to_periodic_orbit(self.system, self.z, self.q, scheme=self.scheme)
+
+
+def _from_rest(bell, lr, torque, t_settle):
+    """``[(launch, scheme, run)]`` of the constant and quadratic launches from rest."""
+    out = []
+    for sched in ("constant", "quadratic"):
+        run = simulate(bell, lr=lr, torque=torque, t_end=t_settle, schedule=sched,
+                       options=SEQUENCE_OPTIONS)
+        out.append((sched, classify(run).scheme if run.status == "ok" else f"({run.status})", run))
+    return out
+
+
+def _orbit_of_run(run, q):
+    c = classify(run)
+    phases = period_phases(run.events, c.period)
+    if any(ph.mode == "stuck" or ph.end == "stick" for ph in phases):
+        raise TargetError("sticking orbits are not supported (the clapper rests on the bell)")
+    system, z0 = system_from_phases(phases)
+    z, err = newton(system, z0, q)
+    if z is None:
+        raise TargetError(f"Newton's method on the orbit equations did not converge "
+                          f"(residual {err:.3g})")
+    return system, z
+
+
+def start_orbit(bell: Bell | None = None, *, lr: float, torque: float, scheme: str | None = None,
+                search: float = 60.0, search_step: float = 5.0, t_settle: float = 2400.0,
+                options: ContinuationOptions | None = None) -> StartOrbit:
+    """The orbit of ``scheme`` at ``(lr, torque)``, found however it can be reached.
+
+    First the constant and quadratic launches from rest at ``(lr, torque)``;
+    if neither settles in ``scheme``, the same at torques ``torque +- k
+    search_step`` (nearest first, up to ``search``), and from the first one
+    that does, continuation in ``T`` back to ``torque``.
+
+    Parameters
+    ----------
+    bell : Bell, optional
+    lr : float
+        Yoke offset, m.
+    torque : float
+        ``T``, N m.
+    scheme : str, optional
+        Wanted scheme; default: whatever the run from rest settles in.
+    search, search_step : float
+        Torque range and spacing of the search, N m.
+    t_settle : float
+        Length of each run from rest, s.
+    options : ContinuationOptions, optional
+        For the continuation from a searched torque.
+
+    Returns
+    -------
+    StartOrbit
+
+    Raises
+    ------
+    StartError
+        No orbit of ``scheme`` found; the message says what the runs from rest give instead.
+    """
+    bell = heart_of_lodz() if bell is None else bell
+    q = parameter_vector(bell, lr, torque)
+    here = _from_rest(bell, lr, torque, t_settle)
+    for sched, sch, run in here:
+        if sch == (scheme or here[0][1]) and run.status == "ok":
+            try:
+                system, z = _orbit_of_run(run, q)
+            except TargetError:
+                continue
+            return StartOrbit(system, z, q, sch, f"{sched} launch from rest at T = {torque:g} N m")
+    found = [f"{sched}: {sch}" for sched, sch, _ in here]
+    if scheme is None:
+        raise StartError(f"no periodic orbit at l_r = {lr:g} m, T = {torque:g} N m "
+                         f"(from rest: {', '.join(found)})")
+    n = int(math.floor(search / search_step + 1e-9))
+    tried = []
+    for d in [s * k * search_step for k in range(1, n + 1) for s in (-1, 1)]:
+        T1 = torque + d
+        if T1 <= 0:
+            continue
+        for sched, sch, run in _from_rest(bell, lr, T1, t_settle):
+            if sch != scheme:
+                continue
+            tried.append(f"{scheme} at T = {T1:g} ({sched})")
+            try:
+                system, z = _orbit_of_run(run, parameter_vector(bell, lr, T1))
+            except TargetError:
+                continue
+            opts = options or ContinuationOptions(step=max(abs(d) / 10, 0.5))
+            res = run_branch(bell, parameter_vector(bell, lr, T1), "torque", torque, system, z,
+                             scheme=scheme, start_info="", options=opts)
+            last = res.points[-1]
+            if res.status == "ok" and last.scheme == scheme:
+                sys_end = res.systems[last.segment]
+                return StartOrbit(sys_end, last.z, q, scheme,
+                                  f"{sched} launch from rest at T = {T1:g} N m, continued in T "
+                                  f"to {torque:g} N m")
+            tried[-1] += f": continuation stopped ({res.message})"
+            break
+    where = (f"; orbits of {scheme} found at " + "; ".join(tried)) if tried else \
+        f"; no run from rest within +-{search:g} N m settles in {scheme}"
+    raise StartError(f"no {scheme} orbit found at l_r = {lr:g} m, T = {torque:g} N m: from rest "
+                     f"the bell settles in {', '.join(found)}{where}")
+
+
+def continue_orbit(bell: Bell | None = None, *, lr: float, torque: float, to: float,
+                   param: str = "torque", scheme: str | None = None, step: float | None = None,
+                   options: ContinuationOptions | None = None, start: StartOrbit | None = None,
+                   progress=None) -> ContinuationResult:
+    """Continue the periodic orbit of ``scheme`` at ``(lr, torque)`` in ``param`` up to ``to``.
+
+    Parameters
+    ----------
+    bell : Bell, optional
+        Default: the reference bell.
+    lr : float
+        Yoke offset at the start, m.
+    torque : float
+        ``T`` at the start, N m.
+    to : float
+        Final value of the parameter (its unit).
+    param : str
+        ``"torque"`` (N m), ``"lr"`` (m) or a :class:`~bellopt.params.Bell` field.
+    scheme : str, optional
+        Scheme whose orbit is continued (found by :func:`start_orbit`); default the one from rest.
+    step : float, optional
+        Largest step in the parameter (overrides ``options.step``).
+    options : ContinuationOptions, optional
+    start : StartOrbit, optional
+        Start from this orbit instead of searching.
+    progress : callable, optional
+        Called with each :class:`~bellopt.continuation.result.BranchPoint`.
+
+    Returns
+    -------
+    ContinuationResult
+
+    Raises
+    ------
+    StartError
+        No orbit of ``scheme`` near the start (the message names the scheme found instead).
+    ParameterError
+        Unknown parameter or impossible value.
+    """
+    bell = heart_of_lodz() if bell is None else bell
+    if param not in PARAM_INDEX:
+        raise ParameterError(f"unknown continuation parameter {param!r}; one of "
+                             f"{', '.join(PARAMETERS)}")
+    to = float(to)
+    if not math.isfinite(to):
+        raise ParameterError(f"the end value must be finite, got {to!r}")
+    if param == "lr":
+        bell.check_lr(to, where="the end value of l_r")
+    opts = options or ContinuationOptions()
+    if step is not None:
+        opts = ContinuationOptions(**{**opts.__dict__, "step": float(step)})
+    if start is None:
+        start = start_orbit(bell, lr=lr, torque=torque, scheme=scheme)
+    return run_branch(bell, start.q, param, to, start.system, start.z, scheme=start.scheme,
+                      start_info=start.info, options=opts, progress=progress)
+
+
+def orbit_at(result: ContinuationResult, index: int = -1) -> PeriodicOrbit:
+    """The branch point ``index`` of ``result`` as a :class:`~bellopt.optimize.orbit.PeriodicOrbit`."""
+    p = result.points[index]
+    q = result.base["q0"].copy()
+    q[PARAM_INDEX[result.param]] = p.value
+    system = result.systems[p.segment]
+    return to_periodic_orbit(system, p.z, q, scheme=orbit_scheme(update_phases(system, p.z, q),
+                                                                 q[:-1]), residual=p.residual)

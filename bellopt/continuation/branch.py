@@ -1,0 +1,440 @@
+"""Pseudo-arclength (or natural-parameter) continuation of a periodic orbit.
+
+The unknowns are ``y = (z, lam / h)``: the orbit's multiple-shooting vector
+and the parameter scaled by the step ``h``; a step of arclength ``ds``
+moves along the tangent of the branch (the null vector of the Jacobian
+``[F_z, F_lam]``), then Newton's method corrects on the hyperplane
+orthogonal to it. The ``z`` part of the inner product is weighted so that
+the branch's first tangent has equal parts in ``z`` and ``lam``.
+
+Between two accepted points the continuation watches test functions and
+locates their zeros on the branch by the Illinois (false-position) method
+along the same predictor-corrector line:
+
+* stability: ``prod(mu - 1)`` (a multiplier through +1: a *fold* if the
+  parameter turns back there, else a *branch point*), ``prod(mu + 1)``
+  (*period doubling*), ``prod_{i<j}(mu_i mu_j - 1)`` (*torus*, when the
+  zero is a complex pair on the unit circle);
+* admissibility (:meth:`PhaseSystem.tests`): a phase of zero length, an
+  impact approached at zero speed, an interior minimum of a guard at zero.
+  At such a point the phase sequence is re-read from a short simulation
+  started on the orbit just beyond it; if Newton's method finds an orbit
+  with the new sequence close to the old one, the branch goes on with it
+  (*sequence_change* or *grazing*, ``continued``), otherwise it stops.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..optimize.orbit import TargetError
+from ..simulate import simulate
+from ..classify import classify
+from .orbits import (amplitudes, bell_and_design, orbit_scheme, phases_by_simulation,
+                     start_state, system_from_phases, update_phases)
+from .result import (BranchPoint, ContinuationOptions, ContinuationResult, SpecialPoint)
+from .system import PARAM_INDEX, PhaseSystem
+
+__all__ = ["run_branch"]
+
+_GRAZING_TESTS = ("approach", "contact")
+
+
+@dataclass
+class _Pt:
+    """An accepted point: solution, parameter, unit tangent, multipliers, tests."""
+
+    seg: int
+    z: np.ndarray
+    lam: float
+    t: np.ndarray
+    mu: np.ndarray
+    tests: dict
+    err: float
+    iters: int = 0
+
+
+class _Branch:
+    """One continuation run (state shared by the steps; not public)."""
+
+    def __init__(self, bell, q0, param, target, opts: ContinuationOptions, h: float):
+        self.bell, self.q0, self.k = bell, np.asarray(q0, float), PARAM_INDEX[param]
+        self.param, self.target, self.opts, self.h = param, float(target), opts, h
+        self.dir = 1.0 if target >= q0[self.k] else -1.0
+        self.systems: list[PhaseSystem] = []
+        self.theta = 1.0
+        self.ltol = opts.locate_tol if opts.locate_tol is not None else 1e-3 * h
+
+    # -- parameters and equations ----------------------------------------
+    def q(self, lam: float) -> np.ndarray:
+        q = self.q0.copy()
+        q[self.k] = lam
+        return q
+
+    def _jac(self, seg, z, lam):
+        r, Jz, Jk = self.systems[seg].jacobians(z, self.q(lam), self.k)
+        return r, Jz, Jk * self.h
+
+    def _norm(self, v) -> float:
+        return float(math.sqrt(self.theta ** 2 * (v[:-1] @ v[:-1]) + v[-1] ** 2))
+
+    def _dot(self, a, b) -> float:
+        return float(self.theta ** 2 * (a[:-1] @ b[:-1]) + a[-1] * b[-1])
+
+    def tangent(self, seg, z, lam, t_prev):
+        """Unit tangent at a solution, oriented like ``t_prev``."""
+        _, Jz, Jl = self._jac(seg, z, lam)
+        w = np.append(self.theta ** 2 * t_prev[:-1], t_prev[-1])
+        A = np.vstack([np.column_stack([Jz, Jl]), w])
+        rhs = np.zeros(len(z) + 1)
+        rhs[-1] = 1.0
+        t = np.linalg.solve(A, rhs)
+        return t / self._norm(t)
+
+    def correct(self, seg, y_pred, t, lam_fixed=None):
+        """Newton on the orbit equations plus the arclength condition (or at fixed
+        parameter): ``(z, lam, residual, iterations)`` or None."""
+        y = y_pred.copy()
+        if lam_fixed is not None:
+            y[-1] = lam_fixed / self.h
+        w = np.append(self.theta ** 2 * t[:-1], t[-1])
+        err = math.inf
+        for it in range(1, self.opts.max_newton + 1):
+            lam = y[-1] * self.h
+            r, Jz, Jl = self._jac(seg, y[:-1], lam)
+            err = float(np.max(np.abs(r)))
+            if not np.isfinite(err) or err > 1e2:
+                return None
+            if lam_fixed is None:
+                g = np.append(r, w @ (y - y_pred))
+                if err < self.opts.tol and abs(g[-1]) < 1e-9:
+                    return y[:-1], lam, err, it
+                A = np.vstack([np.column_stack([Jz, Jl]), w])
+                try:
+                    dy = np.linalg.solve(A, g)
+                except np.linalg.LinAlgError:
+                    return None
+            else:
+                if err < self.opts.tol:
+                    return y[:-1], lam, err, it
+                try:
+                    dy = np.append(np.linalg.solve(Jz, r), 0.0)
+                except np.linalg.LinAlgError:
+                    return None
+            y = y - dy
+            if self._norm(dy) > 10 * math.sqrt(2):  # ran off: a far branch or divergence
+                return None
+        return None
+
+    def make_point(self, seg, z, lam, t_prev, err, iters=0) -> _Pt:
+        """An accepted point with its tangent, multipliers and tests."""
+        t = self.tangent(seg, z, lam, t_prev)
+        sys = self.systems[seg]
+        q = self.q(lam)
+        return _Pt(seg, z, lam, t, sys.multipliers(z, q), sys.tests(z, q), err, iters)
+
+    def point_at(self, a: _Pt, s: float):
+        """The branch point at arclength ``s`` from ``a`` along ``a``'s tangent line."""
+        y0 = np.append(a.z, a.lam / self.h)
+        got = self.correct(a.seg, y0 + s * a.t, a.t)
+        if got is None:
+            return None
+        z, lam, err, it = got
+        return self.make_point(a.seg, z, lam, a.t, err, it)
+
+    # -- test functions ----------------------------------------------------
+    @staticmethod
+    def stability_tests(mu) -> dict:
+        mu = np.asarray(mu)
+        ns = 1.0 + 0j
+        for i in range(len(mu)):
+            for j in range(i + 1, len(mu)):
+                ns *= mu[i] * mu[j] - 1
+        return {"fold": float(np.prod(mu - 1).real), "period_doubling": float(np.prod(mu + 1).real),
+                "torus": float(ns.real)}
+
+    def test_value(self, p: _Pt, name: str) -> float:
+        if name == "tangent":
+            return float(p.t[-1])
+        if name in ("fold", "period_doubling", "torus"):
+            return self.stability_tests(p.mu)[name]
+        return float(p.tests.get(name, math.inf))
+
+    def locate(self, a: _Pt, b_s: float, b: _Pt, name: str):
+        """Zero of test ``name`` between ``a`` (s = 0) and ``b`` (s = ``b_s``), to the parameter
+        tolerance: ``(s, point)``, the bracket end on ``b``'s side."""
+        def val(p):
+            f = self.test_value(p, name)
+            return f if math.isfinite(f) else 1.0
+
+        s0, f0, p0 = 0.0, val(a), a
+        s1, f1, p1 = b_s, val(b), b
+        last = 0
+        for _ in range(40):
+            if abs(p1.lam - p0.lam) < self.ltol or abs(s1 - s0) < 1e-9:
+                break
+            s = s1 - f1 * (s1 - s0) / (f1 - f0) if f1 != f0 else 0.5 * (s0 + s1)
+            if not (min(s0, s1) < s < max(s0, s1)):
+                s = 0.5 * (s0 + s1)
+            p = self.point_at(a, s)
+            if p is None:
+                s = 0.5 * (s0 + s1)
+                p = self.point_at(a, s)
+                if p is None:
+                    break
+            f = val(p)
+            if (f > 0) == (f1 > 0):
+                s1, f1, p1 = s, f, p
+                if last == 1:
+                    f0 *= 0.5
+                last = 1
+            else:
+                s0, f0, p0 = s, f, p
+                if last == -1:
+                    f1 *= 0.5
+                last = -1
+        return s1, p1
+
+
+def _admissible_crossings(a: _Pt, b: _Pt) -> list:
+    return [k for k, v in b.tests.items()
+            if k in a.tests and a.tests[k] > 0 and v <= 0]
+
+
+def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
+               scheme: str, start_info: str, options: ContinuationOptions | None = None,
+               progress=None) -> ContinuationResult:
+    """Continue the orbit ``(system, z0)`` at parameters ``q0`` in ``param`` to ``target``.
+
+    Parameters
+    ----------
+    bell : Bell
+        The bell (``q0`` carries its fields, ``l_r`` and ``T``).
+    q0 : ndarray, shape (14,)
+    param : str
+        ``torque``, ``lr`` or a bell field.
+    target : float
+        End value of the parameter.
+    system : PhaseSystem
+    z0 : ndarray
+        A converged orbit of ``system`` at ``q0``.
+    scheme, start_info : str
+        Reported in the result.
+    options : ContinuationOptions, optional
+    progress : callable, optional
+        Called with each accepted :class:`BranchPoint`.
+
+    Returns
+    -------
+    ContinuationResult
+    """
+    opts = ContinuationOptions() if options is None else options
+    t_wall = time.perf_counter()
+    k = PARAM_INDEX[param]
+    lam0 = float(q0[k])
+    h = opts.step if opts.step is not None else max(abs(target - lam0) / 50, 1e-9)
+    br = _Branch(bell, q0, param, target, opts, h)
+    br.systems.append(system)
+    # first tangent: along the parameter, in the direction of the target
+    t0 = np.zeros(len(z0) + 1)
+    t0[-1] = br.dir
+    t = br.tangent(0, z0, lam0, t0)
+    dz = np.linalg.norm(t[:-1]) / max(abs(t[-1]), 1e-12)
+    br.theta = 1.0 / max(dz, 1e-9)
+    err0 = float(np.max(np.abs(system.residual(z0, br.q(lam0)))))
+    cur = br.make_point(0, z0, lam0, t0, err0)
+    if cur.t[-1] * br.dir < 0:
+        cur.t = -cur.t
+    points, special = [], []
+
+    def emit(p: _Pt):
+        sys = br.systems[p.seg]
+        q = br.q(p.lam)
+        phases = update_phases(sys, p.z, q)
+        a_b, a_c = amplitudes(sys.trajectory(p.z, q))
+        bp = BranchPoint(value=float(p.lam), period=float(sys.unpack(p.z)[1].sum()),
+                         bell_amplitude=a_b, clapper_amplitude=a_c,
+                         multipliers=tuple(complex(m) for m in p.mu),
+                         stable=bool(np.max(np.abs(p.mu)) < 1.0), signature=sys.signature,
+                         scheme=orbit_scheme(phases, q[:-1]), residual=p.err, segment=p.seg,
+                         z=p.z.copy())
+        points.append(bp)
+        if progress is not None:
+            progress(bp)
+        return len(points) - 1
+
+    def stop(reason, **detail):
+        special.append(SpecialPoint("stop", float(cur.lam), len(points) - 1,
+                                    {"reason": reason, **detail}))
+        return reason
+
+    emit(cur)
+    ds_max = math.sqrt(2.0)
+    ds_min = ds_max * opts.min_step_fraction
+    ds = ds_max
+    n_changes = 0
+    status, message = "stopped", ""
+    while True:
+        if len(points) >= opts.max_points:
+            message = stop(f"reached the limit of {opts.max_points} points")
+            break
+        y = np.append(cur.z, cur.lam / h)
+        final = False
+        lam_rate = cur.t[-1] * h  # d lam / d s
+        if lam_rate * br.dir > 0 and (target - cur.lam) / lam_rate <= ds:
+            s_end = (target - cur.lam) / lam_rate
+            got = br.correct(cur.seg, y + s_end * cur.t, cur.t, lam_fixed=target)
+            step_s, final = s_end, True
+        else:
+            got = br.correct(cur.seg, y + ds * cur.t, cur.t) if opts.pseudo_arclength else \
+                br.correct(cur.seg, y + ds * cur.t, cur.t, lam_fixed=cur.lam + ds * lam_rate)
+            step_s = ds
+        new = None
+        if got is not None:
+            new = br.make_point(cur.seg, got[0], got[1], cur.t, got[2], got[3])
+            if br._dot(new.t, cur.t) < 0.8 and ds > ds_min:  # turned too sharply: smaller step
+                new = None
+        if new is None:
+            if final and step_s < ds_min:
+                message = stop(f"no convergence at the target value {target:g}")
+                break
+            ds = min(ds, step_s) / 2
+            if ds < ds_min:
+                message = stop(f"the corrector failed at steps down to {ds * 2 * h / ds_max:.3g} "
+                               f"(parameter units) beyond {cur.lam:.6g}; no orbit found further "
+                               "along the branch", last_residual=None)
+                break
+            continue
+        # -- special points between cur and new ---------------------------
+        crossing = _admissible_crossings(cur, new)
+        s_cut, cut_pt, cut_name = step_s, new, None
+        for name in crossing:
+            s_loc, p_loc = br.locate(cur, step_s, new, name)
+            if s_loc <= s_cut:
+                s_cut, cut_pt, cut_name = s_loc, p_loc, name
+        events = []
+        sa, sb = br.stability_tests(cur.mu), br.stability_tests(
+            cut_pt.mu if cut_name else new.mu)
+        for name in ("fold", "period_doubling", "torus"):
+            if (sa[name] > 0) != (sb[name] > 0):
+                s_loc, p_loc = br.locate(cur, s_cut, cut_pt, name)
+                events.append((s_loc, name, p_loc))
+        events.sort(key=lambda e: e[0])
+        prev_pt = cur
+        for s_loc, name, p_loc in events:
+            kind = name
+            mu = p_loc.mu
+            j = int(np.argmin(np.abs(np.abs(mu) - 1)))
+            if name == "fold":
+                kind = "fold" if p_loc.t[-1] * prev_pt.t[-1] < 0 or cur.t[-1] * new.t[-1] < 0 \
+                    else "branch_point"
+            elif name == "torus" and (abs(mu[j].imag) < 1e-6 or abs(abs(mu[j]) - 1) > 1e-3):
+                continue  # a real pair with product 1 (neutral saddle): not a bifurcation
+            idx = emit(p_loc)
+            stable_before = bool(np.max(np.abs(prev_pt.mu)) < 1)
+            special.append(SpecialPoint(kind, float(p_loc.lam), idx, {
+                "critical_multiplier": [float(mu[j].real), float(mu[j].imag)],
+                "multipliers": [[float(m.real), float(m.imag)] for m in mu],
+                "stable_before": stable_before,
+                "stable_after": bool(np.max(np.abs(new.mu)) < 1) if not cut_name else
+                bool(np.max(np.abs(cut_pt.mu)) < 1),
+                "signature": br.systems[p_loc.seg].signature}))
+            prev_pt = p_loc
+        if cut_name is None:
+            cur = new
+            emit(cur)
+            if final:
+                status, message = "ok", f"reached {param} = {target:g}"
+                special.append(SpecialPoint("end", float(cur.lam), len(points) - 1, {}))
+                break
+            if got[3] <= 3:
+                ds = min(ds * 1.5, ds_max)
+            if (cur.lam - lam0) * br.dir < -abs(h):
+                message = stop("the branch turned back past its start value (after a fold)")
+                break
+            continue
+        # -- the sequence stops describing the motion at cut_pt -------------
+        idx = emit(cut_pt)
+        kind = "grazing" if cut_name.split(":")[0] in _GRAZING_TESTS else "sequence_change"
+        old_sig = br.systems[cut_pt.seg].signature
+        detail = {"test": cut_name, "from": old_sig}
+        cur = cut_pt
+        switched = None
+        if n_changes < opts.max_sequence_changes:
+            switched = _switch(br, cut_pt, step_s - s_cut)
+        if switched is None:
+            detail.update(continued=False)
+            detail.update(_fate(br, cut_pt))
+            special.append(SpecialPoint(kind, float(cut_pt.lam), idx, detail))
+            message = stop(f"{kind} at {param} = {cut_pt.lam:.6g} ({cut_name}); no orbit with a "
+                           f"new phase sequence continues it", **{k: v for k, v in detail.items()
+                                                                  if k == "goes_to"})
+            break
+        n_changes += 1
+        cur = switched
+        detail.update(continued=True, to=br.systems[cur.seg].signature)
+        special.append(SpecialPoint(kind, float(cut_pt.lam), idx, detail))
+        emit(cur)
+        ds = max(ds / 2, ds_min)
+    return ContinuationResult(
+        status=status, message=message, param=param, start=lam0, target=float(target),
+        scheme=points[0].scheme, start_info=start_info, points=tuple(points), special=tuple(special),
+        systems=tuple(br.systems), base={"bell": bell, "q0": br.q0.copy()},
+        wall_time=time.perf_counter() - t_wall)
+
+
+def _switch(br: _Branch, g: _Pt, rest: float):
+    """Orbit with a new phase sequence just beyond the point ``g`` (None if none is found)."""
+    from .orbits import newton
+
+    sys = br.systems[g.seg]
+    s_b = min(max(0.05 * math.sqrt(2), 20 * br.ltol / max(abs(g.t[-1]) * br.h, 1e-12)), 0.5)
+    beyond = br.point_at(g, s_b)
+    lam_b = beyond.lam if beyond is not None else g.lam + br.dir * 0.02 * br.h
+    q = br.q(lam_b)
+    try:
+        bell, lr, torque = bell_and_design(br.bell, q)
+        _, D = sys.unpack(g.z)
+        phases = phases_by_simulation(bell, lr, torque, start_state(sys, g.z, br.q(g.lam)),
+                                      float(D.sum()), sys.phases[-1].end_side)
+    except (TargetError, ValueError):
+        return None
+    if any(ph.mode == "stuck" or ph.end == "stick" for ph in phases):
+        return None
+    new_sys, z_guess = system_from_phases(phases)
+    if new_sys.signature == sys.signature:
+        return None
+    z, err = newton(new_sys, z_guess, q, tol=br.opts.tol)
+    if z is None:
+        return None
+    Y_new, D_new = new_sys.unpack(z)
+    Y_old, D_old = sys.unpack(g.z)
+    if np.max(np.abs(Y_new[0] - Y_old[0])) > 0.05 or abs(D_new.sum() - D_old.sum()) > 0.05 * D_old.sum():
+        return None
+    tests = new_sys.tests(z, q)
+    if min(tests.values()) <= 0:
+        return None
+    br.systems.append(new_sys)
+    seg = len(br.systems) - 1
+    t0 = np.zeros(len(z) + 1)
+    t0[-1] = br.dir if g.t[-1] * br.dir >= 0 else -br.dir
+    p = br.make_point(seg, z, lam_b, t0, err)
+    if p.t[-1] * t0[-1] < 0:
+        p.t = -p.t
+    return p
+
+
+def _fate(br: _Branch, g: _Pt) -> dict:
+    """Where a run started on the orbit just beyond ``g`` goes (600 s, settled judge)."""
+    sys = br.systems[g.seg]
+    lam_b = g.lam + br.dir * max(10 * br.ltol, 0.01 * br.h)
+    try:
+        bell, lr, torque = bell_and_design(br.bell, br.q(lam_b))
+        run = simulate(bell, lr=lr, torque=torque, t_end=600.0,
+                       x0=start_state(sys, g.z, br.q(g.lam)))
+        return {"goes_to": classify(run).scheme, "checked_at": float(lam_b)}
+    except ValueError:
+        return {}

@@ -1,0 +1,175 @@
+"""One orbit of a phase sequence: Newton's method, its scheme, its phases from a short run.
+
+Helpers shared by the continuation, the start search and the simulation checks.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from ..classify import _scheme
+from ..model import build_model
+from ..optimize.orbit import PeriodicOrbit, TargetError, period_phases
+from ..params import PARAM_ORDER, Bell
+from ..simulate import SimulationOptions, simulate
+from .system import PARAM_INDEX, PhaseSystem, build_system
+
+__all__ = ["parameter_vector", "bell_and_design", "newton", "orbit_scheme", "amplitudes",
+           "to_periodic_orbit", "phases_by_simulation", "start_state", "start_offset",
+           "update_phases", "system_from_phases", "SEQUENCE_OPTIONS"]
+
+#: Simulation options for the short runs that read a phase sequence off the motion.
+SEQUENCE_OPTIONS = SimulationOptions(record_turns=False, record_zero_passages=False)
+
+
+def parameter_vector(bell: Bell, lr: float, torque: float) -> np.ndarray:
+    """``q = (p[13], T)``, shape (14,): the model's parameters and the torque amplitude, N m."""
+    return np.append(bell.vector(lr), float(torque))
+
+
+def bell_and_design(bell: Bell, q) -> tuple:
+    """The bell, ``l_r`` (m) and ``T`` (N m) of a parameter vector ``q`` (14,) (validated)."""
+    changes = {n: float(q[i]) for i, n in enumerate(PARAM_ORDER[:-1])
+               if float(q[i]) != getattr(bell, n)}
+    b = bell.replace(**changes) if changes else bell
+    return b, b.check_lr(float(q[PARAM_INDEX["lr"]])), float(q[PARAM_INDEX["torque"]])
+
+
+def newton(system: PhaseSystem, z0, q, *, tol: float = 1e-10, max_iter: int = 12):
+    """Solve the orbit equations at fixed parameters by Newton's method.
+
+    Parameters
+    ----------
+    system : PhaseSystem
+    z0 : ndarray, shape (5 n,)
+        Initial guess.
+    q : ndarray, shape (14,)
+    tol : float
+        Max-norm of the residual at convergence.
+    max_iter : int
+
+    Returns
+    -------
+    z : ndarray or None
+        The solution, None if Newton failed (diverged, nonfinite, too many iterations).
+    residual : float
+        Max-norm of the last residual.
+    """
+    z = np.asarray(z0, float).copy()
+    err = math.inf
+    for _ in range(max_iter):
+        r, Jz, _ = system.jacobians(z, q, PARAM_INDEX["torque"])
+        err = float(np.max(np.abs(r)))
+        if not np.isfinite(err) or err > 1e3:
+            return None, err
+        if err < tol:
+            return z, err
+        try:
+            z = z - np.linalg.solve(Jz, r)
+        except np.linalg.LinAlgError:
+            z = z - np.linalg.lstsq(Jz, r, rcond=None)[0]
+    err = float(np.max(np.abs(system.residual(z, q))))
+    return (z, err) if err < tol else (None, err)
+
+
+def orbit_scheme(phases, p) -> str:
+    """Ringing scheme of one period of phases (as the classifier names it).
+
+    Parameters
+    ----------
+    phases : list of Phase
+        One period, with end states ``x1`` of this orbit.
+    p : ndarray, shape (13,)
+        Model parameters (for the impact map: falling means ``w2`` changes sign at the impact).
+    """
+    if any(ph.end == "stick" or ph.mode == "stuck" for ph in phases):
+        return "sticking"
+    impacts = [ph for ph in phases if ph.end == "impact"]
+    if not impacts:
+        return "no_impact"
+    m = build_model()
+    falling = tuple(bool(ph.x1[3] * np.asarray(m.impact(np.asarray(ph.x1), p)[0]).ravel()[3] < 0)
+                    for ph in impacts)
+    return _scheme(len(impacts), tuple(ph.end_side for ph in impacts), falling)[0]
+
+
+def amplitudes(traj) -> tuple:
+    """Largest ``|phi1|`` and ``|phi2|`` over an orbit's trajectory samples, rad."""
+    X = np.vstack(traj)
+    return float(np.max(np.abs(X[:, 0]))), float(np.max(np.abs(X[:, 1])))
+
+
+def update_phases(system: PhaseSystem, z, q) -> list:
+    """The system's phases with their states, durations and end states set from solution ``z``
+    (so the launch optimiser's guesses and the falling/flying test see this orbit)."""
+    Y, D = system.unpack(z)
+    traj = system.trajectory(z, q)
+    out, t = [], 0.0
+    for i, ph in enumerate(system.phases):
+        out.append(replace(ph, t0=t, duration=float(D[i]), x0=tuple(map(float, Y[i])),
+                           x1=tuple(map(float, traj[i][-1]))))
+        t += float(D[i])
+    return out
+
+
+def to_periodic_orbit(system: PhaseSystem, z, q, *, scheme: str | None = None,
+                      residual: float = math.nan) -> PeriodicOrbit:
+    """The solution as the launch optimiser's :class:`~bellopt.optimize.orbit.PeriodicOrbit`."""
+    Y, D = system.unpack(z)
+    phases = update_phases(system, z, q)
+    mu = system.multipliers(z, q)
+    m = build_model()
+    zone_exits, energies = {}, []
+    for i, ph in enumerate(phases):
+        if ph.end == "zone_exit":
+            zone_exits[ph.end_side] = Y[(i + 1) % len(phases)].copy()
+        Tk, V = m.energy(Y[i], q[:-1])
+        energies.append(float(Tk + V))
+    return PeriodicOrbit(
+        scheme=orbit_scheme(phases, q[:-1]) if scheme is None else scheme, lr=float(q[PARAM_INDEX["lr"]]),
+        torque=float(q[-1]), phases=phases, states=Y.copy(), durations=D.copy(),
+        period=float(D.sum()), multipliers=mu, stable=bool(np.max(np.abs(mu)) < 1.0),
+        residual=residual, iterations=0, monodromy=system.monodromy(z, q), zone_exits=zone_exits,
+        energy=(float(min(energies)), float(max(energies))))
+
+
+def start_state(system: PhaseSystem, z, q) -> np.ndarray:
+    """A state on the orbit in the middle of phase 0 (away from every guard), shape (4,):
+    a simulation started there begins on the orbit with the right discrete state."""
+    X = system.trajectory(z, q)[0]
+    return X[len(X) // 2].copy()
+
+
+def start_offset(system: PhaseSystem, z) -> float:
+    """Time from the start of phase 0 to :func:`start_state`, s."""
+    _, D = system.unpack(z)
+    k = system.n_calls[0]
+    return float(D[0]) * (k // 2) / k
+
+
+def phases_by_simulation(bell: Bell, lr: float, torque: float, x_start, period: float, side: int,
+                         *, periods: float = 2.2) -> list:
+    """The phase sequence of one period of the motion started at ``x_start``.
+
+    Simulates ``periods`` periods at constant torque and returns the phases of the last
+    period ending at a zone exit on edge ``side`` (see :func:`~bellopt.optimize.orbit.period_phases`).
+
+    Raises
+    ------
+    TargetError
+        If the run stops or the bell leaves the motor zone too rarely.
+    """
+    run = simulate(bell, lr=lr, torque=torque, t_end=periods * period, x0=x_start,
+                   options=SEQUENCE_OPTIONS)
+    if run.status != "ok":
+        raise TargetError(f"the run from the orbit stopped: {run.message}")
+    return period_phases(run.events, period, side=side)
+
+
+def system_from_phases(phases) -> tuple:
+    """System and initial guess ``z`` of a list of phases read off a simulation."""
+    system = build_system(phases)
+    z = system.pack([ph.x0 for ph in phases], [ph.duration for ph in phases])
+    return system, z
