@@ -151,9 +151,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output figure (format from the suffix: png, pdf, svg, ...)")
     p.set_defaults(func=cmd_plot_motion)
     # The larger tasks' commands live in their own modules (heavy imports lazy).
-    from . import cli_diagram, cli_optimize, cli_solve
+    from . import cli_continue, cli_diagram, cli_optimize, cli_solve
 
-    for mod in (cli_diagram, cli_optimize, cli_solve):
+    for mod in (cli_diagram, cli_optimize, cli_solve, cli_continue):
         mod.register(sub)
     return parser
 

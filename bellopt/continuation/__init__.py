@@ -7,8 +7,25 @@ contact appears (grazing), and where its phase sequence changes (followed
 when the orbit lives on).
 """
 from .api import StartError, StartOrbit, continue_orbit, orbit_at, start_orbit
-from .result import (BranchPoint, ContinuationOptions, ContinuationResult, SpecialPoint,
-                     SPECIAL_KINDS, STABILITY_KINDS)
+from .result import (
+                     SPECIAL_KINDS,
+                     STABILITY_KINDS,
+                     BranchPoint,
+                     ContinuationOptions,
+                     ContinuationResult,
+                     SpecialPoint,
+)
 
-__all__ = ["continue_orbit", "start_orbit", "orbit_at", "StartOrbit", "StartError", "BranchPoint", "ContinuationOptions",
-           "ContinuationResult", "SpecialPoint", "SPECIAL_KINDS", "STABILITY_KINDS"]
+__all__ = [
+                     "SPECIAL_KINDS",
+                     "STABILITY_KINDS",
+                     "BranchPoint",
+                     "ContinuationOptions",
+                     "ContinuationResult",
+                     "SpecialPoint",
+                     "StartError",
+                     "StartOrbit",
+                     "continue_orbit",
+                     "orbit_at",
+                     "start_orbit",
+]

@@ -11,13 +11,26 @@ from ..optimize.orbit import PeriodicOrbit, TargetError, period_phases
 from ..params import Bell, ParameterError, heart_of_lodz
 from ..simulate import simulate
 from .branch import run_branch
-from .orbits import (SEQUENCE_OPTIONS, newton, orbit_scheme, parameter_vector,
-                     system_from_phases, to_periodic_orbit, update_phases)
+from .orbits import (
+    SEQUENCE_OPTIONS,
+    newton,
+    orbit_scheme,
+    parameter_vector,
+    system_from_phases,
+    to_periodic_orbit,
+    update_phases,
+)
 from .result import ContinuationOptions, ContinuationResult
 from .system import PARAM_INDEX, PhaseSystem
 
-__all__ = ["StartError", "StartOrbit", "start_orbit", "continue_orbit", "orbit_at",
-           "PARAMETERS"]
+__all__ = [
+    "PARAMETERS",
+    "StartError",
+    "StartOrbit",
+    "continue_orbit",
+    "orbit_at",
+    "start_orbit",
+]
 
 #: Names accepted as the continuation parameter.
 PARAMETERS = tuple(PARAM_INDEX)

@@ -30,12 +30,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..classify import classify
 from ..optimize.orbit import TargetError
 from ..simulate import simulate
-from ..classify import classify
-from .orbits import (amplitudes, bell_and_design, orbit_scheme, phases_by_simulation,
-                     start_state, system_from_phases, update_phases)
-from .result import (BranchPoint, ContinuationOptions, ContinuationResult, SpecialPoint)
+from .orbits import (
+    amplitudes,
+    bell_and_design,
+    orbit_scheme,
+    phases_by_simulation,
+    start_state,
+    system_from_phases,
+    update_phases,
+)
+from .result import BranchPoint, ContinuationOptions, ContinuationResult, SpecialPoint
 from .system import PARAM_INDEX, PhaseSystem
 
 __all__ = ["run_branch"]
@@ -199,6 +206,14 @@ class _Branch:
         return s1, p1
 
 
+def _symmetric(sys: PhaseSystem, z) -> bool:
+    """The orbit is its own mirror image (its states at the two zone-exit edges are opposite):
+    a multiplier through +1 without a fold is then a symmetry-breaking pitchfork."""
+    Y, _ = sys.unpack(z)
+    ex = {ph.end_side: Y[(i + 1) % sys.n] for i, ph in enumerate(sys.phases) if ph.end == "zone_exit"}
+    return bool(1 in ex and -1 in ex and np.allclose(ex[1], -ex[-1], atol=1e-6))
+
+
 def _admissible_crossings(a: _Pt, b: _Pt) -> list:
     return [k for k, v in b.tests.items()
             if k in a.tests and a.tests[k] > 0 and v <= 0]
@@ -341,7 +356,8 @@ def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
                 "stable_before": stable_before,
                 "stable_after": bool(np.max(np.abs(new.mu)) < 1) if not cut_name else
                 bool(np.max(np.abs(cut_pt.mu)) < 1),
-                "signature": br.systems[p_loc.seg].signature}))
+                "signature": br.systems[p_loc.seg].signature,
+                "symmetric_orbit": _symmetric(br.systems[p_loc.seg], p_loc.z)}))
             prev_pt = p_loc
         if cut_name is None:
             cur = new

@@ -16,9 +16,20 @@ from ..params import PARAM_ORDER, Bell
 from ..simulate import SimulationOptions, simulate
 from .system import PARAM_INDEX, PhaseSystem, build_system
 
-__all__ = ["parameter_vector", "bell_and_design", "newton", "orbit_scheme", "amplitudes",
-           "to_periodic_orbit", "phases_by_simulation", "start_state", "start_offset",
-           "update_phases", "system_from_phases", "SEQUENCE_OPTIONS"]
+__all__ = [
+    "SEQUENCE_OPTIONS",
+    "amplitudes",
+    "bell_and_design",
+    "newton",
+    "orbit_scheme",
+    "parameter_vector",
+    "phases_by_simulation",
+    "start_offset",
+    "start_state",
+    "system_from_phases",
+    "to_periodic_orbit",
+    "update_phases",
+]
 
 #: Simulation options for the short runs that read a phase sequence off the motion.
 SEQUENCE_OPTIONS = SimulationOptions(record_turns=False, record_zero_passages=False)
@@ -139,7 +150,7 @@ def start_state(system: PhaseSystem, z, q) -> np.ndarray:
     """A state on the orbit in the middle of phase 0 (away from every guard), shape (4,):
     a simulation started there begins on the orbit with the right discrete state."""
     X = system.trajectory(z, q)[0]
-    return X[len(X) // 2].copy()
+    return X[system.n_calls[0] // 2].copy()
 
 
 def start_offset(system: PhaseSystem, z) -> float:

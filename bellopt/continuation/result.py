@@ -6,8 +6,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["ContinuationOptions", "BranchPoint", "SpecialPoint", "ContinuationResult",
-           "STABILITY_KINDS", "SPECIAL_KINDS"]
+__all__ = [
+    "SPECIAL_KINDS",
+    "STABILITY_KINDS",
+    "BranchPoint",
+    "ContinuationOptions",
+    "ContinuationResult",
+    "SpecialPoint",
+]
 
 #: Kinds of special point where the orbit's stability changes.
 STABILITY_KINDS = ("fold", "branch_point", "period_doubling", "torus")

@@ -31,7 +31,7 @@ from ..optimize.phases import Phase, phase_guard, phase_reset, phase_rhs
 from ..optimize.transcription import _interval_function
 from ..params import PARAM_ORDER
 
-__all__ = ["PhaseSystem", "build_system", "signature", "PARAM_INDEX"]
+__all__ = ["PARAM_INDEX", "PhaseSystem", "build_system", "signature"]
 
 _SUB = 8  # RK4 steps per interval-function call (as the target-orbit solver)
 #: Index into ``q = (p[13], T)`` of each continuation parameter name.
@@ -55,7 +55,7 @@ def _calls(d: float) -> int:
     return max(1, int(math.ceil(abs(d) / (_SUB * ORBIT_STEP))))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _flow_function(mode: str, n_calls: int, with_jac: bool) -> ca.Function:
     """``(a0, p[13], u, gate, sigma, h[, e]) -> A[na, n_calls]``: ``n_calls`` interval calls of
     length ``h`` at gated amplitude ``u``; column ``k`` is the state after call ``k``, followed
@@ -81,7 +81,7 @@ def _flow_function(mode: str, n_calls: int, with_jac: bool) -> ca.Function:
     return step.mapaccum(f"flowjac_{mode}_{n_calls}", n_calls)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _event_functions(mode: str, sigma: int, zone: int, sign: int, end: str, end_side: int,
                      nmode: str, nsigma: int, nzone: int, nsign: int) -> ca.Function:
     """``(x_end, q) -> (x_plus, g, dR/dx, dR/dq, dg/dx, dg/dq, S)`` of an event: the reset,
@@ -254,7 +254,7 @@ class PhaseSystem:
         return out
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _rhs_function(mode: str, sigma: int, zone: int, sign: int) -> ca.Function:
     ph = Phase(mode, sigma, zone, sign, 0, 0, "zone_exit", 1, 0.0, 0.0, (), ())
     x, q = ca.SX.sym("x", 4), ca.SX.sym("q", len(PARAM_ORDER) + 1)

@@ -1,0 +1,155 @@
+"""``bellopt continue``: follow a scheme's periodic orbit in a parameter (registered by
+:mod:`bellopt.cli`).
+
+::
+
+    bellopt continue --lr LR --torque T --scheme S --param NAME --to VALUE [--step H]
+                     [--bell B.toml] [--no-check] [--check-offset D] --out DIR [--json]
+
+Writes ``DIR/branch.csv`` (one row per branch point), ``DIR/points.json``
+(the located special points, each ``{"kind", "value", ...}``, with the
+simulation check of each stability boundary) and ``DIR/branch.png``. Exit
+code 0 when the target value is reached, 1 when the branch ended before it
+(the reason is the last point in ``points.json`` and on stderr), 2 for user
+errors (also: no orbit of the scheme near the start).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import os
+import sys
+from pathlib import Path
+
+from .cli import (
+    EXIT_INCOMPLETE,
+    EXIT_OK,
+    UsageError,
+    _json_safe,
+    _number,
+    _positive,
+    _print_json,
+)
+from .params import REFERENCE_TORQUE
+
+__all__ = ["register"]
+
+_COLUMNS = ("parameter", "period", "bell_amplitude", "clapper_amplitude", "max_multiplier_modulus",
+            "stable", "signature", "scheme", "segment", "residual")
+
+
+def register(sub) -> None:
+    """Add the ``continue`` subcommand to the subparsers ``sub``."""
+    p = sub.add_parser("continue", help="continue a scheme's periodic orbit in T, l_r or a bell field",
+                       description="Start from the periodic orbit of SCHEME at (LR, T), found from "
+                       "rest or by continuation from a nearby torque where it is reached, and "
+                       "follow it in NAME to VALUE with its Floquet multipliers, locating folds, "
+                       "period doublings, tori, grazings and phase-sequence changes.")
+    p.add_argument("--lr", type=_number, default=0.0, metavar="LR", help="yoke offset, m (default 0)")
+    p.add_argument("--torque", type=_positive, default=REFERENCE_TORQUE, metavar="T",
+                   help=f"torque amplitude at the start, N m (default {REFERENCE_TORQUE})")
+    p.add_argument("--scheme", default=None, metavar="S",
+                   help="scheme whose orbit is continued (default: the one reached from rest)")
+    p.add_argument("--param", default="torque", metavar="NAME",
+                   help="torque, lr or a Bell field (default torque)")
+    p.add_argument("--to", type=_number, required=True, metavar="VALUE",
+                   help="end value of the parameter (its unit)")
+    p.add_argument("--step", type=_positive, default=None, metavar="H",
+                   help="largest step in the parameter (default: range / 50)")
+    p.add_argument("--bell", type=Path, default=None, metavar="BELL.toml")
+    p.add_argument("--no-check", action="store_true",
+                   help="do not check the stability boundaries by simulation")
+    p.add_argument("--check-offset", type=_positive, default=None, metavar="D",
+                   help="distance from a boundary of the checking runs (default: step / 2, "
+                        "at most 0.5 for the torque)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.set_defaults(func=cmd_continue)
+
+
+def _outdir(path: Path) -> Path:
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"--out: {path} exists and is not a directory")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--out: cannot create {path} ({exc.strerror or exc})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise UsageError(f"--out: directory {path} is not writable")
+    return path
+
+
+def _write_branch(path: Path, res) -> None:
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(_COLUMNS)
+        for p in res.points:
+            w.writerow([repr(p.value), repr(p.period), repr(p.bell_amplitude),
+                        repr(p.clapper_amplitude), repr(p.max_modulus), str(p.stable).lower(),
+                        p.signature, p.scheme, p.segment, repr(p.residual)])
+
+
+def cmd_continue(args) -> int:
+    """Run ``bellopt continue``; returns the exit code."""
+    from .classify import SCHEMES
+    from .cli import bell_option
+    from .continuation import ContinuationOptions, continue_orbit
+    from .continuation.api import PARAMETERS
+    from .continuation.verify import check_boundary
+
+    bell = bell_option(args.bell)
+    bell.check_lr(args.lr, where="--lr")
+    if args.scheme is not None and args.scheme not in SCHEMES:
+        raise UsageError(f"--scheme: unknown scheme {args.scheme!r}; one of {', '.join(SCHEMES)}")
+    if args.param not in PARAMETERS:
+        raise UsageError(f"--param: unknown parameter {args.param!r}; one of {', '.join(PARAMETERS)}")
+    if args.param == "lr":
+        bell.check_lr(args.to, where="--to")
+    out = _outdir(args.out)
+    quiet = args.json or not sys.stderr.isatty()
+
+    def progress(p):
+        if not quiet:
+            print(f"\r{args.param} = {p.value:.6g}  |mu|max = {p.max_modulus:.4f}  {p.scheme}   ",
+                  end="", file=sys.stderr, flush=True)
+
+    res = continue_orbit(bell, lr=args.lr, torque=args.torque, to=args.to, param=args.param,
+                         scheme=args.scheme, options=ContinuationOptions(step=args.step),
+                         progress=progress)
+    if not quiet:
+        print(file=sys.stderr)
+    points = [s.to_dict() for s in res.special]
+    if not args.no_check:
+        h = args.step if args.step is not None else abs(res.target - res.start) / 50
+        offset = args.check_offset or (min(h / 2, 0.5) if args.param == "torque" else h / 2)
+        for s, d in zip(res.special, points):
+            if s in res.boundaries():
+                d["simulation_check"] = check_boundary(res, s, offset=offset)
+    _write_branch(out / "branch.csv", res)
+    (out / "points.json").write_text(json.dumps(_json_safe(points), indent=2, allow_nan=False) + "\n")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from .continuation.plot import plot_branch
+
+    plot_branch(res).savefig(out / "branch.png", dpi=130)
+    if args.json:
+        _print_json({**{k: v for k, v in res.to_dict().items() if k != "points"},
+                     "special": points})
+    else:
+        print(f"{res.scheme} orbit from {args.param} = {res.start:g} ({res.start_info}): "
+              f"{res.status}: {res.message}; {len(res.points)} points in {res.wall_time:.3g} s")
+        for d in points:
+            if d["kind"] in ("end",):
+                continue
+            chk = d.get("simulation_check")
+            note = ""
+            if chk is not None:
+                note = "; simulation: " + ("confirmed" if chk.get("confirmed") else "NOT confirmed")
+            print(f"  {d['kind']} at {args.param} = {d['value']:.6g}{note}")
+        print(f"wrote {out}/branch.csv, {out}/points.json, {out}/branch.png")
+    if res.status != "ok":
+        print(f"bellopt: continuation ended before {args.param} = {args.to:g}: {res.message}",
+              file=sys.stderr)
+        return EXIT_INCOMPLETE
+    return EXIT_OK

@@ -1,0 +1,162 @@
+"""Checks of continued orbits by forward simulation.
+
+* :func:`check_orbit`: the simulator, started on the orbit, follows it over
+  one period (the orbit equations and the simulator agree).
+* :func:`check_boundary`: a located stability boundary is real: a run
+  started on the orbit (slightly disturbed) just inside stays on it, just
+  outside leaves it.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..classify import classify
+from ..simulate import simulate
+from .orbits import SEQUENCE_OPTIONS, bell_and_design, newton, start_offset, start_state
+from .result import STABILITY_KINDS, ContinuationResult, SpecialPoint
+from .system import PARAM_INDEX
+
+__all__ = ["check_boundary", "check_orbit", "deviation_history"]
+
+
+def _q(result: ContinuationResult, value: float) -> np.ndarray:
+    q = result.base["q0"].copy()
+    q[PARAM_INDEX[result.param]] = value
+    return q
+
+
+def check_orbit(result: ContinuationResult, index: int) -> dict:
+    """Simulate one period from branch point ``index`` and compare with the orbit.
+
+    Returns
+    -------
+    dict
+        ``period_error`` (s, the simulated return time to the section minus the
+        orbit's period), ``state_error`` (max-norm of the simulated state at the
+        return minus the orbit's, rad and rad/s), ``events`` (the simulated
+        phase events of the period, matching the signature?) as ``same_sequence``.
+    """
+    p = result.points[index]
+    sys = result.systems[p.segment]
+    q = _q(result, p.value)
+    bell, lr, torque = bell_and_design(result.base["bell"], q)
+    x0 = start_state(sys, p.z, q)
+    t0 = start_offset(sys, p.z)
+    run = simulate(bell, lr=lr, torque=torque, t_end=p.period * 1.2, x0=x0,
+                   options=SEQUENCE_OPTIONS)
+    Y, D = sys.unpack(p.z)
+    side = sys.phases[-1].end_side
+    ex = run.events.select("zone_exit")
+    ex = ex.window(p.period - t0 - 0.3 * p.period, p.period - t0 + 0.3 * p.period)
+    keep = ex.side == side
+    if not keep.any():
+        return {"period_error": math.inf, "state_error": math.inf, "same_sequence": False}
+    j = int(np.flatnonzero(keep)[np.argmin(np.abs(ex.t[keep] - (p.period - t0)))])
+    from ..optimize.phases import phases_from_events
+    from .system import signature
+
+    phases = phases_from_events(run.events, t_from=0.0, x_from=x0, t_until=float(ex.t[j]) + 1e-9,
+                                state=dict(mode="free", sigma=0, zone=0, sign=0))
+    # started inside phase 0, the run's phases up to that exit end at the orbit's events
+    return {"period_error": float(ex.t[j] + t0 - p.period),
+            "state_error": float(np.max(np.abs(ex.x_after[j] - Y[0]))),
+            "same_sequence": signature(phases) == sys.signature}
+
+
+def deviation_history(bell, lr, torque, x0, y_section, side, t_end, schedule=None):
+    """Distance of the simulated state at each zone exit on edge ``side`` to ``y_section``.
+
+    Returns
+    -------
+    t : ndarray
+        Times of the exits, s.
+    d : ndarray
+        Max-norm distances, rad and rad/s.
+    run : SimulationResult
+    """
+    run = simulate(bell, lr=lr, torque=torque, t_end=t_end, x0=x0, schedule=schedule)
+    ex = run.events.select("zone_exit")
+    keep = ex.side == side
+    return ex.t[keep], np.max(np.abs(ex.x_after[keep] - y_section), axis=1), run
+
+
+def _run_check(result, sys, z, value, x_from, duration, perturbation):
+    q = _q(result, value)
+    bell, lr, torque = bell_and_design(result.base["bell"], q)
+    x0 = x_from.copy()
+    x0[2] += perturbation
+    Y, _ = sys.unpack(z)
+    t, d, run = deviation_history(bell, lr, torque, x0, Y[0], sys.phases[-1].end_side, duration)
+    if len(d) < 4:
+        return {"value": value, "final_deviation": math.inf, "initial_deviation": math.nan,
+                "scheme_settled": classify(run).scheme}
+    n = max(1, len(d) // 10)
+    return {"value": float(value), "initial_deviation": float(d[0]),
+            "final_deviation": float(np.max(d[-n:])), "scheme_settled": classify(run).scheme}
+
+
+def check_boundary(result: ContinuationResult, point: SpecialPoint, *, offset: float,
+                   duration: float = 3600.0, perturbation: float = 1e-4) -> dict:
+    """Check a located boundary by simulation on both sides.
+
+    Inside (on the stable side, ``offset`` from it in the parameter) the orbit
+    is solved and a run is started on it with ``w1`` disturbed by
+    ``perturbation`` rad/s; *stays* means the distance to the orbit at its
+    section over the last tenth of the run is at most the distance at the
+    first return. Outside the same is done from the orbit beyond the point
+    (or, past a fold or a grazing not followed, from the orbit at the point);
+    *leaves* means that distance grew a hundredfold or the settled scheme
+    is another one.
+
+    Parameters
+    ----------
+    result : ContinuationResult
+    point : SpecialPoint
+        A stability boundary or a grazing/sequence change not followed.
+    offset : float
+        Distance from the point on each side, parameter units.
+    duration : float
+        Length of each run, s.
+    perturbation : float
+        Disturbance of the bell's velocity at the start, rad/s.
+
+    Returns
+    -------
+    dict
+        ``inside``, ``outside`` (value, deviations, settled scheme), ``stays_inside``,
+        ``leaves_outside``, ``confirmed`` (both), ``criterion``.
+    """
+    p = result.points[point.index]
+    sys = result.systems[p.segment]
+    travel = 1.0 if result.target >= result.start else -1.0
+    if point.kind in STABILITY_KINDS:
+        stable_before = point.detail.get("stable_before", True)
+    else:
+        stable_before = True
+    inside_dir = -travel if stable_before else travel
+    if point.kind == "fold":  # the orbit exists on one side only: the side it came from
+        inside_dir = -travel
+    v_in, v_out = point.value + inside_dir * offset, point.value - inside_dir * offset
+    z_in, _ = newton(sys, p.z, _q(result, v_in))
+    out = {"kind": point.kind, "value": point.value, "offset": offset,
+           "criterion": "stays: final distance to the orbit at the section <= the first one; "
+                        "leaves: grown x100 or another settled scheme"}
+    if z_in is None:
+        out.update(confirmed=False, message="no orbit found on the inside")
+        return out
+    out["inside"] = _run_check(result, sys, z_in, v_in, start_state(sys, z_in, _q(result, v_in)),
+                               duration, perturbation)
+    z_out = None
+    if point.kind in ("branch_point", "period_doubling", "torus"):
+        z_out, _ = newton(sys, p.z, _q(result, v_out))
+    z_ref = z_out if z_out is not None else p.z
+    x_from = start_state(sys, z_ref, _q(result, v_out if z_out is not None else point.value))
+    out["outside"] = _run_check(result, sys, z_ref, v_out, x_from, duration, perturbation)
+    i, o = out["inside"], out["outside"]
+    out["stays_inside"] = bool(i["final_deviation"] <= i["initial_deviation"])
+    out["leaves_outside"] = bool(o["final_deviation"] >= 100 * max(o["initial_deviation"], 1e-12)
+                                 or o["scheme_settled"] != p.scheme)
+    out["confirmed"] = out["stays_inside"] and out["leaves_outside"]
+    return out
