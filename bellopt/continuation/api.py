@@ -139,7 +139,7 @@ def start_orbit(bell: Bell | None = None, *, lr: float, torque: float, scheme: s
     if scheme is None:
         raise StartError(f"no periodic orbit at l_r = {lr:g} m, T = {torque:g} N m "
                          f"(from rest: {', '.join(found)})")
-    n = int(math.floor(search / search_step + 1e-9))
+    n = math.floor(search / search_step + 1e-9)
     tried = []
     for d in [s * k * search_step for k in range(1, n + 1) for s in (-1, 1)]:
         T1 = torque + d

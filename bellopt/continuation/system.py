@@ -52,7 +52,7 @@ def signature(phases) -> str:
 
 
 def _calls(d: float) -> int:
-    return max(1, int(math.ceil(abs(d) / (_SUB * ORBIT_STEP))))
+    return max(1, math.ceil(abs(d) / (_SUB * ORBIT_STEP)))
 
 
 @functools.cache

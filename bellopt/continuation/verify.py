@@ -46,7 +46,7 @@ def check_orbit(result: ContinuationResult, index: int) -> dict:
     t0 = start_offset(sys, p.z)
     run = simulate(bell, lr=lr, torque=torque, t_end=p.period * 1.2, x0=x0,
                    options=SEQUENCE_OPTIONS)
-    Y, D = sys.unpack(p.z)
+    Y, _ = sys.unpack(p.z)
     side = sys.phases[-1].end_side
     ex = run.events.select("zone_exit")
     ex = ex.window(p.period - t0 - 0.3 * p.period, p.period - t0 + 0.3 * p.period)
@@ -58,7 +58,7 @@ def check_orbit(result: ContinuationResult, index: int) -> dict:
     from .system import signature
 
     phases = phases_from_events(run.events, t_from=0.0, x_from=x0, t_until=float(ex.t[j]) + 1e-9,
-                                state=dict(mode="free", sigma=0, zone=0, sign=0))
+                                state={"mode": "free", "sigma": 0, "zone": 0, "sign": 0})
     # started inside phase 0, the run's phases up to that exit end at the orbit's events
     return {"period_error": float(ex.t[j] + t0 - p.period),
             "state_error": float(np.max(np.abs(ex.x_after[j] - Y[0]))),
@@ -88,7 +88,7 @@ def _run_check(result, sys, z, value, x_from, duration, perturbation):
     x0 = x_from.copy()
     x0[2] += perturbation
     Y, _ = sys.unpack(z)
-    t, d, run = deviation_history(bell, lr, torque, x0, Y[0], sys.phases[-1].end_side, duration)
+    _, d, run = deviation_history(bell, lr, torque, x0, Y[0], sys.phases[-1].end_side, duration)
     if len(d) < 4:
         return {"value": value, "final_deviation": math.inf, "initial_deviation": math.nan,
                 "scheme_settled": classify(run).scheme}
