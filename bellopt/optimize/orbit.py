@@ -336,7 +336,9 @@ def find_orbit(bell: Bell | None = None, *, lr: float, torque: float, target: st
         ``T``, N m.
     target : str, optional
         Required scheme; if the constant-torque run from rest settles elsewhere,
-        the quadratic launch's attractor is tried too.
+        the quadratic launch's attractor is tried too, then the scheme's orbit
+        continued in ``T`` from a nearby torque where it is reached from rest
+        (:func:`bellopt.continuation.start_orbit`).
     t_settle : float
         Length of the settling run, s (38 min + 2 min by default).
     require_stable : bool
@@ -363,6 +365,22 @@ def find_orbit(bell: Bell | None = None, *, lr: float, torque: float, target: st
                     f"(largest Floquet multiplier modulus {np.max(np.abs(orbit.multipliers)):.4g}"
                     " >= 1): refused as a target")
             return orbit
+    # Not an attractor from rest: the scheme's orbit may still exist and be stable there
+    # (multistability); look for it by continuation from a torque where it is reached.
+    from ..continuation.api import StartError, start_orbit  # lazy: it imports this module
+
+    try:
+        orbit = start_orbit(bell, lr=lr, torque=torque, scheme=target,
+                            t_settle=t_settle).periodic_orbit()
+    except StartError as exc:
+        found.append(f"continuation: {exc}")
+    else:
+        if require_stable and not orbit.stable:
+            raise TargetError(
+                f"the {target} orbit at l_r = {lr:g} m, T = {torque:g} N m (found by "
+                f"continuation) is unstable (largest Floquet multiplier modulus "
+                f"{np.max(np.abs(orbit.multipliers)):.4g} >= 1): refused as a target")
+        return orbit
     raise TargetError(f"target {target!r} is not the attractor at l_r = {lr:g} m, "
                       f"T = {torque:g} N m ({'; '.join(found)}); choose (l_r, T) in the "
                       f"{target} cell of the scheme diagram or omit the target")
