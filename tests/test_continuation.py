@@ -1,0 +1,140 @@
+"""Continuation of periodic orbits: equations, simulation agreement, located bifurcations."""
+import math
+
+import numpy as np
+import pytest
+
+from bellopt.continuation import ContinuationOptions, StartError, continue_orbit, start_orbit
+from bellopt.continuation.branch import run_branch
+from bellopt.continuation.verify import check_boundary, check_orbit
+from bellopt.params import heart_of_lodz
+
+
+@pytest.fixture(scope="module")
+def falling_2_branch():
+    return continue_orbit(lr=0.0, torque=229.6, to=222.0, step=2.0, scheme="falling_2")
+
+
+def test_branch_points_solve_the_orbit_equations(falling_2_branch):
+    res = falling_2_branch
+    assert res.status == "ok" and len(res.points) >= 4
+    assert res.points[-1].value == pytest.approx(222.0, abs=1e-9)
+    for p in res.points:
+        q = res.base["q0"].copy()
+        q[-1] = p.value
+        r = res.systems[p.segment].residual(p.z, q)
+        assert np.max(np.abs(r)) < 1e-9
+        assert p.scheme == "falling_2" and p.stable
+
+
+def test_branch_points_match_a_simulation_over_one_period(falling_2_branch):
+    res = falling_2_branch
+    for i in (0, len(res.points) // 2, len(res.points) - 1):
+        chk = check_orbit(res, i)
+        assert chk["same_sequence"]
+        assert chk["state_error"] < 1e-7
+        assert abs(chk["period_error"]) < 1e-7
+
+
+def test_multipliers_agree_with_the_optimisers_orbit(falling_2_branch):
+    from bellopt import simulate
+    from bellopt.optimize.orbit import orbit_from_run
+
+    orb = orbit_from_run(simulate(lr=0.0, torque=229.6, t_end=900.0))
+    mine = falling_2_branch.points[0].multipliers
+    assert np.allclose(sorted(np.abs(mine)), sorted(np.abs(orb.multipliers)), atol=1e-7)
+
+
+def test_start_error_names_the_scheme_found():
+    with pytest.raises(StartError, match="settles in"):
+        start_orbit(lr=0.0, torque=229.6, scheme="flying_1", search=5.0, search_step=5.0)
+
+
+def test_orbit_by_continuation_where_rest_gives_another_scheme():
+    # at l_r = 0, T = 190 the bell from rest settles in falling_1; falling_2 coexists
+    st = start_orbit(lr=0.0, torque=190.0, scheme="falling_2")
+    assert "continued" in st.info
+    orb = st.periodic_orbit()
+    assert orb.scheme == "falling_2" and orb.stable and orb.torque == 190.0
+
+
+# -- located special points on constructed systems ----------------------------------
+class _Scalar:
+    """A one-unknown 'orbit' system: residual F(x, lam) and a multiplier m(x, lam)."""
+
+    phases = ()
+    n_calls = (1,)
+    n = 0
+    signature = "toy"
+
+    def __init__(self, F, Fx, Fl, mult):
+        self.F, self.Fx, self.Fl, self.mult = F, Fx, Fl, mult
+
+    def unpack(self, z):
+        return np.zeros((0, 4)), np.array([1.0])
+
+    def residual(self, z, q):
+        return np.array([self.F(z[0], q[-1])])
+
+    def jacobians(self, z, q, k):
+        return self.residual(z, q), np.array([[self.Fx(z[0], q[-1])]]), np.array([self.Fl(z[0], q[-1])])
+
+    def multipliers(self, z, q):
+        return np.array([self.mult(z[0], q[-1]), 0.3, 0.1], dtype=complex)
+
+    def tests(self, z, q):
+        return {"duration:0": 1.0}
+
+    def trajectory(self, z, q):
+        return [np.zeros((2, 4))]
+
+
+def _q(lam):
+    q = np.append(heart_of_lodz().vector(0.0), lam)
+    return q
+
+
+def test_fold_of_a_constructed_map_is_located():
+    # fixed points of f(x) = x + (x^2 + lam) / 4: x = -sqrt(-lam), multiplier 1 + x / 2;
+    # the branch turns back at lam = 0 where the multiplier is +1
+    sys = _Scalar(lambda x, lam: (x * x + lam) / 4, lambda x, lam: x / 2, lambda x, lam: 0.25,
+                  lambda x, lam: 1 + x / 2)
+    res = run_branch(heart_of_lodz(), _q(-1.0), "torque", 1.0, sys, np.array([-1.0]),
+                     scheme="toy", start_info="", options=ContinuationOptions(step=0.1))
+    folds = [s for s in res.special if s.kind == "fold"]
+    assert len(folds) == 1
+    assert folds[0].value == pytest.approx(0.0, abs=1e-4)
+    assert folds[0].detail["critical_multiplier"][0] == pytest.approx(1.0, abs=1e-2)
+    assert res.status == "stopped"  # it cannot reach lam = 1: the branch turns back
+
+
+def test_period_doubling_of_a_constructed_map_is_located():
+    # f(x) = -(1 + lam) x: fixed point 0, multiplier -(1 + lam) through -1 at lam = 0
+    sys = _Scalar(lambda x, lam: -(2 + lam) * x, lambda x, lam: -(2 + lam), lambda x, lam: -x,
+                  lambda x, lam: -(1 + lam))
+    res = run_branch(heart_of_lodz(), _q(-0.5), "torque", 0.47, sys, np.array([0.0]),
+                     scheme="toy", start_info="", options=ContinuationOptions(step=0.1))
+    pd = [s for s in res.special if s.kind == "period_doubling"]
+    assert res.status == "ok" and len(pd) == 1
+    assert pd[0].value == pytest.approx(0.0, abs=1e-4)
+    assert pd[0].detail["stable_before"] and not pd[0].detail["stable_after"]
+
+
+# -- the l_r = 0 boundaries, checked by simulation ------------------------------------
+@pytest.mark.slow
+def test_lower_end_of_falling_2_at_lr_0():
+    res = continue_orbit(lr=0.0, torque=215.0, scheme="falling_2", to=160.0, step=2.0)
+    b = res.boundaries()
+    assert b and b[0].kind == "branch_point" and 165.0 < b[0].value < 170.0
+    chk = check_boundary(res, b[0], offset=0.5)
+    assert chk["confirmed"], chk
+
+
+@pytest.mark.slow
+def test_upper_end_of_falling_1_at_lr_0():
+    res = continue_orbit(lr=0.0, torque=150.0, scheme="falling_1", to=230.0, step=2.0)
+    b = res.boundaries()
+    assert b and b[0].kind == "grazing" and 205.0 < b[0].value < 207.5
+    chk = check_boundary(res, b[0], offset=0.5)
+    assert chk["confirmed"], chk
+    assert not math.isnan(b[0].value)
