@@ -153,3 +153,56 @@ def cmd_continue(args) -> int:
               file=sys.stderr)
         return EXIT_INCOMPLETE
     return EXIT_OK
+
+
+def add_coexistence_option(p) -> None:
+    """The ``--coexistence`` option of ``bellopt diagram``."""
+    p.add_argument("--coexistence", action="store_true",
+                   help="also find every stable scheme per cell (quadratic launch diagram in "
+                        "DIR/quadratic/, hysteresis sweeps along both axes): adds "
+                        "stable_schemes and n_stable to DIR/diagram.csv, writes "
+                        "DIR/coexistence.png and DIR/coexistence.json (settled judge, "
+                        "constant drive)")
+
+
+def check_coexistence(args) -> None:
+    """Refuse ``--coexistence`` with options it does not support (before any work)."""
+    if getattr(args, "coexistence", False):
+        if args.judge != "settled":
+            raise UsageError("--coexistence needs --judge settled")
+        if args.launch != "constant":
+            raise UsageError("--coexistence needs the constant drive (--launch constant): the "
+                             "map adds the quadratic launch itself")
+
+
+def run_coexistence(args, diagram) -> None:
+    """Add the multistability map to a computed from-rest diagram (``--coexistence``)."""
+    import time
+
+    from .continuation.coexistence import coexistence_map
+    from .continuation.plot import plot_coexistence
+    from .diagram import compute_diagram
+
+    start = time.perf_counter()
+    quad = compute_diagram(diagram.grid, judge="settled", at=args.at, schedule="quadratic",
+                           bell=diagram.bell, early_stop=not args.no_early_stop,
+                           workers=args.workers, out_dir=args.out / "quadratic",
+                           chunk_size=args.chunk_size, progress=False if args.quiet else None,
+                           overwrite=args.overwrite)
+    show = not args.quiet and sys.stderr.isatty()
+
+    def progress(done, total):
+        if show:
+            print(f"\rsweeps: {done}/{total} lines", end="", file=sys.stderr, flush=True)
+
+    m = coexistence_map(diagram, quadratic=quad, workers=args.workers, progress=progress)
+    if show:
+        print(file=sys.stderr)
+    m.table.to_csv(args.out / "diagram.csv", index=False)
+    summary = {**m.to_dict(), "wall_with_quadratic": time.perf_counter() - start}
+    (args.out / "coexistence.json").write_text(json.dumps(_json_safe(summary), indent=1) + "\n")
+    plot_coexistence(m, diagram).savefig(args.out / "coexistence.png", dpi=150)
+    pairs = ", ".join(f"{k} {v}" for k, v in list(summary["coexisting"].items())[:6])
+    print(f"multistability map: {int((m.table['n_stable'] >= 2).sum())} of {len(m.table)} cells "
+          f"with 2+ stable schemes ({pairs}); {summary['wall_with_quadratic']:.1f} s")
+    print(f"wrote {args.out / 'coexistence.png'}, {args.out / 'coexistence.json'}")

@@ -119,6 +119,9 @@ def register(sub) -> None:
     p.add_argument("--no-early-stop", action="store_true",
                    help="run every cell to --at (default: a settled cell stops once its "
                         "motion is periodic to 1e-5)")
+    from .cli_continue import add_coexistence_option
+
+    add_coexistence_option(p)
     p.set_defaults(func=cmd_diagram)
 
     p = sub.add_parser(
@@ -205,8 +208,11 @@ def cmd_diagram(args) -> int:
     grid = _axes(args, {"lr": (-1.3, 0.23, 0.01), "torque": (100.0, 625.0, 12.5),
                         "lr_fixed": 0.0, "torque_fixed": 229.6, "n_axes": 2})
     _check_out(args.out)
+    from .cli_continue import check_coexistence, run_coexistence
     from .diagram import compute_diagram
     from .plot_diagram import plot_diagram
+
+    check_coexistence(args)
 
     start = time.perf_counter()
     d = compute_diagram(grid, judge=args.judge, at=args.at, schedule=schedule, bell=bell,
@@ -218,6 +224,8 @@ def cmd_diagram(args) -> int:
     fig.savefig(args.out / "diagram.png", dpi=150)
     _summary(d, wall)
     print(f"wrote {args.out / 'diagram.csv'}, {args.out / 'diagram.png'}")
+    if args.coexistence:
+        run_coexistence(args, d)
     return _failed(d)
 
 

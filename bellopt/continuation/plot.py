@@ -5,13 +5,16 @@ import math
 
 import numpy as np
 
-__all__ = ["plot_branch"]
+__all__ = ["plot_branch", "plot_coexistence"]
 
 _MARKERS = {"fold": ("s", "tab:red"), "branch_point": ("D", "tab:red"),
             "period_doubling": ("^", "tab:purple"), "torus": ("o", "tab:purple"),
             "grazing": ("v", "tab:orange"), "sequence_change": ("P", "tab:green"),
             "stop": ("x", "k"), "end": ("|", "0.4")}
 _UNITS = {"torque": "T (N m)", "lr": "l_r (m)"}
+# Edges of the stable regions: colours apart from the diagram's fill colours.
+_EDGE_COLOURS = {"falling_2": "tab:cyan", "falling_1": "tab:brown", "flying_2": "tab:pink",
+                 "flying_1": "tab:olive", "double_kiss": "tab:purple"}
 
 
 def plot_branch(result, *, title: str | None = None):
@@ -60,4 +63,49 @@ def plot_branch(result, *, title: str | None = None):
     axes[1].set_xlabel(_UNITS.get(result.param, result.param))
     axes[0].set_title(title or f"{result.scheme} orbit continued in {result.param} "
                                f"({result.status}: {result.message})", fontsize=9)
+    return fig
+
+
+def plot_coexistence(cmap, diagram, *, title: str | None = None):
+    """The from-rest diagram with the multistability map drawn over it.
+
+    Cells where two or more schemes are stable get a black dot; the edge of
+    the region where each proper scheme is stable (from the map) is drawn as
+    a line in that scheme's darkened colour.
+
+    Parameters
+    ----------
+    cmap : CoexistenceMap
+    diagram : Diagram
+        The from-rest diagram of the same grid.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.lines import Line2D
+
+    from ..plot_diagram import plot_diagram
+    from .coexistence import PROPER_SCHEMES
+
+    fig = plot_diagram(diagram, title=title or "From rest (colours) and the multistability map:\n"
+                       "dots: 2+ stable schemes; lines: edge of each scheme's stable region")
+    fig.set_size_inches(12, 7)
+    ax = fig.axes[0]
+    g = cmap.grid
+    xv, yv = g.x.values, g.y.values
+    X, Y = np.meshgrid(xv, yv)
+    multi = cmap.table["n_stable"].to_numpy().reshape(g.shape) >= 2
+    dot = {"ls": "none", "marker": "o", "mfc": "white", "mec": "k", "mew": 0.5}
+    ax.plot(X[multi], Y[multi], ms=3, **dot)
+    handles = [Line2D([], [], ms=5, label="2+ stable schemes", **dot)]
+    for s in PROPER_SCHEMES:
+        m = cmap.stable_mask(s).astype(float)
+        if 0 < m.sum() < m.size:
+            col = _EDGE_COLOURS[s]
+            ax.contour(X, Y, m, levels=[0.5], colors=["white"], linewidths=2.6)
+            ax.contour(X, Y, m, levels=[0.5], colors=[col], linewidths=1.3)
+            handles.append(Line2D([], [], color=col, lw=1.5, label=f"{s} stable (edge)"))
+    ax.legend(handles=handles, loc="upper left", fontsize="x-small", framealpha=0.8)
     return fig

@@ -1,0 +1,255 @@
+"""Multistability maps: every ringing scheme found stable at each cell of a diagram grid.
+
+A from-rest diagram answers where a run *from rest* ends. Here each cell
+also gets the schemes reached by
+
+* the quadratic launch from rest (a second diagram on the same grid), and
+* four *hysteresis sweeps*: along each line of the grid (each row up and
+  down in ``x``, each column up and down in ``y``), the
+  first cell runs from rest and every next cell starts from the final state
+  of the previous one, so an attractor is carried along for as long as it
+  exists and stays stable (a continuation by simulation).
+
+Each sweep run is judged (settled judge, 120 s window) every ``check_every``
+seconds and stops once two successive checks give the same periodic
+scheme, at the latest after ``sweep_time`` seconds. A cell's
+``stable_schemes`` are the distinct schemes of its from-rest, quadratic and
+sweep runs (irregular motion, ``other``, counts as one attractor class).
+
+What it can miss: an attractor whose basin none of these starts enters (one
+that is never reached from rest at any cell of a grid line, or is reached
+only in a region cut off along every grid line by a cell where it is lost);
+an attractor lost and regained between two grid points; and it cannot tell
+two different attractors of the same scheme apart. Sweep runs are judged
+after at most ``sweep_time`` s (the from-rest diagram after 2400 s), so a
+slowly settling motion may be counted as ``other``.
+"""
+from __future__ import annotations
+
+import math
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..classify import classify
+from ..params import ParameterError
+from ..simulate import SimulationOptions, Simulator
+
+__all__ = [
+    "PROPER_SCHEMES",
+    "SWEEPS",
+    "CoexistenceMap",
+    "CoexistenceOptions",
+    "coexistence_map",
+]
+
+#: The four sweeps: (name, axis swept, direction).
+SWEEPS = (("x_up", 0, 1), ("x_down", 0, -1), ("y_up", 1, 1), ("y_down", 1, -1))
+#: Schemes with a periodic orbit of their own name (for boundaries and counts).
+PROPER_SCHEMES = ("falling_2", "falling_1", "flying_2", "flying_1", "double_kiss")
+_OPTIONS = SimulationOptions(record_zero_passages=False)
+
+
+class _Window:
+    """The part of a run the classifier reads (its recent events)."""
+
+    status = "ok"
+
+    def __init__(self, events, t):
+        self.events, self.t = events, t
+
+
+@dataclass(frozen=True)
+class CoexistenceOptions:
+    """Settings of :func:`coexistence_map`.
+
+    Attributes
+    ----------
+    sweep_time : float
+        Longest run per cell of a sweep, s (>= 240).
+    check_every : float
+        Model time between settle checks of a sweep run, s.
+    first_time : float
+        Length of the from-rest run that starts each sweep, s.
+    """
+
+    sweep_time: float = 1200.0
+    check_every: float = 120.0
+    first_time: float = 2400.0
+
+    def __post_init__(self):
+        if not self.sweep_time >= 240:
+            raise ParameterError(f"sweep_time must be >= 240 s, got {self.sweep_time!r}")
+        if not (math.isfinite(self.check_every) and self.check_every > 0):
+            raise ParameterError(f"check_every must be > 0 s, got {self.check_every!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class CoexistenceMap:
+    """What :func:`coexistence_map` returns.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        One row per cell: the from-rest diagram's columns, then
+        ``scheme_quadratic``, one column per sweep (``sweep_x_up`` ...,
+        the scheme the sweep run settled in), ``stable_schemes`` (``|``-joined,
+        sorted) and ``n_stable``.
+    grid : Grid
+    options : CoexistenceOptions
+    stats : dict
+        ``wall`` (s), ``sweep_runs``, ``workers``.
+    """
+
+    table: object
+    grid: object
+    options: CoexistenceOptions
+    stats: dict = field(default_factory=dict)
+
+    def to_pandas(self):
+        """The table (a copy)."""
+        return self.table.copy()
+
+    def to_dict(self) -> dict:
+        """Summary: counts of cells by number of stable schemes, and of coexisting pairs."""
+        t = self.table
+        pairs = t.loc[t["n_stable"] >= 2, "stable_schemes"].value_counts()
+        return {"cells": len(t),
+                "n_stable": {int(k): int(v) for k, v in t["n_stable"].value_counts().items()},
+                "coexisting": {str(k): int(v) for k, v in pairs.items()},
+                "options": dict(self.options.__dict__), "stats": self.stats}
+
+    def stable_mask(self, scheme: str) -> np.ndarray:
+        """Boolean array (grid shape) of the cells where ``scheme`` is among the stable ones."""
+        has = self.table["stable_schemes"].map(lambda s: scheme in s.split("|"))
+        return has.to_numpy(dtype=bool).reshape(self.grid.shape)
+
+
+def _cell_parameters(grid, bell, i):
+    vals = grid.cell(i)
+    lr, torque = vals.pop("lr"), vals.pop("torque")
+    return (bell.replace(**vals) if vals else bell), lr, torque
+
+
+def _settle(bell, lr, torque, x0, t_max, every):
+    """Run from ``x0``; returns ``(scheme, final_state)``: stops when two successive
+    checks give the same periodic scheme."""
+    if x0 is not None:
+        # a run that ended with the clapper resting on the bell: restart just off the contact
+        # (the simulator starts in free flight; the clapper sticks again if it presses)
+        x0 = np.array(x0, dtype=float)
+        r = x0[1] - x0[0]
+        if abs(r) >= bell.alpha * (1 - 1e-12):
+            x0[1] = x0[0] + math.copysign(bell.alpha * (1 - 1e-9), r)
+    sim = Simulator(bell, lr=lr, torque=torque, x0=x0, options=_OPTIONS)
+    last, t = None, 240.0
+    scheme = "other"
+    while True:
+        t = min(t, t_max)
+        if sim.advance(t) != "ok":
+            return f"({sim.status})", None
+        c = classify(_Window(sim.events_since(t - 120.0), t))
+        scheme = c.scheme
+        if scheme == last and scheme != "other":
+            break
+        last = scheme
+        if t >= t_max:
+            break
+        t += every
+    return scheme, sim.x.copy()
+
+
+def _sweep_line(task):
+    """One sweep: ``(cells, schemes)`` along a line of cells."""
+    grid, bell, cells, opts = task
+    out, x = [], None
+    for k, i in enumerate(cells):
+        b, lr, torque = _cell_parameters(grid, bell, i)
+        if x is None:
+            scheme, x = _settle(b, lr, torque, None, opts.first_time, opts.check_every)
+        else:
+            scheme, x = _settle(b, lr, torque, x, opts.sweep_time, opts.check_every)
+        out.append(scheme)
+    return cells, out
+
+
+def _lines(shape, axis, direction):
+    ny, nx = shape
+    idx = np.arange(ny * nx).reshape(ny, nx)
+    lines = [idx[r, :] for r in range(ny)] if axis == 0 else [idx[:, c] for c in range(nx)]
+    return [list(map(int, ln[::direction])) for ln in lines]
+
+
+def coexistence_map(diagram, *, quadratic=None, options: CoexistenceOptions | None = None,
+                    workers: int | None = None, progress=None) -> CoexistenceMap:
+    """Stable schemes of every cell of a from-rest diagram's grid.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The from-rest diagram (constant drive); its grid, bell and schemes.
+    quadratic : Diagram, optional
+        The quadratic launch's diagram on the same grid (skipped if None).
+    options : CoexistenceOptions, optional
+    workers : int, optional
+        Worker processes for the sweeps (default 2; 1 runs here).
+    progress : callable, optional
+        Called with ``(done, total)`` sweep lines.
+
+    Returns
+    -------
+    CoexistenceMap
+    """
+    start = time.perf_counter()
+    opts = CoexistenceOptions() if options is None else options
+    grid, bell = diagram.grid, diagram.bell
+    if grid.y is None:
+        raise ParameterError("a multistability map needs a two-parameter grid")
+    tasks, names = [], []
+    for name, axis, direction in SWEEPS:
+        for line in _lines(grid.shape, axis, direction):
+            tasks.append((grid, bell, line, opts))
+            names.append(name)
+    n = len(grid)
+    res = {name: [None] * n for name, _, _ in SWEEPS}
+    workers = 2 if workers is None else int(workers)
+    done = 0
+
+    def collect(name, cells, schemes):
+        for i, s in zip(cells, schemes):
+            res[name][i] = s
+
+    if workers <= 1:
+        for name, task in zip(names, tasks):
+            collect(name, *_sweep_line(task))
+            done += 1
+            if progress:
+                progress(done, len(tasks))
+    else:
+        # long lines first so the pool's tail is short
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            for name, (cells, schemes) in zip(names, ex.map(_sweep_line, tasks, chunksize=1)):
+                collect(name, cells, schemes)
+                done += 1
+                if progress:
+                    progress(done, len(tasks))
+    table = diagram.table.copy()
+    if quadratic is not None:
+        table["scheme_quadratic"] = quadratic.table["scheme"].to_numpy()
+    for name, _, _ in SWEEPS:
+        table[f"sweep_{name}"] = res[name]
+    cols = ["scheme"] + (["scheme_quadratic"] if quadratic is not None else []) + \
+        [f"sweep_{name}" for name, _, _ in SWEEPS]
+
+    def found(row):
+        return sorted({row[c] for c in cols if isinstance(row[c], str)
+                       and not row[c].startswith("(") and row[c] != "failed"})
+
+    sets = [found(r) for r in table[cols].to_dict("records")]
+    table["stable_schemes"] = ["|".join(s) for s in sets]
+    table["n_stable"] = [len(s) for s in sets]
+    return CoexistenceMap(table=table, grid=grid, options=opts,
+                          stats={"wall": time.perf_counter() - start, "sweep_runs": 4 * n,
+                                 "workers": workers})
