@@ -9,7 +9,12 @@ Steps (each reusing what an earlier run of the same inputs left):
 3. per candidate: the 2-minute scheme, robustness margins, the transient of
    the constant drive (from the diagram) and of the quadratic launch;
 4. the best candidates by the objective get the launch comparison and the
-   launch optimiser (validated by simulation);
+   launch optimiser (validated by simulation), and (with launches, or
+   ``stability=True``) exact stability margins by continuation and basin
+   stability; every candidate gets its cell's coexisting schemes from the
+   multistability map (quadratic-launch diagram + hysteresis sweeps); with
+   several wanted schemes, cells where one yoke and torque give several of
+   them, each with the launch that selects it;
 5. the design table (CSV, Markdown), figures and ``summary.json``.
 
 Final files are written to temporary names and renamed, so ``results/NAME/``
@@ -156,7 +161,8 @@ def _sort(frame, objective: str):
 
 
 def solve(problem: Problem, *, results_dir="results", workers: int | None = None,
-          progress: bool | None = None, time_limit: float = 60.0, log=None) -> SolveResult:
+          progress: bool | None = None, time_limit: float = 60.0, log=None,
+          stability: bool | None = None) -> SolveResult:
     """Run a design problem and write ``results_dir/NAME/``.
 
     Parameters
@@ -173,6 +179,9 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         Per launch optimisation, s.
     log : callable, optional
         ``log(str)`` for progress lines (default: silent).
+    stability : bool, optional
+        Stability margins (continuation) and basin stability of the best
+        ``problem.candidates`` designs; default: when the problem optimises launches.
 
     Returns
     -------
@@ -200,6 +209,16 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
                                           progress=progress, overwrite=True)
         timings[f"diagram_{judge}"] = time.perf_counter() - t0
     settled, perceived = diagrams["settled"], diagrams["perceived"]
+    from .continuation.tables import (STABILITY_COLUMNS, grid_coexistence, multi_scheme_designs,
+                                      stability_for_rows)
+
+    t0 = time.perf_counter()
+    say("multistability map (quadratic launch diagram and hysteresis sweeps)")
+    cmap = grid_coexistence(settled, bell=problem.bell, at=problem.settled_at,
+                            out_dir=out / "diagrams" / "quadratic", workers=workers,
+                            progress=progress)
+    coexist = cmap.table.set_index("cell")["stable_schemes"]
+    timings["coexistence"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     cand = _candidates(problem, settled, perceived)
@@ -216,6 +235,9 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         rows.append({"l_r": lr, "T": T, "scheme": scheme, "scheme_2min": c["scheme_2min"],
                      "scheme_38min": scheme, "robustness_margin_lr": m_lr,
                      "robustness_margin_T": m_T, "margin_is_lower_bound": lower,
+                     "stability_margin_T": math.nan, "stability_margin_lr": math.nan,
+                     "coexisting_schemes": coexist.get(int(c["cell"]), ""),
+                     "basin_stability": math.nan,
                      "transient_constant": float(c["transient_time"]),
                      "transient_quadratic": q[0], "transient_optimised": math.nan,
                      "max_energy_dissipated": float(c["max_energy_dissipated"]),
@@ -248,6 +270,29 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         timings["launch_optimisation"] = time.perf_counter() - t0
         frame = _sort(frame, problem.objective)
 
+    stability_rows = []
+    if (problem.optimise_launch if stability is None else stability) and len(frame):
+        t0 = time.perf_counter()
+        top = list(frame.head(problem.candidates).index)
+        say(f"stability margins and basin stability of {len(top)} design(s)")
+        got = stability_for_rows(problem.bell, [(float(frame.loc[i, "l_r"]), float(frame.loc[i, "T"]),
+                                                 str(frame.loc[i, "scheme"])) for i in top],
+                                 cache, _key)
+        for i, g in zip(top, got):
+            for col in STABILITY_COLUMNS:
+                if col != "coexisting_schemes":
+                    frame.loc[i, col] = math.nan if g.get(col) is None else g[col]
+            stability_rows.append({"l_r": float(frame.loc[i, "l_r"]), "T": float(frame.loc[i, "T"]),
+                                   "scheme": str(frame.loc[i, "scheme"]), **g})
+        timings["stability"] = time.perf_counter() - t0
+    multi = None
+    if len(problem.schemes) > 1:
+        t0 = time.perf_counter()
+        multi = multi_scheme_designs(cmap, problem.bell, problem.schemes, problem.lr,
+                                     problem.torque, limit=problem.candidates, cache=cache,
+                                     key_fn=_key, t_settle=problem.settled_at)
+        _write_atomic(out / "multi_scheme_designs.csv", multi.to_csv(index=False))
+        timings["multi_scheme"] = time.perf_counter() - t0
     table = DesignTable(frame[list(DESIGN_COLUMNS)].reset_index(drop=True), problem.objective)
     status = "ok" if len(table) else "no_candidates"
     message = (f"{len(table)} candidate design(s)" if len(table) else
@@ -256,7 +301,14 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     yokes = _yoke_summary(table, problem.schemes) if len(problem.schemes) > 1 else None
     if yokes is not None:
         _write_atomic(out / "yokes.csv", yokes.to_csv(index=False))
-    _write_atomic(out / "design_table.md", _markdown_report(problem, table, message, yokes))
+    report = _markdown_report(problem, table, message, yokes)
+    if multi is not None:
+        report += ("\n## One yoke, one torque, several schemes\n\nCells where two or more wanted "
+                   "schemes are stable (multistability map), each reached from rest by its own "
+                   "launch (hold: the torque hold_torque N m for hold_time s, then T), validated "
+                   "by simulation.\n\n" + (DesignTable(multi, problem.objective).to_markdown()
+                                             if len(multi) else "(none in the design range)\n"))
+    _write_atomic(out / "design_table.md", report)
     figures = _figures(problem, settled, perceived, table, out) if problem.figures else []
     summary = {
         "status": status, "message": message, "problem": problem.name,
@@ -265,6 +317,8 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         "n_candidates": len(table), "launches": launches, "figures": figures,
         "grid": {"lr": grid.x.to_dict(), "torque": grid.y.to_dict()},
         "timings_s": timings, "cache_hits": cache.hits,
+        "stability": stability_rows, "coexistence": cmap.to_dict(),
+        "multi_scheme_designs": [] if multi is None else multi.to_dict("records"),
         "provenance": {"bellopt": __version__, "casadi": casadi.__version__,
                        "ipopt": _ipopt_version(), "numpy": np.__version__,
                        "python": platform.python_version(),

@@ -146,7 +146,7 @@ def _pushes(orbit: StartOrbit, t_from: float, horizon: float) -> list:
     t0 = -start_offset(orbit.system, orbit.z)
     out, t, cur = [], t0, None
     P = float(D.sum())
-    for _ in range(int(math.ceil((horizon + t_from) / P)) + 2):
+    for _ in range(math.ceil((horizon + t_from) / P) + 2):
         for ph, d in zip(orbit.system.phases, D):
             if ph.zone and cur is None:
                 cur = t

@@ -1,0 +1,132 @@
+"""The design-table pieces that need more than the from-rest diagrams (used by ``solve``).
+
+* :func:`grid_coexistence`: the multistability map of a problem's grid
+  (quadratic-launch diagram, resumable, plus hysteresis sweeps);
+* :func:`stability_for_rows`: exact stability margins and basin stability of chosen designs;
+* :func:`multi_scheme_designs`: designs where one yoke and one torque give several wanted
+  schemes, each reached by its own launch from rest (validated by simulation).
+"""
+from __future__ import annotations
+
+import math
+
+__all__ = ["grid_coexistence", "stability_for_rows", "multi_scheme_designs", "STABILITY_COLUMNS"]
+
+#: Columns added to a design table.
+STABILITY_COLUMNS = ("stability_margin_T", "stability_margin_lr", "coexisting_schemes",
+                     "basin_stability")
+
+
+def grid_coexistence(settled, *, bell, at: float, out_dir, workers=None, progress=None):
+    """Multistability map over the grid of a settled from-rest diagram.
+
+    Parameters
+    ----------
+    settled : Diagram
+        Settled, constant-drive diagram.
+    bell : Bell
+    at : float
+        Judging time of the quadratic-launch diagram, s.
+    out_dir : path
+        Where the quadratic diagram's chunks live (resumable).
+    workers : int, optional
+    progress : bool, optional
+
+    Returns
+    -------
+    CoexistenceMap
+    """
+    from ..diagram import compute_diagram
+    from .coexistence import coexistence_map
+
+    quad = compute_diagram(settled.grid, judge="settled", at=at, schedule="quadratic", bell=bell,
+                           workers=workers, out_dir=out_dir, progress=progress, overwrite=True)
+    return coexistence_map(settled, quadratic=quad, workers=workers or 2)
+
+
+def stability_for_rows(bell, rows, cache, key_fn) -> list:
+    """:func:`~bellopt.continuation.design.design_stability` of each ``(lr, T, scheme)``, cached.
+
+    Parameters
+    ----------
+    bell : Bell
+    rows : iterable of tuple
+        ``(lr, T, scheme)``, m, N m.
+    cache : object
+        With ``get(key)`` and ``put(key, value)`` (JSON values).
+    key_fn : callable
+        ``key_fn(*parts) -> str``.
+
+    Returns
+    -------
+    list of dict
+    """
+    import json
+
+    from .design import design_stability
+
+    out = []
+    for lr, T, scheme in rows:
+        key = key_fn("stability", bell, lr, T, scheme)
+        hit = cache.get(key)
+        if hit is None:
+            hit = design_stability(bell, lr=lr, torque=T, scheme=scheme)
+            hit = json.loads(json.dumps(hit, default=lambda v: None if isinstance(v, float)
+                                        and not math.isfinite(v) else str(v)))
+            cache.put(key, hit)
+        out.append(hit)
+    return out
+
+
+def multi_scheme_designs(cmap, bell, schemes, lr_range, T_range, *, limit: int, cache, key_fn,
+                         t_settle: float):
+    """Cells of the design range where two or more wanted schemes are stable, each with
+    the launch that selects it.
+
+    Parameters
+    ----------
+    cmap : CoexistenceMap
+    bell : Bell
+    schemes : sequence of str
+        The wanted schemes.
+    lr_range, T_range : Range
+        The design range (``lo``, ``hi``), m and N m.
+    limit : int
+        Most cells examined (those with the most wanted schemes, then lowest ``T``).
+    cache, key_fn
+        As in :func:`stability_for_rows`.
+    t_settle : float
+        Validation run after the launch, s.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (cell, scheme): ``l_r``, ``T``, ``scheme``, ``launch``
+        (``constant``, ``quadratic``, ``hold``), ``hold_torque`` (N m), ``hold_time`` (s),
+        ``validated``; only cells where at least two wanted schemes got a validated launch.
+    """
+    import pandas as pd
+
+    from .design import selecting_launch
+
+    t = cmap.table
+    inside = ((t["lr"] >= lr_range.lo - 1e-9) & (t["lr"] <= lr_range.hi + 1e-9)
+              & (t["torque"] >= T_range.lo - 1e-9) & (t["torque"] <= T_range.hi + 1e-9))
+    wanted = t["stable_schemes"].map(lambda s: [x for x in s.split("|") if x in schemes])
+    pick = t[inside & (wanted.map(len) >= 2)].assign(_n=wanted.map(len))
+    pick = pick.sort_values(["_n", "torque"], ascending=[False, True]).head(limit)
+    rows = []
+    for _, c in pick.iterrows():
+        lr, T = float(c["lr"]), float(c["torque"])
+        got = []
+        for s in [x for x in c["stable_schemes"].split("|") if x in schemes]:
+            key = key_fn("select", bell, lr, T, s, t_settle)
+            hit = cache.get(key)
+            if hit is None:
+                hit = selecting_launch(bell, lr=lr, torque=T, scheme=s, t_settle=t_settle)
+                cache.put(key, hit)
+            got.append({"l_r": lr, "T": T, "scheme": s, **hit})
+        if sum(g["validated"] for g in got) >= 2:
+            rows += got
+    return pd.DataFrame(rows, columns=["l_r", "T", "scheme", "launch", "hold_torque",
+                                       "hold_time", "validated"])
