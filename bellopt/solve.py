@@ -191,6 +191,7 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     import pandas as pd
 
     from . import __version__
+    from .continuation import tables as stab
     from .diagram import compute_diagram
 
     say = log or (lambda msg: None)
@@ -209,12 +210,9 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
                                           progress=progress, overwrite=True)
         timings[f"diagram_{judge}"] = time.perf_counter() - t0
     settled, perceived = diagrams["settled"], diagrams["perceived"]
-    from .continuation.tables import (STABILITY_COLUMNS, grid_coexistence, multi_scheme_designs,
-                                      stability_for_rows)
-
     t0 = time.perf_counter()
     say("multistability map (quadratic launch diagram and hysteresis sweeps)")
-    cmap = grid_coexistence(settled, bell=problem.bell, at=problem.settled_at,
+    cmap = stab.grid_coexistence(settled, bell=problem.bell, at=problem.settled_at,
                             out_dir=out / "diagrams" / "quadratic", workers=workers,
                             progress=progress)
     coexist = cmap.table.set_index("cell")["stable_schemes"]
@@ -275,11 +273,11 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         t0 = time.perf_counter()
         top = list(frame.head(problem.candidates).index)
         say(f"stability margins and basin stability of {len(top)} design(s)")
-        got = stability_for_rows(problem.bell, [(float(frame.loc[i, "l_r"]), float(frame.loc[i, "T"]),
+        got = stab.stability_for_rows(problem.bell, [(float(frame.loc[i, "l_r"]), float(frame.loc[i, "T"]),
                                                  str(frame.loc[i, "scheme"])) for i in top],
                                  cache, _key)
         for i, g in zip(top, got):
-            for col in STABILITY_COLUMNS:
+            for col in stab.STABILITY_COLUMNS:
                 if col != "coexisting_schemes":
                     frame.loc[i, col] = math.nan if g.get(col) is None else g[col]
             stability_rows.append({"l_r": float(frame.loc[i, "l_r"]), "T": float(frame.loc[i, "T"]),
@@ -288,7 +286,7 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     multi = None
     if len(problem.schemes) > 1:
         t0 = time.perf_counter()
-        multi = multi_scheme_designs(cmap, problem.bell, problem.schemes, problem.lr,
+        multi = stab.multi_scheme_designs(cmap, problem.bell, problem.schemes, problem.lr,
                                      problem.torque, limit=problem.candidates, cache=cache,
                                      key_fn=_key, t_settle=problem.settled_at)
         _write_atomic(out / "multi_scheme_designs.csv", multi.to_csv(index=False))

@@ -23,7 +23,7 @@ from .api import StartError, StartOrbit, continue_orbit, start_orbit
 from .basin import basin_stability
 from .result import ContinuationOptions
 
-__all__ = ["stability_margin", "design_stability", "selecting_launch"]
+__all__ = ["design_stability", "selecting_launch", "stability_margin"]
 
 
 def _first_boundary(res, scheme: str):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["grid_coexistence", "stability_for_rows", "multi_scheme_designs", "STABILITY_COLUMNS"]
+__all__ = ["STABILITY_COLUMNS", "grid_coexistence", "multi_scheme_designs", "stability_for_rows"]
 
 #: Columns added to a design table.
 STABILITY_COLUMNS = ("stability_margin_T", "stability_margin_lr", "coexisting_schemes",
