@@ -62,6 +62,7 @@ class _Pt:
     tests: dict
     err: float
     iters: int = 0
+    J: np.ndarray | None = None
 
 
 class _Branch:
@@ -92,23 +93,33 @@ class _Branch:
         return float(self.theta ** 2 * (a[:-1] @ b[:-1]) + a[-1] * b[-1])
 
     def tangent(self, seg, z, lam, t_prev):
-        """Unit tangent at a solution, oriented like ``t_prev``."""
+        """Unit tangent at a solution, oriented like ``t_prev``, and the Jacobian
+        ``[F_z, F_lam]`` there."""
         _, Jz, Jl = self._jac(seg, z, lam)
+        J = np.column_stack([Jz, Jl])
         w = np.append(self.theta ** 2 * t_prev[:-1], t_prev[-1])
-        A = np.vstack([np.column_stack([Jz, Jl]), w])
         rhs = np.zeros(len(z) + 1)
         rhs[-1] = 1.0
-        t = np.linalg.solve(A, rhs)
-        return t / self._norm(t)
+        t = np.linalg.solve(np.vstack([J, w]), rhs)
+        return t / self._norm(t), J
 
-    def correct(self, seg, y_pred, t, lam_fixed=None):
+    def correct(self, seg, y_pred, t, lam_fixed=None, J0=None):
         """Newton on the orbit equations plus the arclength condition (or at fixed
-        parameter): ``(z, lam, residual, iterations)`` or None."""
+        parameter): ``(z, lam, residual, iterations)`` or None.
+
+        With ``J0`` (the Jacobian ``[F_z, F_lam]`` at a nearby point) a chord
+        iteration runs first, one residual per step; it hands over to full Newton
+        if it does not converge quickly."""
         y = y_pred.copy()
         if lam_fixed is not None:
             y[-1] = lam_fixed / self.h
         w = np.append(self.theta ** 2 * t[:-1], t[-1])
-        err = math.inf
+        if J0 is not None:
+            got = self._chord(seg, y, y_pred, w, J0, lam_fixed is not None)
+            if got is not None and got[0] == "done":
+                return got[1]
+            if got is not None:
+                y = got[1]
         for it in range(1, self.opts.max_newton + 1):
             lam = y[-1] * self.h
             r, Jz, Jl = self._jac(seg, y[:-1], lam)
@@ -136,17 +147,44 @@ class _Branch:
                 return None
         return None
 
+    def _chord(self, seg, y, y_pred, w, J0, fixed: bool, max_iter: int = 8):
+        """Chord iterations with the fixed matrix ``J0``: ``("done", result)``, ``("go", y)``
+        (hand the iterate to Newton) or None (hand the start to Newton)."""
+        import scipy.linalg as sla
+
+        A = J0[:, :-1] if fixed else np.vstack([J0, w])
+        try:
+            lu = sla.lu_factor(A)
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        prev = math.inf
+        for it in range(1, max_iter + 1):
+            lam = y[-1] * self.h
+            r = self.systems[seg].residual(y[:-1], self.q(lam))
+            err = float(np.max(np.abs(r)))
+            if not np.isfinite(err) or err > 1e2:
+                return None
+            g = r if fixed else np.append(r, w @ (y - y_pred))
+            if err < self.opts.tol and (fixed or abs(g[-1]) < 1e-9):
+                return "done", (y[:-1].copy(), lam, err, it)
+            if err > 0.7 * prev:  # not contracting fast enough: Newton takes over
+                return "go", y
+            prev = err
+            dy = sla.lu_solve(lu, g)
+            y = y - (np.append(dy, 0.0) if fixed else dy)
+        return "go", y
+
     def make_point(self, seg, z, lam, t_prev, err, iters=0) -> _Pt:
         """An accepted point with its tangent, multipliers and tests."""
-        t = self.tangent(seg, z, lam, t_prev)
+        t, J = self.tangent(seg, z, lam, t_prev)
         sys = self.systems[seg]
         q = self.q(lam)
-        return _Pt(seg, z, lam, t, sys.multipliers(z, q), sys.tests(z, q), err, iters)
+        return _Pt(seg, z, lam, t, sys.multipliers(z, q), sys.tests(z, q), err, iters, J)
 
     def point_at(self, a: _Pt, s: float):
         """The branch point at arclength ``s`` from ``a`` along ``a``'s tangent line."""
         y0 = np.append(a.z, a.lam / self.h)
-        got = self.correct(a.seg, y0 + s * a.t, a.t)
+        got = self.correct(a.seg, y0 + s * a.t, a.t, J0=a.J)
         if got is None:
             return None
         z, lam, err, it = got
@@ -256,7 +294,7 @@ def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
     # first tangent: along the parameter, in the direction of the target
     t0 = np.zeros(len(z0) + 1)
     t0[-1] = br.dir
-    t = br.tangent(0, z0, lam0, t0)
+    t, _ = br.tangent(0, z0, lam0, t0)
     dz = np.linalg.norm(t[:-1]) / max(abs(t[-1]), 1e-12)
     br.theta = 1.0 / max(dz, 1e-9)
     err0 = float(np.max(np.abs(system.residual(z0, br.q(lam0)))))
@@ -301,11 +339,12 @@ def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
         lam_rate = cur.t[-1] * h  # d lam / d s
         if lam_rate * br.dir > 0 and (target - cur.lam) / lam_rate <= ds:
             s_end = (target - cur.lam) / lam_rate
-            got = br.correct(cur.seg, y + s_end * cur.t, cur.t, lam_fixed=target)
+            got = br.correct(cur.seg, y + s_end * cur.t, cur.t, lam_fixed=target, J0=cur.J)
             step_s, final = s_end, True
         else:
-            got = br.correct(cur.seg, y + ds * cur.t, cur.t) if opts.pseudo_arclength else \
-                br.correct(cur.seg, y + ds * cur.t, cur.t, lam_fixed=cur.lam + ds * lam_rate)
+            got = br.correct(cur.seg, y + ds * cur.t, cur.t, J0=cur.J) if opts.pseudo_arclength \
+                else br.correct(cur.seg, y + ds * cur.t, cur.t, lam_fixed=cur.lam + ds * lam_rate,
+                                J0=cur.J)
             step_s = ds
         new = None
         if got is not None:
@@ -366,7 +405,7 @@ def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
                 status, message = "ok", f"reached {param} = {target:g}"
                 special.append(SpecialPoint("end", float(cur.lam), len(points) - 1, {}))
                 break
-            if got[3] <= 3:
+            if got[3] <= 5:
                 ds = min(ds * 1.5, ds_max)
             if (cur.lam - lam0) * br.dir < -abs(h):
                 message = stop("the branch turned back past its start value (after a fold)")

@@ -26,7 +26,6 @@ import casadi as ca
 import numpy as np
 
 from ..model import MOTOR_ZONE
-from ..optimize.orbit import ORBIT_STEP
 from ..optimize.phases import Phase, phase_guard, phase_reset, phase_rhs
 from ..optimize.transcription import _interval_function
 from ..params import PARAM_ORDER
@@ -34,6 +33,10 @@ from ..params import PARAM_ORDER
 __all__ = ["PARAM_INDEX", "PhaseSystem", "build_system", "signature"]
 
 _SUB = 8  # RK4 steps per interval-function call (as the target-orbit solver)
+#: RK4 step of the continued orbits, s. Coarser than the target-orbit solver's
+#: (``ORBIT_STEP``): the orbit still matches the simulator to about 1e-9 over a
+#: period (tests), and each point costs 2.5 times less.
+STEP = 5e-3
 #: Index into ``q = (p[13], T)`` of each continuation parameter name.
 PARAM_INDEX = {**{n: i for i, n in enumerate(PARAM_ORDER)}, "torque": len(PARAM_ORDER)}
 _CODE = {"impact": "i", "stick": "s", "release": "r", "zone_enter": "e", "zone_exit": "x",
@@ -52,7 +55,7 @@ def signature(phases) -> str:
 
 
 def _calls(d: float) -> int:
-    return max(1, math.ceil(abs(d) / (_SUB * ORBIT_STEP)))
+    return max(1, math.ceil(abs(d) / (_SUB * STEP)))
 
 
 @functools.cache
@@ -134,7 +137,7 @@ class PhaseSystem:
     phases : tuple of Phase
         The sequence (one period, starting just after a zone exit).
     n_calls : tuple of int
-        Interval-function calls per phase (step about ``ORBIT_STEP`` s at build time).
+        Interval-function calls per phase (RK4 step about :data:`STEP` s at build time).
     """
 
     phases: tuple
