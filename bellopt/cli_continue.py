@@ -4,7 +4,8 @@
 ::
 
     bellopt continue --lr LR --torque T --scheme S --param NAME --to VALUE [--step H]
-                     [--bell B.toml] [--no-check] [--check-offset D] --out DIR [--json]
+                     [--search DT] [--bell B.toml] [--no-check] [--check-offset D]
+                     --out DIR [--json]
 
 Writes ``DIR/branch.csv`` (one row per branch point), ``DIR/points.json``
 (the located special points, each ``{"kind", "value", ...}``, with the
@@ -56,6 +57,9 @@ def register(sub) -> None:
                    help="end value of the parameter (its unit)")
     p.add_argument("--step", type=_positive, default=None, metavar="H",
                    help="largest step in the parameter (default: range / 50)")
+    p.add_argument("--search", type=_positive, default=60.0, metavar="DT",
+                   help="if SCHEME is not reached from rest at T: look for it from rest within "
+                        "T +- DT (N m, steps of 5) and continue from there (default 60)")
     p.add_argument("--bell", type=Path, default=None, metavar="BELL.toml")
     p.add_argument("--no-check", action="store_true",
                    help="do not check the stability boundaries by simulation")
@@ -93,7 +97,7 @@ def cmd_continue(args) -> int:
     """Run ``bellopt continue``; returns the exit code."""
     from .classify import SCHEMES
     from .cli import bell_option
-    from .continuation import ContinuationOptions, continue_orbit
+    from .continuation import ContinuationOptions, continue_orbit, start_orbit
     from .continuation.api import PARAMETERS
     from .continuation.verify import check_boundary
 
@@ -113,9 +117,11 @@ def cmd_continue(args) -> int:
             print(f"\r{args.param} = {p.value:.6g}  |mu|max = {p.max_modulus:.4f}  {p.scheme}   ",
                   end="", file=sys.stderr, flush=True)
 
+    start = start_orbit(bell, lr=args.lr, torque=args.torque, scheme=args.scheme,
+                        search=args.search, search_step=min(5.0, args.search))
     res = continue_orbit(bell, lr=args.lr, torque=args.torque, to=args.to, param=args.param,
                          scheme=args.scheme, options=ContinuationOptions(step=args.step),
-                         progress=progress)
+                         start=start, progress=progress)
     if not quiet:
         print(file=sys.stderr)
     points = [s.to_dict() for s in res.special]

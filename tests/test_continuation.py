@@ -138,3 +138,75 @@ def test_upper_end_of_falling_1_at_lr_0():
     chk = check_boundary(res, b[0], offset=0.5)
     assert chk["confirmed"], chk
     assert not math.isnan(b[0].value)
+
+
+# -- multistability map, basin stability, CLI ---------------------------------------
+def test_multistability_map_of_a_small_grid_contains_each_from_rest_scheme():
+    from bellopt.continuation.coexistence import coexistence_map
+    from bellopt.diagram import compute_diagram
+    from bellopt.diagram_grid import Axis, Grid
+
+    g = Grid(x=Axis("lr", -0.05, 0.05, 0.05), y=Axis("torque", 175.0, 205.0, 15.0))
+    d = compute_diagram(g, workers=1, progress=False)
+    m = coexistence_map(d, workers=1)
+    t = m.table
+    for scheme, found in zip(t["scheme"], t["stable_schemes"]):
+        assert scheme in found.split("|")
+    assert (t["n_stable"] == t["stable_schemes"].str.count(r"\|") + 1).all()
+    # at l_r = 0 between the two boundaries both falling schemes are stable
+    row = t[(t["lr"].abs() < 1e-9) & (t["torque"] == 190.0)].iloc[0]
+    assert {"falling_1", "falling_2"} <= set(row["stable_schemes"].split("|"))
+
+
+def test_basin_stability_is_reproducible_and_per_kind():
+    from bellopt.continuation.basin import DISTURBANCES, basin_stability
+
+    a = basin_stability(lr=0.0, torque=229.6, n=12, seed=3)
+    b = basin_stability(lr=0.0, torque=229.6, n=12, seed=3)
+    assert a.to_pandas().equals(b.to_pandas())
+    assert set(a.per_kind) == set(DISTURBANCES)
+    assert sum(v["n"] for v in a.per_kind.values()) == 12
+    assert 0.0 <= a.share <= 1.0
+    # falling_1 at T = 190 (l_r = 0) is knocked into falling_2 by a double push
+    c = basin_stability(lr=0.0, torque=190.0, scheme="falling_1", n=6, seed=0)
+    dp = c.per_kind["double_push"]
+    assert dp["returned"] == 0 and dp["goes_to"] == {"falling_2": 1}
+
+
+def test_cli_continue_writes_branch_points_and_figure(tmp_path):
+    import json
+
+    from bellopt.cli import main
+
+    out = tmp_path / "c"
+    rc = main(["continue", "--lr", "0", "--torque", "229.6", "--scheme", "falling_2",
+               "--param", "torque", "--to", "225", "--step", "2", "--out", str(out)])
+    assert rc == 0
+    lines = (out / "branch.csv").read_text().splitlines()
+    assert lines[0].startswith("parameter,period,bell_amplitude,clapper_amplitude,"
+                               "max_multiplier_modulus,stable,signature")
+    assert len(lines) >= 4
+    pts = json.loads((out / "points.json").read_text())
+    assert pts[-1]["kind"] == "end" and pts[-1]["value"] == pytest.approx(225.0)
+    assert (out / "branch.png").stat().st_size > 0
+
+
+def test_cli_continue_start_error_is_a_one_line_user_error(tmp_path, capsys):
+    from bellopt.cli import main
+
+    rc = main(["continue", "--lr", "0", "--torque", "229.6", "--scheme", "no_impact",
+               "--to", "230", "--search", "5", "--out", str(tmp_path / "c")])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1
+    assert "no no_impact orbit found" in err and "settles in" in err
+
+
+@pytest.mark.slow
+def test_launch_onto_falling_2_at_190_validates():
+    from bellopt.optimize import optimize_launch
+
+    res = optimize_launch(lr=0.0, torque=190.0, target="falling_2", time_limit=400.0,
+                          robustness=False)
+    assert res.status == "ok", res.message
+    assert res.validation["scheme_2min"] == "falling_2"
+    assert res.validation["scheme_settled"] == "falling_2"
