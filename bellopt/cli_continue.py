@@ -40,7 +40,13 @@ _COLUMNS = ("parameter", "period", "bell_amplitude", "clapper_amplitude", "max_m
 
 
 def register(sub) -> None:
-    """Add the ``continue`` subcommand to the subparsers ``sub``."""
+    """Add the ``continue`` subcommand.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        ``bellopt``'s subparsers.
+    """
     p = sub.add_parser("continue", help="continue a scheme's periodic orbit in T, l_r or a bell field",
                        description="Start from the periodic orbit of SCHEME at (LR, T), found from "
                        "rest or by continuation from a nearby torque where it is reached, and "
@@ -94,7 +100,12 @@ def _write_branch(path: Path, res) -> None:
 
 
 def cmd_continue(args) -> int:
-    """Run ``bellopt continue``; returns the exit code."""
+    """Run ``bellopt continue``; returns the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+    """
     from .classify import SCHEMES
     from .cli import bell_option
     from .continuation import ContinuationOptions, continue_orbit, start_orbit
@@ -162,7 +173,12 @@ def cmd_continue(args) -> int:
 
 
 def add_coexistence_option(p) -> None:
-    """The ``--coexistence`` option of ``bellopt diagram``."""
+    """Add the ``--coexistence`` option to ``bellopt diagram``'s parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+    """
     p.add_argument("--coexistence", action="store_true",
                    help="also find every stable scheme per cell (quadratic launch diagram in "
                         "DIR/quadratic/, hysteresis sweeps along both axes): adds "
@@ -172,7 +188,13 @@ def add_coexistence_option(p) -> None:
 
 
 def check_coexistence(args) -> None:
-    """Refuse ``--coexistence`` with options it does not support (before any work)."""
+    """Refuse ``--coexistence`` with options it does not support (before any work).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``bellopt diagram``'s options.
+    """
     if getattr(args, "coexistence", False):
         if args.judge != "settled":
             raise UsageError("--coexistence needs --judge settled")
@@ -182,7 +204,15 @@ def check_coexistence(args) -> None:
 
 
 def run_coexistence(args, diagram) -> None:
-    """Add the multistability map to a computed from-rest diagram (``--coexistence``)."""
+    """Add the multistability map to a computed from-rest diagram (``--coexistence``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``bellopt diagram``'s options.
+    diagram : Diagram
+        The from-rest diagram just computed (written to ``args.out``).
+    """
     import time
 
     from .continuation.coexistence import coexistence_map

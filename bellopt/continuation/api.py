@@ -228,7 +228,14 @@ def continue_orbit(bell: Bell | None = None, *, lr: float, torque: float, to: fl
 
 
 def orbit_at(result: ContinuationResult, index: int = -1) -> PeriodicOrbit:
-    """The branch point ``index`` of ``result`` as a :class:`~bellopt.optimize.orbit.PeriodicOrbit`."""
+    """A branch point as the launch optimiser's :class:`~bellopt.optimize.orbit.PeriodicOrbit`.
+
+    Parameters
+    ----------
+    result : ContinuationResult
+    index : int
+        Branch point (default the last).
+    """
     p = result.points[index]
     q = result.base["q0"].copy()
     q[PARAM_INDEX[result.param]] = p.value

@@ -122,7 +122,12 @@ class CoexistenceMap:
                 "options": dict(self.options.__dict__), "stats": self.stats}
 
     def stable_mask(self, scheme: str) -> np.ndarray:
-        """Boolean array (grid shape) of the cells where ``scheme`` is among the stable ones."""
+        """Boolean array (grid shape) of the cells where ``scheme`` is among the stable ones.
+
+        Parameters
+        ----------
+        scheme : str
+        """
         has = self.table["stable_schemes"].map(lambda s: scheme in s.split("|"))
         return has.to_numpy(dtype=bool).reshape(self.grid.shape)
 

@@ -36,12 +36,28 @@ SEQUENCE_OPTIONS = SimulationOptions(record_turns=False, record_zero_passages=Fa
 
 
 def parameter_vector(bell: Bell, lr: float, torque: float) -> np.ndarray:
-    """``q = (p[13], T)``, shape (14,): the model's parameters and the torque amplitude, N m."""
+    """``q = (p[13], T)``, shape (14,): the model's parameters and the torque amplitude.
+
+    Parameters
+    ----------
+    bell : Bell
+    lr : float
+        Yoke offset, m.
+    torque : float
+        ``T``, N m.
+    """
     return np.append(bell.vector(lr), float(torque))
 
 
 def bell_and_design(bell: Bell, q) -> tuple:
-    """The bell, ``l_r`` (m) and ``T`` (N m) of a parameter vector ``q`` (14,) (validated)."""
+    """The bell, ``l_r`` (m) and ``T`` (N m) of a parameter vector (validated).
+
+    Parameters
+    ----------
+    bell : Bell
+        The bell whose fields ``q`` may change.
+    q : ndarray, shape (14,)
+    """
     changes = {n: float(q[i]) for i, n in enumerate(PARAM_ORDER[:-1])
                if float(q[i]) != getattr(bell, n)}
     b = bell.replace(**changes) if changes else bell
@@ -107,14 +123,28 @@ def orbit_scheme(phases, p) -> str:
 
 
 def amplitudes(traj) -> tuple:
-    """Largest ``|phi1|`` and ``|phi2|`` over an orbit's trajectory samples, rad."""
+    """Largest ``|phi1|`` and ``|phi2|`` over an orbit's trajectory samples, rad.
+
+    Parameters
+    ----------
+    traj : list of ndarray
+        As :meth:`PhaseSystem.trajectory`.
+    """
     X = np.vstack(traj)
     return float(np.max(np.abs(X[:, 0]))), float(np.max(np.abs(X[:, 1])))
 
 
 def update_phases(system: PhaseSystem, z, q) -> list:
     """The system's phases with their states, durations and end states set from solution ``z``
-    (so the launch optimiser's guesses and the falling/flying test see this orbit)."""
+    (so the launch optimiser's guesses and the falling/flying test see this orbit).
+
+    Parameters
+    ----------
+    system : PhaseSystem
+    z : ndarray
+        A solution of ``system``.
+    q : ndarray, shape (14,)
+    """
     Y, D = system.unpack(z)
     traj = system.trajectory(z, q)
     out, t = [], 0.0
@@ -127,7 +157,19 @@ def update_phases(system: PhaseSystem, z, q) -> list:
 
 def to_periodic_orbit(system: PhaseSystem, z, q, *, scheme: str | None = None,
                       residual: float = math.nan) -> PeriodicOrbit:
-    """The solution as the launch optimiser's :class:`~bellopt.optimize.orbit.PeriodicOrbit`."""
+    """The solution as the launch optimiser's :class:`~bellopt.optimize.orbit.PeriodicOrbit`.
+
+    Parameters
+    ----------
+    system : PhaseSystem
+    z : ndarray
+        A solution of ``system``.
+    q : ndarray, shape (14,)
+    scheme : str, optional
+        Default: named from the orbit's impacts.
+    residual : float
+        Reported Newton residual.
+    """
     Y, D = system.unpack(z)
     phases = update_phases(system, z, q)
     mu = system.multipliers(z, q)
@@ -148,13 +190,28 @@ def to_periodic_orbit(system: PhaseSystem, z, q, *, scheme: str | None = None,
 
 def start_state(system: PhaseSystem, z, q) -> np.ndarray:
     """A state on the orbit in the middle of phase 0 (away from every guard), shape (4,):
-    a simulation started there begins on the orbit with the right discrete state."""
+    a simulation started there begins on the orbit with the right discrete state.
+
+    Parameters
+    ----------
+    system : PhaseSystem
+    z : ndarray
+        A solution of ``system``.
+    q : ndarray, shape (14,)
+    """
     X = system.trajectory(z, q)[0]
     return X[system.n_calls[0] // 2].copy()
 
 
 def start_offset(system: PhaseSystem, z) -> float:
-    """Time from the start of phase 0 to :func:`start_state`, s."""
+    """Time from the start of phase 0 to :func:`start_state`, s.
+
+    Parameters
+    ----------
+    system : PhaseSystem
+    z : ndarray
+        A solution of ``system``.
+    """
     _, D = system.unpack(z)
     k = system.n_calls[0]
     return float(D[0]) * (k // 2) / k
@@ -166,6 +223,22 @@ def phases_by_simulation(bell: Bell, lr: float, torque: float, x_start, period: 
 
     Simulates ``periods`` periods at constant torque and returns the phases of the last
     period ending at a zone exit on edge ``side`` (see :func:`~bellopt.optimize.orbit.period_phases`).
+
+    Parameters
+    ----------
+    bell : Bell
+    lr : float
+        m.
+    torque : float
+        N m.
+    x_start : array_like, shape (4,)
+        Start state (free flight), rad and rad/s.
+    period : float
+        Expected period, s.
+    side : int
+        Zone edge of the section, +1 or -1.
+    periods : float
+        Length of the run in periods.
 
     Raises
     ------
@@ -180,7 +253,12 @@ def phases_by_simulation(bell: Bell, lr: float, torque: float, x_start, period: 
 
 
 def system_from_phases(phases) -> tuple:
-    """System and initial guess ``z`` of a list of phases read off a simulation."""
+    """System and initial guess ``z`` of a list of phases read off a simulation.
+
+    Parameters
+    ----------
+    phases : list of Phase
+    """
     system = build_system(phases)
     z = system.pack([ph.x0 for ph in phases], [ph.duration for ph in phases])
     return system, z

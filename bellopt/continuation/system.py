@@ -44,9 +44,18 @@ _CODE = {"impact": "i", "stick": "s", "release": "r", "zone_enter": "e", "zone_e
 
 
 def signature(phases) -> str:
-    """Short text of a phase sequence: one token per ending event, e.g. ``i+ e+ x+ i- e- x-``
-    (``i`` impact, ``s`` stick, ``r`` release, ``e``/``x`` zone entry/exit, ``m`` motor reversal;
-    the sign is the contact side or zone edge)."""
+    """Short text of a phase sequence: one token per ending event, e.g. ``i+ e+ x+ i- e- x-``.
+
+    Parameters
+    ----------
+    phases : sequence of Phase
+
+    Returns
+    -------
+    str
+        ``i`` impact, ``s`` stick, ``r`` release, ``e``/``x`` zone entry/exit, ``m`` motor
+        reversal; the sign is the contact side or zone edge.
+    """
     out = []
     for ph in phases:
         side = "" if ph.end == "motor_reverse" else ("+" if ph.end_side > 0 else "-")
@@ -155,11 +164,24 @@ class PhaseSystem:
         return signature(self.phases)
 
     def pack(self, states, durations) -> np.ndarray:
-        """Unknown vector ``z`` (5 n,) from states (n, 4) and durations (n,) (s)."""
+        """Unknown vector ``z`` (5 n,) from states and durations.
+
+        Parameters
+        ----------
+        states : array_like, shape (n, 4)
+            Start state of each phase, rad and rad/s.
+        durations : array_like, shape (n,)
+            s.
+        """
         return np.concatenate([np.asarray(states, float).ravel(), np.asarray(durations, float)])
 
     def unpack(self, z):
-        """States (n, 4) and durations (n,) (s) of an unknown vector ``z``."""
+        """States (n, 4) and durations (n,) (s) of an unknown vector.
+
+        Parameters
+        ----------
+        z : array_like, shape (5 n,)
+        """
         z = np.asarray(z, float)
         return z[:4 * self.n].reshape(self.n, 4), z[4 * self.n:]
 
@@ -198,20 +220,54 @@ class PhaseSystem:
         return out
 
     def residual(self, z, q) -> np.ndarray:
-        """Residual (5 n,) of the orbit equations at ``z`` for parameters ``q`` (14,)."""
+        """Residual (5 n,) of the orbit equations.
+
+        Parameters
+        ----------
+        z : ndarray, shape (5 n,)
+            Unknowns: the phases' start states (rad, rad/s), then their durations (s).
+        q : ndarray, shape (14,)
+            Model parameters in the model's order, then the torque amplitude ``T`` (N m).
+        """
         return self._eval(z, q, None)[0]
 
     def jacobians(self, z, q, k: int):
-        """Residual (5 n,), its Jacobian in ``z`` (5 n, 5 n) and its derivative in ``q[k]`` (5 n,)."""
+        """Residual (5 n,), its Jacobian in ``z`` (5 n, 5 n) and its derivative in ``q[k]`` (5 n,).
+
+        Parameters
+        ----------
+        z : ndarray, shape (5 n,)
+            Unknowns: the phases' start states (rad, rad/s), then their durations (s).
+        q : ndarray, shape (14,)
+            Model parameters in the model's order, then the torque amplitude ``T`` (N m).
+        k : int
+            Index into ``q`` of the parameter to differentiate by.
+        """
         r, Jz, Jk, _, _ = self._eval(z, q, k)
         return r, Jz, Jk
 
     def trajectory(self, z, q):
-        """States along each phase at the call boundaries: list of (n_calls_i + 1, 4) arrays."""
+        """States along each phase at the call boundaries: list of (n_calls_i + 1, 4) arrays.
+
+        Parameters
+        ----------
+        z : ndarray, shape (5 n,)
+            Unknowns: the phases' start states (rad, rad/s), then their durations (s).
+        q : ndarray, shape (14,)
+            Model parameters in the model's order, then the torque amplitude ``T`` (N m).
+        """
         return self._eval(z, q, None)[3]
 
     def monodromy(self, z, q) -> np.ndarray:
-        """Monodromy matrix (4, 4) at the start of phase 0 (saltation matrices included)."""
+        """Monodromy matrix (4, 4) at the start of phase 0 (saltation matrices included).
+
+        Parameters
+        ----------
+        z : ndarray, shape (5 n,)
+            Unknowns: the phases' start states (rad, rad/s), then their durations (s).
+        q : ndarray, shape (14,)
+            Model parameters in the model's order, then the torque amplitude ``T`` (N m).
+        """
         hit = self._cache.get((np.asarray(z, float).tobytes(), np.asarray(q, float).tobytes()))
         return self._eval(z, q, hit[0] if hit and hit[0] is not None else len(q) - 1)[4]
 
@@ -223,6 +279,13 @@ class PhaseSystem:
         section to itself, and its restriction to ``(phi2, w1, w2)`` is the
         Poincaré map's Jacobian, whose eigenvalues are the multipliers (no
         trivial eigenvalue to pick out).
+
+        Parameters
+        ----------
+        z : ndarray, shape (5 n,)
+            Unknowns: the phases' start states (rad, rad/s), then their durations (s).
+        q : ndarray, shape (14,)
+            Model parameters in the model's order, then the torque amplitude ``T`` (N m).
         """
         Y, _ = self.unpack(z)
         M = self.monodromy(z, q)
@@ -240,6 +303,13 @@ class PhaseSystem:
         ``contact`` (smallest interior minimum of an impact guard in a free
         phase, rad) and ``zone`` (smallest interior minimum of the distance
         to the motor-zone edge, rad, on the side the phase must not cross).
+
+        Parameters
+        ----------
+        z : ndarray, shape (5 n,)
+            Unknowns: the phases' start states (rad, rad/s), then their durations (s).
+        q : ndarray, shape (14,)
+            Model parameters in the model's order, then the torque amplitude ``T`` (N m).
         """
         _, D = self.unpack(z)
         out = {}

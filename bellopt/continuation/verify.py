@@ -30,6 +30,12 @@ def _q(result: ContinuationResult, value: float) -> np.ndarray:
 def check_orbit(result: ContinuationResult, index: int) -> dict:
     """Simulate one period from branch point ``index`` and compare with the orbit.
 
+    Parameters
+    ----------
+    result : ContinuationResult
+    index : int
+        Branch point.
+
     Returns
     -------
     dict
@@ -67,6 +73,21 @@ def check_orbit(result: ContinuationResult, index: int) -> dict:
 
 def deviation_history(bell, lr, torque, x0, y_section, side, t_end, schedule=None):
     """Distance of the simulated state at each zone exit on edge ``side`` to ``y_section``.
+
+    Parameters
+    ----------
+    bell : Bell
+    lr, torque : float
+        m, N m.
+    x0 : array_like, shape (4,)
+        Start state.
+    y_section : ndarray, shape (4,)
+        The orbit's state just after the zone exit.
+    side : int
+        Zone edge, +1 or -1.
+    t_end : float
+        s.
+    schedule : Schedule, optional
 
     Returns
     -------
