@@ -185,6 +185,10 @@ def add_coexistence_option(p) -> None:
                         "stable_schemes and n_stable to DIR/diagram.csv, writes "
                         "DIR/coexistence.png and DIR/coexistence.json (settled judge, "
                         "constant drive)")
+    p.add_argument("--boundary-columns", type=int, default=0, metavar="K",
+                   help="with --coexistence: also locate each scheme's stability boundaries in "
+                        "T by continuation at every K-th l_r column (DIR/boundaries.csv, drawn "
+                        "on coexistence.png); default 0 = none")
 
 
 def check_coexistence(args) -> None:
@@ -198,6 +202,8 @@ def check_coexistence(args) -> None:
     if getattr(args, "coexistence", False):
         if args.judge != "settled":
             raise UsageError("--coexistence needs --judge settled")
+        if args.boundary_columns < 0:
+            raise UsageError(f"--boundary-columns must be >= 0, got {args.boundary_columns}")
         if args.launch != "constant":
             raise UsageError("--coexistence needs the constant drive (--launch constant): the "
                              "map adds the quadratic launch itself")
@@ -235,9 +241,16 @@ def run_coexistence(args, diagram) -> None:
     if show:
         print(file=sys.stderr)
     m.table.to_csv(args.out / "diagram.csv", index=False)
+    bounds = None
+    if args.boundary_columns and m.grid.x.name == "lr" and m.grid.y.name == "torque":
+        from .continuation.coexistence import exact_boundaries
+
+        bounds = exact_boundaries(m, bell=diagram.bell,
+                                  lr_values=m.grid.x.values[::args.boundary_columns])
+        bounds.to_csv(args.out / "boundaries.csv", index=False)
     summary = {**m.to_dict(), "wall_with_quadratic": time.perf_counter() - start}
     (args.out / "coexistence.json").write_text(json.dumps(_json_safe(summary), indent=1) + "\n")
-    plot_coexistence(m, diagram).savefig(args.out / "coexistence.png", dpi=150)
+    plot_coexistence(m, diagram, boundaries=bounds).savefig(args.out / "coexistence.png", dpi=150)
     pairs = ", ".join(f"{k} {v}" for k, v in list(summary["coexisting"].items())[:6])
     print(f"multistability map: {int((m.table['n_stable'] >= 2).sum())} of {len(m.table)} cells "
           f"with 2+ stable schemes ({pairs}); {summary['wall_with_quadratic']:.1f} s")

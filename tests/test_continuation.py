@@ -210,3 +210,17 @@ def test_launch_onto_falling_2_at_190_validates():
     assert res.status == "ok", res.message
     assert res.validation["scheme_2min"] == "falling_2"
     assert res.validation["scheme_settled"] == "falling_2"
+
+
+def test_exact_boundaries_of_a_column_match_the_located_ends():
+    from bellopt.continuation.coexistence import coexistence_map, exact_boundaries
+    from bellopt.diagram import compute_diagram
+    from bellopt.diagram_grid import Axis, Grid
+
+    g = Grid(x=Axis("lr", 0.0, 0.0, 0.01), y=Axis("torque", 150.0, 225.0, 25.0))
+    m = coexistence_map(compute_diagram(g, workers=1, progress=False), workers=1)
+    b = exact_boundaries(m, bell=heart_of_lodz(), lr_values=[0.0], schemes=("falling_1", "falling_2"))
+    f2 = b[b["scheme"] == "falling_2"].iloc[0]
+    f1 = b[b["scheme"] == "falling_1"].iloc[0]
+    assert f2["T_low"] == pytest.approx(166.298, abs=0.01) and f2["kind_low"] == "branch_point"
+    assert f1["T_high"] == pytest.approx(206.265, abs=0.01) and f1["kind_high"] == "grazing"

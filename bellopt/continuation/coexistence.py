@@ -258,3 +258,79 @@ def coexistence_map(diagram, *, quadratic=None, options: CoexistenceOptions | No
     return CoexistenceMap(table=table, grid=grid, options=opts,
                           stats={"wall": time.perf_counter() - start, "sweep_runs": 4 * n,
                                  "workers": workers})
+
+
+def exact_boundaries(cmap: CoexistenceMap, *, bell, lr_values, schemes=PROPER_SCHEMES,
+                     search: float = 30.0):
+    """Stability boundaries in ``T`` of each scheme's orbit at chosen yoke offsets, by continuation.
+
+    For each ``l_r`` column of the map and each run of consecutive cells where
+    ``scheme`` is stable, its orbit is found at a cell of the run (one where a
+    launch from rest reaches it, if any) and continued down and up in ``T``
+    to two grid steps beyond the run; the first point where it loses
+    stability, stops existing or changes scheme is the boundary.
+
+    Parameters
+    ----------
+    cmap : CoexistenceMap
+        On an ``l_r`` by ``T`` grid.
+    bell : Bell
+    lr_values : iterable of float
+        Columns to compute, m (nearest grid values).
+    schemes : sequence of str
+    search : float
+        Torque search of the starting orbit, N m.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``lr`` (m), ``scheme``, ``T_low``, ``T_high`` (N m; NaN if the continuation
+        reached its range without a boundary), ``kind_low``, ``kind_high``, ``status``.
+    """
+    import pandas as pd
+
+    from .api import StartError, continue_orbit, start_orbit
+    from .design import _first_boundary
+
+    g = cmap.grid
+    if g.x.name != "lr" or g.y.name != "torque":
+        raise ParameterError("exact boundaries need an l_r by T grid")
+    t = cmap.table
+    dT = g.y.step
+    rows = []
+    for lr in lr_values:
+        lr = float(g.x.values[int(np.argmin(np.abs(g.x.values - lr)))])
+        col = t[np.isclose(t["lr"], lr)].sort_values("torque")
+        T = col["torque"].to_numpy()
+        for scheme in schemes:
+            has = col["stable_schemes"].map(lambda s: scheme in s.split("|")).to_numpy()
+            rest = (col["scheme"] == scheme).to_numpy()
+            k = 0
+            while k < len(T):
+                if not has[k]:
+                    k += 1
+                    continue
+                j = k
+                while j + 1 < len(T) and has[j + 1]:
+                    j += 1
+                pick = next((m for m in range(k, j + 1) if rest[m]), (k + j) // 2)
+                row = {"lr": lr, "scheme": scheme, "T_low": math.nan, "T_high": math.nan,
+                       "kind_low": "", "kind_high": "", "status": "ok"}
+                try:
+                    st = start_orbit(bell, lr=lr, torque=float(T[pick]), scheme=scheme,
+                                     search=search)
+                except StartError as exc:
+                    row["status"] = f"no orbit: {exc}"
+                    rows.append(row)
+                    k = j + 1
+                    continue
+                for side, to in (("low", max(T[k] - 2 * dT, 1.0)), ("high", T[j] + 2 * dT)):
+                    res = continue_orbit(bell, lr=lr, torque=float(T[pick]), to=float(to),
+                                         start=st, step=dT / 2)
+                    v, kind = _first_boundary(res, scheme)
+                    row[f"T_{side}"] = math.nan if v is None else float(v)
+                    row[f"kind_{side}"] = kind or ""
+                rows.append(row)
+                k = j + 1
+    return pd.DataFrame(rows, columns=["lr", "scheme", "T_low", "T_high", "kind_low",
+                                       "kind_high", "status"])

@@ -66,7 +66,7 @@ def plot_branch(result, *, title: str | None = None):
     return fig
 
 
-def plot_coexistence(cmap, diagram, *, title: str | None = None):
+def plot_coexistence(cmap, diagram, *, boundaries=None, title: str | None = None):
     """The from-rest diagram with the multistability map drawn over it.
 
     Cells where two or more schemes are stable get a black dot; the edge of
@@ -78,6 +78,9 @@ def plot_coexistence(cmap, diagram, *, title: str | None = None):
     cmap : CoexistenceMap
     diagram : Diagram
         The from-rest diagram of the same grid.
+    boundaries : pandas.DataFrame, optional
+        :func:`~bellopt.continuation.coexistence.exact_boundaries`: drawn as
+        triangles (lower end pointing up, upper end pointing down).
     title : str, optional
 
     Returns
@@ -107,5 +110,15 @@ def plot_coexistence(cmap, diagram, *, title: str | None = None):
             ax.contour(X, Y, m, levels=[0.5], colors=["white"], linewidths=2.6)
             ax.contour(X, Y, m, levels=[0.5], colors=[col], linewidths=1.3)
             handles.append(Line2D([], [], color=col, lw=1.5, label=f"{s} stable (edge)"))
+    if boundaries is not None and len(boundaries):
+        for s in PROPER_SCHEMES:
+            b = boundaries[boundaries["scheme"] == s]
+            if not len(b):
+                continue
+            col = _EDGE_COLOURS[s]
+            ax.plot(b["lr"], b["T_low"], "^", color=col, mec="white", mew=0.6, ms=6)
+            ax.plot(b["lr"], b["T_high"], "v", color=col, mec="white", mew=0.6, ms=6)
+        handles.append(Line2D([], [], ls="none", marker="^", color="0.3",
+                              label="exact boundary (continuation)"))
     ax.legend(handles=handles, loc="upper left", fontsize="x-small", framealpha=0.8)
     return fig
