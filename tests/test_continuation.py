@@ -4,7 +4,12 @@ import math
 import numpy as np
 import pytest
 
-from bellopt.continuation import ContinuationOptions, StartError, continue_orbit, start_orbit
+from bellopt.continuation import (
+    ContinuationOptions,
+    StartError,
+    continue_orbit,
+    start_orbit,
+)
 from bellopt.continuation.branch import run_branch
 from bellopt.continuation.verify import check_boundary, check_orbit
 from bellopt.params import heart_of_lodz
