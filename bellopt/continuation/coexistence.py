@@ -303,7 +303,7 @@ def exact_boundaries(cmap: CoexistenceMap, *, bell, lr_values, schemes=PROPER_SC
         col = t[np.isclose(t["lr"], lr)].sort_values("torque")
         T = col["torque"].to_numpy()
         for scheme in schemes:
-            has = col["stable_schemes"].map(lambda s: scheme in s.split("|")).to_numpy()
+            has = np.array([scheme in s.split("|") for s in col["stable_schemes"]])
             rest = (col["scheme"] == scheme).to_numpy()
             k = 0
             while k < len(T):
