@@ -229,3 +229,27 @@ def test_exact_boundaries_of_a_column_match_the_located_ends():
     f1 = b[b["scheme"] == "falling_1"].iloc[0]
     assert f2["T_low"] == pytest.approx(166.298, abs=0.01) and f2["kind_low"] == "branch_point"
     assert f1["T_high"] == pytest.approx(206.265, abs=0.01) and f1["kind_high"] == "grazing"
+
+
+def test_one_yoke_one_torque_two_schemes_each_with_its_own_launch():
+    from types import SimpleNamespace
+
+    from bellopt.continuation.coexistence import coexistence_map
+    from bellopt.continuation.tables import multi_scheme_designs
+    from bellopt.diagram import compute_diagram
+    from bellopt.diagram_grid import Axis, Grid
+
+    class Cache(dict):
+        def put(self, k, v):
+            self[k] = v
+
+    # falling_2 is reached from rest at 225 N m and carried down to 200 by the sweep
+    g = Grid(x=Axis("lr", 0.0, 0.0, 0.01), y=Axis("torque", 175.0, 225.0, 25.0))
+    m = coexistence_map(compute_diagram(g, workers=1, progress=False), workers=1)
+    rows = multi_scheme_designs(m, heart_of_lodz(), ["falling_1", "falling_2"],
+                                SimpleNamespace(lo=0.0, hi=0.0), SimpleNamespace(lo=175.0, hi=200.0),
+                                limit=1, cache=Cache(), key_fn=lambda *a: repr(a), t_settle=1200.0)
+    assert set(rows["scheme"]) == {"falling_1", "falling_2"} and rows["validated"].all()
+    launch = dict(zip(rows["scheme"], rows["launch"]))
+    assert launch["falling_1"] == "constant"  # from rest at 175 N m
+    assert launch["falling_2"] == "hold"      # via a torque where falling_2 is reached from rest

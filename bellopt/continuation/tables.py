@@ -105,6 +105,7 @@ def multi_scheme_designs(cmap, bell, schemes, lr_range, T_range, *, limit: int, 
         (``constant``, ``quadratic``, ``hold``), ``hold_torque`` (N m), ``hold_time`` (s),
         ``validated``; only cells where at least two wanted schemes got a validated launch.
     """
+    import numpy as np
     import pandas as pd
 
     from .design import selecting_launch
@@ -112,14 +113,15 @@ def multi_scheme_designs(cmap, bell, schemes, lr_range, T_range, *, limit: int, 
     t = cmap.table
     inside = ((t["lr"] >= lr_range.lo - 1e-9) & (t["lr"] <= lr_range.hi + 1e-9)
               & (t["torque"] >= T_range.lo - 1e-9) & (t["torque"] <= T_range.hi + 1e-9))
-    wanted = t["stable_schemes"].map(lambda s: [x for x in s.split("|") if x in schemes])
-    pick = t[inside & (wanted.map(len) >= 2)].assign(_n=wanted.map(len))
-    pick = pick.sort_values(["_n", "torque"], ascending=[False, True]).head(limit)
+    n_wanted = np.array([sum(x in schemes for x in str(s).split("|")) for s in t["stable_schemes"]])
+    keep = inside.to_numpy() & (n_wanted >= 2)
+    cells = sorted(zip(-n_wanted[keep], t["torque"].to_numpy()[keep], t["lr"].to_numpy()[keep],
+                       t["stable_schemes"].to_numpy()[keep]))[:limit]
     rows = []
-    for _, c in pick.iterrows():
-        lr, T = float(c["lr"]), float(c["torque"])
+    for _, T, lr, stable in cells:
+        lr, T = float(lr), float(T)
         got = []
-        for s in [x for x in c["stable_schemes"].split("|") if x in schemes]:
+        for s in [x for x in str(stable).split("|") if x in schemes]:
             key = key_fn("select", bell, lr, T, s, t_settle)
             hit = cache.get(key)
             if hit is None:
