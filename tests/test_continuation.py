@@ -253,3 +253,18 @@ def test_one_yoke_one_torque_two_schemes_each_with_its_own_launch():
     launch = dict(zip(rows["scheme"], rows["launch"]))
     assert launch["falling_1"] == "constant"  # from rest at 175 N m
     assert launch["falling_2"] == "hold"      # via a torque where falling_2 is reached from rest
+
+
+def test_continuation_in_a_bell_field_matches_the_simulated_bell():
+    res = continue_orbit(lr=0.0, torque=229.6, param="k", to=0.07, step=0.01, scheme="falling_2")
+    assert res.status == "ok" and res.points[-1].value == pytest.approx(0.07)
+    chk = check_orbit(res, len(res.points) - 1)  # simulated with the changed bell
+    assert chk["same_sequence"] and chk["state_error"] < 1e-7
+
+
+@pytest.mark.slow
+def test_fold_of_double_kiss_is_located_and_confirmed():
+    res = continue_orbit(lr=0.15, torque=275.0, scheme="double_kiss", to=100.0, step=5.0)
+    folds = [s for s in res.special if s.kind == "fold"]
+    assert folds and 174.0 < folds[0].value < 176.0
+    assert check_boundary(res, folds[0], offset=0.5)["confirmed"]

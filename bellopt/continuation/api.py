@@ -9,10 +9,9 @@ import numpy as np
 from ..classify import classify
 from ..optimize.orbit import PeriodicOrbit, TargetError, period_phases
 from ..params import Bell, ParameterError, heart_of_lodz
-from ..simulate import simulate
+from ..simulate import SimulationOptions, simulate
 from .branch import run_branch
 from .orbits import (
-    SEQUENCE_OPTIONS,
     newton,
     orbit_scheme,
     parameter_vector,
@@ -32,6 +31,7 @@ __all__ = [
     "start_orbit",
 ]
 
+_REST_OPTIONS = SimulationOptions(record_zero_passages=False)
 #: Names accepted as the continuation parameter.
 PARAMETERS = tuple(PARAM_INDEX)
 
@@ -71,8 +71,9 @@ def _from_rest(bell, lr, torque, t_settle):
     """``[(launch, scheme, run)]`` of the constant and quadratic launches from rest."""
     out = []
     for sched in ("constant", "quadratic"):
+        # turning points recorded: the classifier needs them to tell no_impact motion
         run = simulate(bell, lr=lr, torque=torque, t_end=t_settle, schedule=sched,
-                       options=SEQUENCE_OPTIONS)
+                       options=_REST_OPTIONS)
         out.append((sched, classify(run).scheme if run.status == "ok" else f"({run.status})", run))
     return out
 

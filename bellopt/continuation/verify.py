@@ -118,6 +118,14 @@ def _run_check(result, sys, z, value, x_from, duration, perturbation):
             "final_deviation": float(np.max(d[-n:])), "scheme_settled": classify(run).scheme}
 
 
+def _nearest(result, segment, value, stable):
+    """Solution vector of the branch point of ``segment`` with the given stability whose
+    parameter is nearest ``value`` (a Newton start that avoids the singular fold point)."""
+    pts = [p for p in result.points if p.segment == segment and p.stable == stable]
+    pts = pts or [p for p in result.points if p.segment == segment]
+    return min(pts, key=lambda p: abs(p.value - value)).z
+
+
 def check_boundary(result: ContinuationResult, point: SpecialPoint, *, offset: float,
                    duration: float = 3600.0, perturbation: float = 1e-4) -> dict:
     """Check a located boundary by simulation on both sides.
@@ -160,7 +168,7 @@ def check_boundary(result: ContinuationResult, point: SpecialPoint, *, offset: f
     if point.kind == "fold":  # the orbit exists on one side only: the side it came from
         inside_dir = -travel
     v_in, v_out = point.value + inside_dir * offset, point.value - inside_dir * offset
-    z_in, _ = newton(sys, p.z, _q(result, v_in))
+    z_in, _ = newton(sys, _nearest(result, p.segment, v_in, True), _q(result, v_in))
     out = {"kind": point.kind, "value": point.value, "offset": offset,
            "criterion": "stays: final distance to the orbit at the section <= the first one; "
                         "leaves: grown x100 or another settled scheme"}
@@ -171,7 +179,7 @@ def check_boundary(result: ContinuationResult, point: SpecialPoint, *, offset: f
                                duration, perturbation)
     z_out = None
     if point.kind in ("branch_point", "period_doubling", "torus"):
-        z_out, _ = newton(sys, p.z, _q(result, v_out))
+        z_out, _ = newton(sys, _nearest(result, p.segment, v_out, False), _q(result, v_out))
     z_ref = z_out if z_out is not None else p.z
     x_from = start_state(sys, z_ref, _q(result, v_out if z_out is not None else point.value))
     out["outside"] = _run_check(result, sys, z_ref, v_out, x_from, duration, perturbation)
