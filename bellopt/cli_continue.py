@@ -66,13 +66,15 @@ def register(sub) -> None:
     p.add_argument("--search", type=_positive, default=60.0, metavar="DT",
                    help="if SCHEME is not reached from rest at T: look for it from rest within "
                         "T +- DT (N m, steps of 5) and continue from there (default 60)")
-    p.add_argument("--bell", type=Path, default=None, metavar="BELL.toml")
+    p.add_argument("--bell", type=Path, default=None, metavar="BELL.toml",
+                   help="bell parameters (TOML); default the reference bell")
     p.add_argument("--no-check", action="store_true",
                    help="do not check the stability boundaries by simulation")
     p.add_argument("--check-offset", type=_positive, default=None, metavar="D",
                    help="distance from a boundary of the checking runs (default: step / 2, "
                         "at most 0.5 for the torque)")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="output directory: branch.csv, points.json, branch.png")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.set_defaults(func=cmd_continue)
 
