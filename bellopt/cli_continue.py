@@ -243,6 +243,8 @@ def run_coexistence(args, diagram) -> None:
     if show:
         print(file=sys.stderr)
     m.table.to_csv(args.out / "diagram.csv", index=False)
+    if (args.out / "diagram.parquet").exists():  # keep the two copies of the table alike
+        m.table.to_parquet(args.out / "diagram.parquet", index=False)
     bounds = None
     if args.boundary_columns and m.grid.x.name == "lr" and m.grid.y.name == "torque":
         from .continuation.coexistence import exact_boundaries
