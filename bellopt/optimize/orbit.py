@@ -33,8 +33,8 @@ from ..simulate import simulate
 from .phases import Phase, phase_guard, phase_reset, phase_rhs, phases_from_events
 from .transcription import _interval_function
 
-__all__ = ["PeriodicOrbit", "TargetError", "find_orbit", "orbit_from_run", "period_phases", "monodromy",
-           "saltation", "flow_jacobian"]
+__all__ = ["PeriodicOrbit", "TargetError", "find_orbit", "orbit_from_run", "period_phases",
+           "monodromy", "saltation", "flow_jacobian"]
 
 #: Integrator step for the orbit (RK4), s: residuals ~1e-12.
 ORBIT_STEP = 2e-3
@@ -256,7 +256,7 @@ def period_phases(events, period: float, *, side: int | None = None):
     Raises
     ------
     TargetError
-        If the bell leaves the motor zone fewer than four times.
+        If the bell leaves the motor zone fewer than four times (twice on edge ``side``).
     """
     ex = events.select("zone_exit")
     if side is not None:
