@@ -273,14 +273,15 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         t0 = time.perf_counter()
         top = list(frame.head(problem.candidates).index)
         say(f"stability margins and basin stability of {len(top)} design(s)")
-        got = stab.stability_for_rows(problem.bell, [(float(frame.loc[i, "l_r"]), float(frame.loc[i, "T"]),
-                                                 str(frame.loc[i, "scheme"])) for i in top],
-                                 cache, _key)
+        designs = [(float(frame.loc[i, "l_r"]), float(frame.loc[i, "T"]),
+                    str(frame.loc[i, "scheme"])) for i in top]
+        got = stab.stability_for_rows(problem.bell, designs, cache, _key)
         for i, g in zip(top, got):
             for col in stab.STABILITY_COLUMNS:
                 if col != "coexisting_schemes":
                     frame.loc[i, col] = math.nan if g.get(col) is None else g[col]
-            stability_rows.append({"l_r": float(frame.loc[i, "l_r"]), "T": float(frame.loc[i, "T"]),
+            stability_rows.append({"l_r": float(frame.loc[i, "l_r"]),
+                                   "T": float(frame.loc[i, "T"]),
                                    "scheme": str(frame.loc[i, "scheme"]), **g})
         timings["stability"] = time.perf_counter() - t0
     multi = None
