@@ -13,7 +13,8 @@ __all__ = ["DesignTable", "robustness_margins", "DESIGN_COLUMNS"]
 #: Columns of a design table, in order (units in the README).
 DESIGN_COLUMNS = ("l_r", "T", "scheme", "scheme_2min", "scheme_38min", "robustness_margin_lr",
                   "robustness_margin_T", "margin_is_lower_bound", "stability_margin_T",
-                  "stability_margin_lr", "coexisting_schemes", "basin_stability",
+                  "stability_margin_lr", "stability_margin_is_lower_bound",
+                  "coexisting_schemes", "basin_stability",
                   "transient_constant",
                   "transient_quadratic", "transient_optimised", "max_energy_dissipated",
                   "peak_motor_torque")
@@ -72,7 +73,8 @@ class DesignTable:
         from-rest margins ``robustness_margin_*`` (m, N m: distance to the nearest cell
         whose run from rest ends elsewhere), the exact ``stability_margin_*`` (N m, m:
         distance to where the scheme's orbit loses stability or stops existing, by
-        continuation), ``coexisting_schemes`` (``|``-joined stable schemes of the cell),
+        continuation; ``stability_margin_is_lower_bound``: the continuation reached its
+        range on the nearer side without a boundary), ``coexisting_schemes`` (``|``-joined stable schemes of the cell),
         ``basin_stability`` (share of sampled disturbances that return), transient times of the constant, quadratic and optimised
         launches (s; NaN where not computed or not reached), largest energy
         dissipated at one impact (J), peak motor amplitude of the best launch (N m).
