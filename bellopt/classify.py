@@ -255,7 +255,27 @@ def _is_double_kiss(pattern) -> bool:
     return False
 
 
-def _scheme(n: int, sides: tuple, falling: tuple) -> tuple[str, str]:
+def scheme_of_pattern(n: int, sides: tuple, falling: tuple) -> tuple[str, str]:
+    """The ringing scheme of one period's impact pattern, and why.
+
+    The one rule that names schemes, shared by the classifier (on a simulated
+    window) and the continuation (on an orbit's phase sequence).
+
+    Parameters
+    ----------
+    n : int
+        Impacts per period.
+    sides : tuple of int
+        Contact side (+1 or -1) of each impact, in order.
+    falling : tuple of bool
+        Whether each impact is "falling" (the clapper hit by the bell coming
+        down on it) rather than "flying".
+
+    Returns
+    -------
+    scheme, reason : str
+        A name of :data:`SCHEMES` and a sentence saying why.
+    """
     if n == 1:
         return ("falling_1" if falling[0] else "flying_1"), "one impact per period"
     if n == 2 and sorted(sides) == [-1, 1]:
@@ -327,7 +347,7 @@ def _analyse(result, judge: str, opts: ClassifierOptions):
     if n_sticks:
         return result_of("sticking", f"{n_sticks} stick(s) in the window; sticks periodic, "
                                      f"{n} per period", **found)
-    return result_of(*_scheme(n, found["sides"], falling), **found)
+    return result_of(*scheme_of_pattern(n, found["sides"], falling), **found)
 
 
 def classify(result, *, judge: str = "settled",

@@ -134,6 +134,9 @@ def register(sub) -> None:
     p.add_argument("--target-from", type=Path, default=None, metavar="DIR",
                    help="--launch best: take each cell's target (settled scheme, bell "
                         "amplitude) from this settled diagram instead of computing it")
+    from .continuation import add_coexistence_option
+
+    add_coexistence_option(p)
     p.set_defaults(func=cmd_diagram)
 
     p = sub.add_parser(
@@ -228,6 +231,9 @@ def cmd_diagram(args) -> int:
         return cmd_diagram_best(args, grid)
     from ..diagram.compute import compute_diagram
     from ..diagram.plot import plot_diagram
+    from .continuation import check_coexistence, run_coexistence
+
+    check_coexistence(args)
 
     start = time.perf_counter()
     d = compute_diagram(grid, judge=args.judge, at=args.at, schedule=schedule, bell=bell,
@@ -239,6 +245,8 @@ def cmd_diagram(args) -> int:
     fig.savefig(args.out / "diagram.png", dpi=150)
     _summary(d, wall)
     print(f"wrote {args.out / 'diagram.csv'}, {args.out / 'diagram.png'}")
+    if args.coexistence:
+        run_coexistence(args, d)
     return _failed(d)
 
 

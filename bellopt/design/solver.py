@@ -9,7 +9,12 @@ Steps (each reusing what an earlier run of the same inputs left):
 3. per candidate: the 2-minute scheme, robustness margins, the transient of
    the constant drive (from the diagram) and of the quadratic launch;
 4. the best candidates by the objective get the launch comparison and the
-   launch optimiser (validated by simulation);
+   launch optimiser (validated by simulation), and (with launches, or
+   ``stability=True``) exact stability margins by continuation and basin
+   stability; every candidate gets its cell's coexisting schemes from the
+   multistability map (quadratic-launch diagram + hysteresis sweeps); with
+   several wanted schemes, cells where one yoke and torque give several of
+   them, each with the launch that selects it;
 5. the design table (CSV, Markdown), figures and ``summary.json``.
 
 Final files are written to temporary names and renamed, so ``results/NAME/``
@@ -151,7 +156,8 @@ def _sort(frame, objective: str):
 
 
 def solve(problem: Problem, *, results_dir="results", workers: int | None = None,
-          progress: bool | None = None, time_limit: float = 60.0, log=None) -> SolveResult:
+          progress: bool | None = None, time_limit: float = 60.0, log=None,
+          stability: bool | None = None) -> SolveResult:
     """Run a design problem and write ``results_dir/NAME/``.
 
     Parameters
@@ -168,6 +174,9 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         Per launch optimisation, s.
     log : callable, optional
         ``log(str)`` for progress lines (default: silent).
+    stability : bool, optional
+        Stability margins (continuation) and basin stability of the best
+        ``problem.candidates`` designs; default: when the problem optimises launches.
 
     Returns
     -------
@@ -177,6 +186,7 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     import pandas as pd
 
     from .. import __version__
+    from ..continuation import tables as stab
     from ..diagram.compute import compute_diagram
 
     say = log or (lambda msg: None)
@@ -195,6 +205,13 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
                                           progress=progress, overwrite=True)
         timings[f"diagram_{judge}"] = time.perf_counter() - t0
     settled, perceived = diagrams["settled"], diagrams["perceived"]
+    t0 = time.perf_counter()
+    say("multistability map (quadratic launch diagram and hysteresis sweeps)")
+    cmap = stab.grid_coexistence(settled, bell=problem.bell, at=problem.settled_at,
+                            out_dir=out / "diagrams" / "quadratic", workers=workers,
+                            progress=progress)
+    coexist = cmap.table.set_index("cell")["stable_schemes"]
+    timings["coexistence"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     cand = _candidates(problem, settled, perceived)
@@ -211,6 +228,10 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         rows.append({"l_r": lr, "T": T, "scheme": scheme, "scheme_2min": c["scheme_2min"],
                      "scheme_38min": scheme, "robustness_margin_lr": m_lr,
                      "robustness_margin_T": m_T, "margin_is_lower_bound": lower,
+                     "stability_margin_T": math.nan, "stability_margin_lr": math.nan,
+                     "stability_margin_is_lower_bound": None,
+                     "coexisting_schemes": coexist.get(int(c["cell"]), ""),
+                     "basin_stability": math.nan,
                      "transient_constant": float(c["transient_time"]),
                      "transient_quadratic": q[0], "transient_optimised": math.nan,
                      "max_energy_dissipated": float(c["max_energy_dissipated"]),
@@ -252,6 +273,32 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         timings["launch_optimisation"] = time.perf_counter() - t0
         frame = _sort(frame, problem.objective)
 
+    stability_rows = []
+    if (problem.optimise_launch if stability is None else stability) and len(frame):
+        t0 = time.perf_counter()
+        top = list(frame.head(problem.candidates).index)
+        say(f"stability margins and basin stability of {len(top)} design(s)")
+        designs = [(float(frame.loc[i, "l_r"]), float(frame.loc[i, "T"]),
+                    str(frame.loc[i, "scheme"])) for i in top]
+        got = stab.stability_for_rows(problem.bell, designs, cache, _key)
+        for i, g in zip(top, got):
+            for col in stab.STABILITY_COLUMNS:
+                if col != "coexisting_schemes":
+                    frame.loc[i, col] = math.nan if g.get(col) is None else g[col]
+            frame.loc[i, "stability_margin_is_lower_bound"] = bool(
+                g.get("stability_margin_is_lower_bound", False))
+            stability_rows.append({"l_r": float(frame.loc[i, "l_r"]),
+                                   "T": float(frame.loc[i, "T"]),
+                                   "scheme": str(frame.loc[i, "scheme"]), **g})
+        timings["stability"] = time.perf_counter() - t0
+    multi = None
+    if len(problem.schemes) > 1:
+        t0 = time.perf_counter()
+        multi = stab.multi_scheme_designs(cmap, problem.bell, problem.schemes, problem.lr,
+                                     problem.torque, limit=problem.candidates, cache=cache,
+                                     key_fn=_key, t_settle=problem.settled_at)
+        write_atomic(out / "multi_scheme_designs.csv", multi.to_csv(index=False))
+        timings["multi_scheme"] = time.perf_counter() - t0
     table = DesignTable(frame[list(DESIGN_COLUMNS)].reset_index(drop=True), problem.objective)
     status = "ok" if len(table) else "no_candidates"
     message = (f"{len(table)} candidate design(s)" if len(table) else
@@ -260,7 +307,14 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     yokes = _yoke_summary(table, problem.schemes) if len(problem.schemes) > 1 else None
     if yokes is not None:
         write_atomic(out / "yokes.csv", yokes.to_csv(index=False))
-    write_atomic(out / "design_table.md", _markdown_report(problem, table, message, yokes))
+    report = _markdown_report(problem, table, message, yokes)
+    if multi is not None:
+        report += ("\n## One yoke, one torque, several schemes\n\nCells where two or more wanted "
+                   "schemes are stable (multistability map), each reached from rest by its own "
+                   "launch (hold: the torque hold_torque N m for hold_time s, then T), validated "
+                   "by simulation.\n\n" + (DesignTable(multi, problem.objective).to_markdown()
+                                             if len(multi) else "(none in the design range)\n"))
+    write_atomic(out / "design_table.md", report)
     figures = _figures(problem, settled, perceived, table, out) if problem.figures else []
     summary = {
         "status": status, "message": message, "problem": problem.name,
@@ -269,6 +323,8 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         "n_candidates": len(table), "launches": launches, "figures": figures,
         "grid": {"lr": grid.x.to_dict(), "torque": grid.y.to_dict()},
         "timings_s": timings, "cache_hits": cache.hits,
+        "stability": stability_rows, "coexistence": cmap.to_dict(),
+        "multi_scheme_designs": [] if multi is None else multi.to_dict("records"),
         "provenance": {"bellopt": __version__, "casadi": casadi.__version__,
                        "ipopt": _ipopt_version(), "numpy": np.__version__,
                        "python": platform.python_version(),

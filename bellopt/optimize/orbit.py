@@ -33,8 +33,8 @@ from ..sim.simulator import simulate
 from .phases import Phase, phase_guard, phase_reset, phase_rhs, phases_from_events
 from .transcription import MultipleShooting
 
-__all__ = ["PeriodicOrbit", "TargetError", "find_orbit", "orbit_from_run", "monodromy",
-           "saltation", "flow_jacobian"]
+__all__ = ["PeriodicOrbit", "TargetError", "find_orbit", "orbit_from_run", "period_phases",
+           "monodromy", "saltation", "flow_jacobian"]
 
 #: Integrator step for the orbit (RK4), s: residuals ~1e-12.
 ORBIT_STEP = 2e-3
@@ -251,6 +251,42 @@ def _multipliers(M, f0):
     return rest[np.argsort(-np.abs(rest))]
 
 
+def period_phases(events, period: float, *, side: int | None = None):
+    """The phases of the last period of a run, from one zone exit to the one a period later.
+
+    Parameters
+    ----------
+    events : EventLog
+        The run's events; the motion at their end is (close to) periodic, free at zone exits.
+    period : float
+        The period, s.
+    side : int, optional
+        Zone edge (+1/-1) of the section; default the edge of the last zone exit.
+
+    Returns
+    -------
+    list of Phase
+        Starting just after a zone exit, ending at a zone exit on the same edge.
+
+    Raises
+    ------
+    TargetError
+        If the bell leaves the motor zone fewer than four times (twice on edge ``side``).
+    """
+    ex = events.select("zone_exit")
+    if side is not None:
+        keep = ex.side == side
+        ex = type(ex)(ex.t[keep], ex.kind[keep], ex.side[keep], ex.x_before[keep],
+                      ex.x_after[keep], ex.energy_dissipated[keep])
+    if len(ex) < (2 if side is not None else 4):
+        raise TargetError("the bell never leaves the motor zone on the attractor: no orbit to aim at")
+    t_end = float(ex.t[-1])
+    k = int(np.argmin(np.abs(ex.t - (t_end - period))))
+    state = dict(mode="free", sigma=0, zone=0, sign=0)
+    return phases_from_events(events, t_from=float(ex.t[k]), x_from=ex.x_after[k],
+                              t_until=t_end + 1e-9, state=state)
+
+
 def orbit_from_run(run, *, scheme: str | None = None) -> PeriodicOrbit:
     """The periodic orbit at the end of a long constant-torque run (Newton-refined).
 
@@ -274,15 +310,7 @@ def orbit_from_run(run, *, scheme: str | None = None) -> PeriodicOrbit:
     if c.scheme == "sticking" or run.events.window(run.t - c.period - 1, run.t).count("stick"):
         raise TargetError("sticking targets are not supported by the optimiser (the clapper "
                           "rests on the bell on the attractor)")
-    ex = run.events.select("zone_exit")
-    if len(ex) < 4:
-        raise TargetError("the bell never leaves the motor zone on the attractor: no orbit to aim at")
-    t_end = float(ex.t[-1])
-    k = int(np.argmin(np.abs(ex.t - (t_end - c.period))))
-    t_start = float(ex.t[k])
-    state = dict(mode="free", sigma=0, zone=0, sign=0)
-    phases = phases_from_events(run.events, t_from=t_start, x_from=ex.x_after[k],
-                                t_until=t_end + 1e-9, state=state)
+    phases = period_phases(run.events, c.period)
     p = run.bell.vector(run.lr)
     amp = float(run.torque)
     Y0 = np.array([ph.x0 for ph in phases])
@@ -323,7 +351,9 @@ def find_orbit(bell: Bell | None = None, *, lr: float, torque: float, target: st
         ``T``, N m.
     target : str, optional
         Required scheme; if the constant-torque run from rest settles elsewhere,
-        the quadratic launch's attractor is tried too.
+        the quadratic launch's attractor is tried too, then the scheme's orbit
+        continued in ``T`` from a nearby torque where it is reached from rest
+        (:func:`bellopt.continuation.start_orbit`).
     t_settle : float
         Length of the settling run, s (38 min + 2 min by default).
     require_stable : bool
@@ -350,6 +380,22 @@ def find_orbit(bell: Bell | None = None, *, lr: float, torque: float, target: st
                     f"(largest Floquet multiplier modulus {np.max(np.abs(orbit.multipliers)):.4g}"
                     " >= 1): refused as a target")
             return orbit
+    # Not an attractor from rest: the scheme's orbit may still exist and be stable there
+    # (multistability); look for it by continuation from a torque where it is reached.
+    from ..continuation.api import StartError, start_orbit  # lazy: it imports this module
+
+    try:
+        orbit = start_orbit(bell, lr=lr, torque=torque, scheme=target,
+                            t_settle=t_settle).periodic_orbit()
+    except StartError as exc:
+        found.append(f"continuation: {exc}")
+    else:
+        if require_stable and not orbit.stable:
+            raise TargetError(
+                f"the {target} orbit at l_r = {lr:g} m, T = {torque:g} N m (found by "
+                f"continuation) is unstable (largest Floquet multiplier modulus "
+                f"{np.max(np.abs(orbit.multipliers)):.4g} >= 1): refused as a target")
+        return orbit
     raise TargetError(f"target {target!r} is not the attractor at l_r = {lr:g} m, "
                       f"T = {torque:g} N m ({'; '.join(found)}); choose (l_r, T) in the "
                       f"{target} cell of the scheme diagram or omit the target")

@@ -1,0 +1,254 @@
+"""``bellopt continue``: follow a scheme's periodic orbit in a parameter (registered by
+:mod:`bellopt.cli`).
+
+::
+
+    bellopt continue --lr LR --torque T --scheme S --param NAME --to VALUE [--step H]
+                     [--search DT] [--bell B.toml] [--no-check] [--check-offset D]
+                     --out DIR [--json]
+
+Writes ``DIR/branch.csv`` (one row per branch point), ``DIR/points.json``
+(the located special points, each ``{"kind", "value", ...}``, with the
+simulation check of each stability boundary) and ``DIR/branch.png``. Exit
+code 0 when the target value is reached, 1 when the branch ended before it
+(the reason is the last point in ``points.json`` and on stderr), 2 for user
+errors (also: no orbit of the scheme near the start).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import os
+import sys
+from pathlib import Path
+
+from .._io import json_safe
+from ..params import REFERENCE_TORQUE
+from ._common import EXIT_INCOMPLETE, EXIT_OK, UsageError, _number, _positive, _print_json
+
+__all__ = ["register"]
+
+_COLUMNS = ("parameter", "period", "bell_amplitude", "clapper_amplitude", "max_multiplier_modulus",
+            "stable", "signature", "scheme", "segment", "residual")
+
+
+def register(sub) -> None:
+    """Add the ``continue`` subcommand.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        ``bellopt``'s subparsers.
+    """
+    p = sub.add_parser("continue", help="continue a scheme's periodic orbit in T, l_r or a bell field",
+                       description="Start from the periodic orbit of SCHEME at (LR, T), found from "
+                       "rest or by continuation from a nearby torque where it is reached, and "
+                       "follow it in NAME to VALUE with its Floquet multipliers, locating folds, "
+                       "period doublings, tori, grazings and phase-sequence changes.")
+    p.add_argument("--lr", type=_number, default=0.0, metavar="LR", help="yoke offset, m (default 0)")
+    p.add_argument("--torque", type=_positive, default=REFERENCE_TORQUE, metavar="T",
+                   help=f"torque amplitude at the start, N m (default {REFERENCE_TORQUE})")
+    p.add_argument("--scheme", default=None, metavar="S",
+                   help="scheme whose orbit is continued (default: the one reached from rest)")
+    p.add_argument("--param", default="torque", metavar="NAME",
+                   help="torque, lr or a Bell field (default torque)")
+    p.add_argument("--to", type=_number, required=True, metavar="VALUE",
+                   help="end value of the parameter (its unit)")
+    p.add_argument("--step", type=_positive, default=None, metavar="H",
+                   help="largest step in the parameter (default: range / 50)")
+    p.add_argument("--search", type=_positive, default=60.0, metavar="DT",
+                   help="if SCHEME is not reached from rest at T: look for it from rest within "
+                        "T +- DT (N m, steps of 5) and continue from there (default 60)")
+    p.add_argument("--bell", type=Path, default=None, metavar="BELL.toml",
+                   help="bell parameters (TOML); default the reference bell")
+    p.add_argument("--no-check", action="store_true",
+                   help="do not check the stability boundaries by simulation")
+    p.add_argument("--check-offset", type=_positive, default=None, metavar="D",
+                   help="distance from a boundary of the checking runs (default: step / 2, "
+                        "at most 0.5 for the torque)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="output directory: branch.csv, points.json, branch.png")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.set_defaults(func=cmd_continue)
+
+
+def _outdir(path: Path) -> Path:
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"--out: {path} exists and is not a directory")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--out: cannot create {path} ({exc.strerror or exc})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise UsageError(f"--out: directory {path} is not writable")
+    return path
+
+
+def _write_branch(path: Path, res) -> None:
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(_COLUMNS)
+        for p in res.points:
+            w.writerow([repr(p.value), repr(p.period), repr(p.bell_amplitude),
+                        repr(p.clapper_amplitude), repr(p.max_modulus), str(p.stable).lower(),
+                        p.signature, p.scheme, p.segment, repr(p.residual)])
+
+
+def cmd_continue(args) -> int:
+    """Run ``bellopt continue``; returns the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+    """
+    from ..classify import SCHEMES
+    from ..continuation import ContinuationOptions, continue_orbit, start_orbit
+    from ..continuation.api import PARAMETERS
+    from ..continuation.verify import check_boundary
+    from ._common import bell_option
+
+    bell = bell_option(args.bell)
+    bell.check_lr(args.lr, where="--lr")
+    if args.scheme is not None and args.scheme not in SCHEMES:
+        raise UsageError(f"--scheme: unknown scheme {args.scheme!r}; one of {', '.join(SCHEMES)}")
+    if args.param not in PARAMETERS:
+        raise UsageError(f"--param: unknown parameter {args.param!r}; one of {', '.join(PARAMETERS)}")
+    if args.param == "lr":
+        bell.check_lr(args.to, where="--to")
+    out = _outdir(args.out)
+    quiet = args.json or not sys.stderr.isatty()
+
+    def progress(p):
+        if not quiet:
+            print(f"\r{args.param} = {p.value:.6g}  |mu|max = {p.max_modulus:.4f}  {p.scheme}   ",
+                  end="", file=sys.stderr, flush=True)
+
+    start = start_orbit(bell, lr=args.lr, torque=args.torque, scheme=args.scheme,
+                        search=args.search, search_step=min(5.0, args.search))
+    res = continue_orbit(bell, lr=args.lr, torque=args.torque, to=args.to, param=args.param,
+                         scheme=args.scheme, options=ContinuationOptions(step=args.step),
+                         start=start, progress=progress)
+    if not quiet:
+        print(file=sys.stderr)
+    points = [s.to_dict() for s in res.special]
+    if not args.no_check:
+        h = args.step if args.step is not None else abs(res.target - res.start) / 50
+        offset = args.check_offset or (min(h / 2, 0.5) if args.param == "torque" else h / 2)
+        for s, d in zip(res.special, points):
+            if s in res.boundaries():
+                d["simulation_check"] = check_boundary(res, s, offset=offset)
+    _write_branch(out / "branch.csv", res)
+    (out / "points.json").write_text(json.dumps(json_safe(points), indent=2, allow_nan=False) + "\n")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from ..continuation.plot import plot_branch
+
+    plot_branch(res).savefig(out / "branch.png", dpi=130)
+    if args.json:
+        _print_json({**{k: v for k, v in res.to_dict().items() if k != "points"},
+                     "special": points})
+    else:
+        print(f"{res.scheme} orbit from {args.param} = {res.start:g} ({res.start_info}): "
+              f"{res.status}: {res.message}; {len(res.points)} points in {res.wall_time:.3g} s")
+        for d in points:
+            if d["kind"] in ("end",):
+                continue
+            chk = d.get("simulation_check")
+            note = ""
+            if chk is not None:
+                note = "; simulation: " + ("confirmed" if chk.get("confirmed") else "NOT confirmed")
+            print(f"  {d['kind']} at {args.param} = {d['value']:.6g}{note}")
+        print(f"wrote {out}/branch.csv, {out}/points.json, {out}/branch.png")
+    if res.status != "ok":
+        print(f"bellopt: continuation ended before {args.param} = {args.to:g}: {res.message}",
+              file=sys.stderr)
+        return EXIT_INCOMPLETE
+    return EXIT_OK
+
+
+def add_coexistence_option(p) -> None:
+    """Add the ``--coexistence`` option to ``bellopt diagram``'s parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+    """
+    p.add_argument("--coexistence", action="store_true",
+                   help="also find every stable scheme per cell (quadratic launch diagram in "
+                        "DIR/quadratic/, hysteresis sweeps along both axes): adds "
+                        "stable_schemes and n_stable to DIR/diagram.csv, writes "
+                        "DIR/coexistence.png and DIR/coexistence.json (settled judge, "
+                        "constant drive)")
+    p.add_argument("--boundary-columns", type=int, default=0, metavar="K",
+                   help="with --coexistence: also locate each scheme's stability boundaries in "
+                        "T by continuation at every K-th l_r column (DIR/boundaries.csv, drawn "
+                        "on coexistence.png); default 0 = none")
+
+
+def check_coexistence(args) -> None:
+    """Refuse ``--coexistence`` with options it does not support (before any work).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``bellopt diagram``'s options.
+    """
+    if getattr(args, "coexistence", False):
+        if args.judge != "settled":
+            raise UsageError("--coexistence needs --judge settled")
+        if args.boundary_columns < 0:
+            raise UsageError(f"--boundary-columns must be >= 0, got {args.boundary_columns}")
+        if args.launch != "constant":
+            raise UsageError("--coexistence needs the constant drive (--launch constant): the "
+                             "map adds the quadratic launch itself")
+
+
+def run_coexistence(args, diagram) -> None:
+    """Add the multistability map to a computed from-rest diagram (``--coexistence``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``bellopt diagram``'s options.
+    diagram : Diagram
+        The from-rest diagram just computed (written to ``args.out``).
+    """
+    import time
+
+    from ..continuation.coexistence import coexistence_map
+    from ..continuation.plot import plot_coexistence
+    from ..diagram import compute_diagram
+
+    start = time.perf_counter()
+    quad = compute_diagram(diagram.grid, judge="settled", at=args.at, schedule="quadratic",
+                           bell=diagram.bell, early_stop=not args.no_early_stop,
+                           workers=args.workers, out_dir=args.out / "quadratic",
+                           chunk_size=args.chunk_size, progress=False if args.quiet else None,
+                           overwrite=args.overwrite)
+    show = not args.quiet and sys.stderr.isatty()
+
+    def progress(done, total):
+        if show:
+            print(f"\rsweeps: {done}/{total} lines", end="", file=sys.stderr, flush=True)
+
+    m = coexistence_map(diagram, quadratic=quad, workers=args.workers, progress=progress)
+    if show:
+        print(file=sys.stderr)
+    m.table.to_csv(args.out / "diagram.csv", index=False)
+    if (args.out / "diagram.parquet").exists():  # keep the two copies of the table alike
+        m.table.to_parquet(args.out / "diagram.parquet", index=False)
+    bounds = None
+    if args.boundary_columns and m.grid.x.name == "lr" and m.grid.y.name == "torque":
+        from ..continuation.coexistence import exact_boundaries
+
+        bounds = exact_boundaries(m, bell=diagram.bell,
+                                  lr_values=m.grid.x.values[::args.boundary_columns])
+        bounds.to_csv(args.out / "boundaries.csv", index=False)
+    summary = {**m.to_dict(), "wall_with_quadratic": time.perf_counter() - start}
+    (args.out / "coexistence.json").write_text(json.dumps(json_safe(summary), indent=1) + "\n")
+    plot_coexistence(m, diagram, boundaries=bounds).savefig(args.out / "coexistence.png", dpi=150)
+    pairs = ", ".join(f"{k} {v}" for k, v in list(summary["coexisting"].items())[:6])
+    print(f"multistability map: {int((m.table['n_stable'] >= 2).sum())} of {len(m.table)} cells "
+          f"with 2+ stable schemes ({pairs}); {summary['wall_with_quadratic']:.1f} s")
+    print(f"wrote {args.out / 'coexistence.png'}, {args.out / 'coexistence.json'}")
