@@ -103,7 +103,9 @@ def _check_class(where, cls, out):
     if doc is None:
         out.append(f"{where}: no docstring")
         return
-    if not issubclass(cls, BaseException) and "__init__" in _mro_dict(cls):
+    # A Protocol is never constructed: its generated __init__(*args, **kwargs) has no parameters to document.
+    is_protocol = getattr(cls, "_is_protocol", False)
+    if not issubclass(cls, BaseException) and not is_protocol and "__init__" in _mro_dict(cls):
         # Fields of a dataclass may be documented by the base class that declares them.
         docs = [doc] + [_own_doc(b) or "" for b in cls.__mro__[1:] if b.__module__ != "builtins"]
         _check_params(where, cls.__init__, True, docs, ("Parameters", "Attributes"), out)

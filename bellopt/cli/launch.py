@@ -52,7 +52,8 @@ def register(sub) -> None:
 
 
 def cmd_launch(args) -> int:
-    from ..control import Plant, load_controller
+    from ..control import load_controller
+    from ..robust import Plant
 
     ctl = load_controller(args.controller)
     bell = ctl.bell if args.bell is None else bell_option(args.bell)

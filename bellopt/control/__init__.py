@@ -5,7 +5,7 @@ open-loop launch), :meth:`ClosedLoopLaunch.run` (a closed-loop launch on a
 plant, judged like any launch), :meth:`ClosedLoopLaunch.realise` (the table
 the plant received), :func:`save_controller` / :func:`load_controller`.
 """
-from ._plant import Plant
+
 from .build import controller_from_schedule, push_plan
 from .controller import (
     VERSION,
@@ -30,7 +30,6 @@ __all__ = [
     "ControllerSettings",
     "Estimate",
     "EstimatorSettings",
-    "Plant",
     "controller_from_dict",
     "controller_from_schedule",
     "controller_to_dict",

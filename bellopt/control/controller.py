@@ -115,6 +115,8 @@ class ClosedLoopResult:
         ``decision_time`` (s) and the estimates.
     wall_time : float
         s, the whole closed-loop run and its evaluation.
+    run : SimulationResult or None
+        The plant's simulated run (events and samples), for replays and figures.
     """
 
     status: str

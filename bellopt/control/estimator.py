@@ -99,7 +99,17 @@ class EstimatorSettings:
 
     @classmethod
     def from_dict(cls, d: dict) -> EstimatorSettings:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict`.
+
+        Parameters
+        ----------
+        d : dict
+            As written by :meth:`to_dict` (e.g. read back from ``controller.json``).
+
+        Returns
+        -------
+        EstimatorSettings
+        """
         d = dict(d)
         d["parameters"] = tuple(d["parameters"])
         d["prior"] = tuple(float(v) for v in d["prior"])

@@ -229,7 +229,7 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
                      "scheme_38min": scheme, "robustness_margin_lr": m_lr,
                      "robustness_margin_T": m_T, "margin_is_lower_bound": lower,
                      "stability_margin_T": math.nan, "stability_margin_lr": math.nan,
-                     "stability_margin_is_lower_bound": None,
+                     "stability_margin_is_lower_bound": math.nan,  # 1.0 / 0.0 once computed
                      "coexisting_schemes": coexist.get(int(c["cell"]), ""),
                      "basin_stability": math.nan,
                      "transient_constant": float(c["transient_time"]),
@@ -285,7 +285,7 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
             for col in stab.STABILITY_COLUMNS:
                 if col != "coexisting_schemes":
                     frame.loc[i, col] = math.nan if g.get(col) is None else g[col]
-            frame.loc[i, "stability_margin_is_lower_bound"] = bool(
+            frame.loc[i, "stability_margin_is_lower_bound"] = float(
                 g.get("stability_margin_is_lower_bound", False))
             stability_rows.append({"l_r": float(frame.loc[i, "l_r"]),
                                    "T": float(frame.loc[i, "T"]),

@@ -16,7 +16,6 @@ from bellopt.cli import main
 from bellopt.control import (
     ControllerMismatch,
     EstimatorSettings,
-    Plant,
     controller_from_schedule,
     estimate,
     load_controller,
@@ -24,6 +23,7 @@ from bellopt.control import (
 )
 from bellopt.control.staged import table
 from bellopt.params import heart_of_lodz, save_bell
+from bellopt.robust import Plant
 from bellopt.sim.schedules import PiecewiseConstant
 from bellopt.sim.simulator import simulate
 
