@@ -125,6 +125,29 @@ def test_period_doubling_of_a_constructed_map_is_located():
     assert pd[0].detail["stable_before"] and not pd[0].detail["stable_after"]
 
 
+class _Pair(_Scalar):
+    """A fixed point whose two leading multipliers are the complex pair r e^(+-i theta)."""
+
+    def __init__(self, radius, theta=0.7):
+        super().__init__(lambda x, lam: x, lambda x, lam: 1.0, lambda x, lam: 0.0, None)
+        self.radius, self.theta = radius, theta
+
+    def multipliers(self, z, q):
+        mu = self.radius(q[-1]) * np.exp(1j * self.theta)
+        return np.array([mu, np.conj(mu), 0.1], dtype=complex)
+
+
+def test_torus_of_a_constructed_map_is_located():
+    # a complex pair of modulus 1 + lam leaves the unit circle at lam = 0 (Neimark-Sacker)
+    sys = _Pair(lambda lam: 1.0 + lam)
+    res = run_branch(heart_of_lodz(), _q(-0.5), "torque", 0.47, sys, np.array([0.0]),
+                     scheme="toy", start_info="", options=ContinuationOptions(step=0.1))
+    tori = [s for s in res.special if s.kind == "torus"]
+    assert res.status == "ok" and len(tori) == 1, [s.kind for s in res.special]
+    assert tori[0].value == pytest.approx(0.0, abs=1e-4)
+    assert not [s for s in res.special if s.kind in ("fold", "period_doubling")]
+
+
 # -- the l_r = 0 boundaries, checked by simulation ------------------------------------
 @pytest.mark.slow
 def test_lower_end_of_falling_2_at_lr_0():
