@@ -69,32 +69,34 @@ def main(argv=None) -> int:
             continue
         c = compare_launches(pb["bell"], lr=pb["lr"], torque=pb["torque"], target=pb["target"],
                              amax=pb["amax"])
-        res = c["optimisation"]
-        t = {r["launch"]: r["transient_time"] for r in c["rows"]}
-        q = c["ratios"]
+        res = c.optimisation
+        t = {r["launch"]: r["transient_time"] for r in c.rows}
+        q = c.ratios
         ok = (res.ok and q["optimised_over_quadratic"] <= 0.5
               and q["optimised_over_energy_pumping"] <= 1.0 and res.wall_time <= 60.0)
         ok_all &= ok
         row = {"problem": pb["name"], "lr": pb["lr"], "torque": pb["torque"],
-               "target": c["target"], "amax": c["amax"], **{f"t_{k}": v for k, v in t.items()},
-               "solve_time": res.wall_time, "bound": res.bound.get("time"),
-               "passes": res.passes, "bound_passes": res.bound.get("passes"), **q,
-               "robust": res.validation.get("robust"), "status": res.status, "meets_targets": ok}
+               "target": c.target, "amax": c.amax, **{f"t_{k}": v for k, v in t.items()},
+               "solve_time": res.wall_time, "bound": res.bound.time if res.bound else None,
+               "passes": res.passes, "bound_passes": res.bound.passes if res.bound else None, **q,
+               "robust": res.validation.robust if res.validation else None,
+               "status": res.status, "meets_targets": ok}
         if res.ok and not args.no_scipy:
             row["scipy_over_bellopt"], row["scipy_state_diff"], row["scipy_t_end"] = \
                 _scipy_ratio(res, bell)
         rows.append(row)
-        print(f"\n{pb['name']}: l_r = {pb['lr']:g} m, T = {pb['torque']:g} N m -> {c['target']}, "
-              f"A_max = {c['amax']:g} N m")
+        print(f"\n{pb['name']}: l_r = {pb['lr']:g} m, T = {pb['torque']:g} N m -> {c.target}, "
+              f"A_max = {c.amax:g} N m")
         print(f"  transient time, s: constant {t['constant']:.1f} | quadratic {t['quadratic']:.1f}"
               f" | energy pumping {t['energy_pumping']:.1f} | optimised {t['optimised']:.1f}")
         print(f"  optimised / quadratic = {q['optimised_over_quadratic']:.3f} (<= 0.5), "
               f"/ energy pumping = {q['optimised_over_energy_pumping']:.3f} (<= 1)")
-        print(f"  lower bound {res.bound.get('time', math.nan):.2f} s ({res.bound.get('passes')} "
+        bt, bp = (res.bound.time, res.bound.passes) if res.bound else (math.nan, None)
+        print(f"  lower bound {bt:.2f} s ({bp} "
               f"passes); optimised / bound = {q['optimised_over_bound']:.2f} (aim <= 2); "
               f"{res.passes} passes")
         print(f"  solve time {res.wall_time:.1f} s (<= 60); robust over the default uncertainty "
-              f"set (bellopt.robust): {res.validation.get('robust')}; "
+              f"set (bellopt.robust): {res.validation.robust if res.validation else None}; "
               f"{'OK' if ok else 'TARGET MISSED'}")
         if "scipy_over_bellopt" in row:
             print(f"  validation replay (0-{row['scipy_t_end']:.0f} s): scipy reference "

@@ -126,24 +126,24 @@ def main(argv=None) -> int:
         c = compare_launches(pb["bell"], lr=pb["lr"], torque=pb["torque"], target=pb["target"],
                              amax=pb["amax"], uncertainty=uset, plants=args.plants,
                              seed=args.seed, extra_launches=extra, time_limit=TIME_LIMIT)
-        ev = c["robustness"]
+        ev = c.robustness
         worst = {s.launch: s.worst for s in ev.summaries}
         q, r, n_common = _common_worst(ev, "quadratic", "robust_open_loop")
         ratio = worst.get("robust_open_loop", math.nan) / worst["quadratic"] \
             if worst["quadratic"] > 0 else math.nan
         row = {"problem": pb["name"], "lr": pb["lr"], "torque": pb["torque"],
-               "target": c["target"], "plants": args.plants,
+               "target": c.target, "plants": args.plants,
                "launches": [s.to_dict() for s in ev.summaries], "notes": notes,
                "robust_over_quadratic_worst": ratio,
                "common_plants": {"n": n_common, "quadratic_worst": q,
                                  "robust_open_loop_worst": r},
                "wall_time": time.perf_counter() - t0}
-        if c["optimisation"].schedule is not None:
-            opt = OpenLoopLaunch("optimised", c["optimisation"].schedule, lr=pb["lr"])
+        if c.optimisation.schedule is not None:
+            opt = OpenLoopLaunch("optimised", c.optimisation.schedule, lr=pb["lr"])
             plant = sample_plants(uset, pb["bell"], pb["lr"], n=1)[0]
             row["scipy_over_bellopt"], row["scipy_state_diff"] = _scipy_ratio(pb, opt, plant)
         out.append(row)
-        print(f"\n{pb['name']}: l_r = {pb['lr']:g} m, T = {pb['torque']:g} N m -> {c['target']}; "
+        print(f"\n{pb['name']}: l_r = {pb['lr']:g} m, T = {pb['torque']:g} N m -> {c.target}; "
               f"{args.plants} plants + nominal")
         print(f"  {'launch':<18}{'nominal':>9}{'median':>9}{'p95':>9}{'worst':>9}"
               f"{'2 min':>7}{'settled':>8}  robust")
@@ -151,8 +151,8 @@ def main(argv=None) -> int:
             print(f"  {s.launch:<18}{_f(s.nominal):>9}{_f(s.median):>9}{_f(s.p95):>9}"
                   f"{_f(s.worst):>9}{s.on_target_2min_share:>7.0%}{s.on_target_settled_share:>8.0%}"
                   f"  {'yes' if s.robust else 'no'}")
-        if not c["optimisation"].ok:
-            print(f"  {'optimised':<18} failed: {c['optimisation'].message}")
+        if not c.optimisation.ok:
+            print(f"  {'optimised':<18} failed: {c.optimisation.message}")
         for name, n in notes.items():
             print(f"  {name}: {n['note']} ({n['wall_time']:.0f} s)")
         print(f"  robust open loop worst / quadratic worst = {_f(ratio, 3)} (target <= 0.5); over "

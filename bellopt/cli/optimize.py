@@ -154,7 +154,7 @@ def _write_launch(out: Path, res, bell) -> None:
         t_end = max(60.0, 1.5 * res.transient_time) if math.isfinite(res.transient_time) else 120.0
         rep = simulate(bell, lr=res.lr, torque=res.torque, t_end=t_end, schedule=res.schedule)
     _save(plot_launch(res, rep), out / "launch.png")
-    rob = res.validation.get("robustness") if res.validation else None
+    rob = res.validation.robustness if res.validation is not None else None
     (out / "robustness.png").unlink(missing_ok=True)
     if rob:
         from ..robust.evaluate import result_from_entry
@@ -169,21 +169,21 @@ def _summary(res) -> str:
     if res.status in ("ok", "failed_validation"):
         b = res.bound
         lines += [f"target: {res.target}; l_r = {res.lr:.6g} m, T = {res.torque:g} N m, "
-                  f"A_max = {res.settings['amax']:g} N m; {res.passes} passes",
+                  f"A_max = {res.settings.amax:g} N m; {res.passes} passes",
                   f"launch time (NLP): {res.objective:.4g} s; simulated transient time: "
                   f"{res.transient_time:.4g} s",
-                  f"lower bound: {b['time']:.4g} s ({b['passes']} passes x {b['half_period']:.4g} s)"
-                  f"; ratio {b.get('ratio', float('nan')):.3g}",
-                  f"scheme at 2 min: {res.validation['scheme_2min']}; settled: "
-                  f"{res.validation['scheme_settled']}"]
-        rob = res.validation.get("robustness") or {}
+                  f"lower bound: {b.time:.4g} s ({b.passes} passes x {b.half_period:.4g} s)"
+                  f"; ratio {b.ratio:.3g}",
+                  f"scheme at 2 min: {res.validation.scheme_2min}; settled: "
+                  f"{res.validation.scheme_settled}"]
+        rob = res.validation.robustness
         if rob:
             lines.append(_robust_line(rob))
     s = res.solver
-    if "status" in s:
-        lines.append(f"IPOPT: {s['status']}, {s['iterations']} iterations, {s['wall_time']:.3g} s, "
-                     f"{s['n_variables']} variables")
-    lines.append(f"solves tried: {len(s.get('attempts', []))}; wall time {res.wall_time:.3g} s")
+    if s.status != "not_run":
+        lines.append(f"IPOPT: {s.status}, {s.iterations} iterations, {s.wall_time:.3g} s, "
+                     f"{s.n_variables} variables")
+    lines.append(f"solves tried: {len(s.attempts)}; wall time {res.wall_time:.3g} s")
     return "\n".join(lines)
 
 
@@ -221,7 +221,7 @@ def cmd_optimize(args) -> int:
 
             save_controller(controller_from_schedule(
                 bell, lr=res.lr, torque=res.torque, target=res.target, schedule=res.schedule,
-                amin=res.settings["amin"], amax=res.settings["amax"]), out / "controller.json")
+                amin=res.settings.amin, amax=res.settings.amax), out / "controller.json")
             wrote_ctl = True
     if args.json:
         _print_json(res.to_dict())
@@ -263,18 +263,18 @@ def cmd_compare(args) -> int:
                            amax=args.amax, time_limit=args.time_limit, passes=args.passes,
                            uncertainty=args.uset, plants=args.plants, seed=args.seed,
                            extra_launches=extra)
-    res = cmp["optimisation"]
+    res = cmp.optimisation
     _write_launch(out, res, bell)
-    table = [{k: r.get(k) for k in _COLUMNS} for r in cmp["rows"]]
+    table = [{k: r.get(k) for k in _COLUMNS} for r in cmp.rows]
     with (out / "comparison.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=_COLUMNS)
         w.writeheader()
         w.writerows(table)
-    report = {"lr": cmp["lr"], "torque": cmp["torque"], "target": cmp["target"],
-              "amax": cmp["amax"], "launches": table, "ratios": cmp["ratios"],
-              "bound": cmp["bound"], "optimisation_status": res.status,
+    report = {"lr": cmp.lr, "torque": cmp.torque, "target": cmp.target,
+              "amax": cmp.amax, "launches": table, "ratios": cmp.ratios,
+              "bound": None if cmp.bound is None else cmp.bound.to_dict(), "optimisation_status": res.status,
               "optimisation_message": res.message, "solve_time": res.wall_time,
-              "robustness": cmp["robustness"].to_dict()}
+              "robustness": cmp.robustness.to_dict()}
     write_json(out / "comparison.json", report)
     import matplotlib
 
@@ -283,13 +283,13 @@ def cmd_compare(args) -> int:
     from ..robust.plot import plot_robustness
 
     _save(plot_comparison(cmp), out / "comparison.png")
-    _save(plot_robustness(cmp["robustness"]), out / "robustness.png")
+    _save(plot_robustness(cmp.robustness), out / "robustness.png")
     if args.json:
         _print_json(report)
     else:
-        print(f"launches onto {cmp['target']}: l_r = {cmp['lr']:g} m, T = {cmp['torque']:g} N m, "
-              f"A_max = {cmp['amax']:g} N m")
-        n = cmp["robustness"].uncertainty["plants"]
+        print(f"launches onto {cmp.target}: l_r = {cmp.lr:g} m, T = {cmp.torque:g} N m, "
+              f"A_max = {cmp.amax:g} N m")
+        n = cmp.robustness.uncertainty["plants"]
         print(f"{'launch':<18}{'transient s':>12}{'peak N m':>10}{'motor J':>10}  2 min / settled"
               f"  | over {n} plants: median / p95 / worst s, on target 2 min / settled, robust")
         for r in table:
@@ -298,7 +298,7 @@ def cmd_compare(args) -> int:
                   f"  | {_f(r['transient_median'])} / {_f(r['transient_p95'])} / "
                   f"{_f(r['transient_worst'])}, {_pct(r['on_target_2min_share'])} / "
                   f"{_pct(r['on_target_settled_share'])}, {'yes' if r['robust'] else 'no'}")
-        q = cmp["ratios"]
+        q = cmp.ratios
         print(f"optimised / quadratic = {_f(q['optimised_over_quadratic'], 3)}; "
               f"/ energy pumping = {_f(q['optimised_over_energy_pumping'], 3)}; "
               f"/ lower bound = {_f(q['optimised_over_bound'], 3)}")

@@ -363,17 +363,19 @@ def _launch(problem, lr, T, scheme, cache, time_limit, out):
                             amax=problem.motor.amax, time_limit=time_limit,
                             t_settle=problem.settled_at, uncertainty=problem.uncertainty,
                             plants=problem.plants, seed=problem.seed)
-    opt = comp["optimisation"]
-    rows = {r["launch"]: r for r in comp["rows"]}
+    opt = comp.optimisation
+    rows = {r["launch"]: r for r in comp.rows}
     best = rows.get("optimised", {})
     entry = {"l_r": lr, "T": T, "scheme": scheme, "status": opt.status, "message": opt.message,
              "transient_time": float(opt.transient_time) if opt.ok else math.nan,
              "peak_torque": float(best.get("peak_torque", math.nan)),
              "launches": [{k: r[k] for k in ("launch", "transient_time", "scheme_2min",
                                              "scheme_settled", "reaches_target", "peak_torque",
-                                             "motor_energy")} for r in comp["rows"]],
-             "solver": opt.solver, "bound": opt.bound, "validation": opt.validation,
-             "robustness": {sm.launch: sm.to_dict() for sm in comp["robustness"].summaries}}
+                                             "motor_energy")} for r in comp.rows],
+             "solver": opt.solver.to_dict(),
+             "bound": None if opt.bound is None else opt.bound.to_dict(),
+             "validation": None if opt.validation is None else opt.validation.to_dict(),
+             "robustness": {sm.launch: sm.to_dict() for sm in comp.robustness.summaries}}
     if opt.ok and opt.schedule is not None:
         sched = out / "launches" / f"lr{lr:+.3f}_T{T:g}_schedule.csv"
         sched.parent.mkdir(parents=True, exist_ok=True)

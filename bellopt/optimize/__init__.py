@@ -12,7 +12,9 @@ Importing this package does not import matplotlib.
 """
 from .launch import LaunchResult, default_amax, optimize_launch
 from .orbit import PeriodicOrbit, TargetError, find_orbit
+from .results import LaunchBound, LaunchComparison, LaunchSettings, Replay, SolverStats, Validation
 from .transcription import MultipleShooting
 
 __all__ = ["optimize_launch", "LaunchResult", "default_amax", "find_orbit", "PeriodicOrbit",
-           "TargetError", "MultipleShooting"]
+           "TargetError", "MultipleShooting", "LaunchBound", "LaunchComparison",
+           "LaunchSettings", "Replay", "SolverStats", "Validation"]

@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from ..sim.model import MOTOR_WAVENUMBER, build_model
+from .results import LaunchBound
 
 __all__ = ["launch_time_bound", "linear_half_period"]
 
@@ -53,7 +54,7 @@ def linear_half_period(p) -> float:
     return tau
 
 
-def launch_time_bound(orbit, amax: float, p) -> dict:
+def launch_time_bound(orbit, amax: float, p) -> LaunchBound:
     """Lower bound on the time from rest to the target orbit.
 
     Parameters
@@ -65,9 +66,7 @@ def launch_time_bound(orbit, amax: float, p) -> dict:
 
     Returns
     -------
-    dict
-        ``time`` (s), ``passes`` (n), ``half_period`` (tau_min, s),
-        ``energy_needed`` (J), ``energy_per_pass`` (J).
+    LaunchBound
     """
     m = build_model()
     E0 = float(sum(m.energy(np.zeros(4), p)))
@@ -76,5 +75,5 @@ def launch_time_bound(orbit, amax: float, p) -> dict:
     need = E_star - E0
     n = max(0, math.ceil((need - amax / MOTOR_WAVENUMBER) / per_pass))
     tau = min(linear_half_period(p), orbit.period / 2)
-    return {"time": n * tau, "passes": n, "half_period": tau, "energy_needed": need,
-            "energy_per_pass": per_pass}
+    return LaunchBound(time=n * tau, passes=n, half_period=tau, energy_needed=need,
+                       energy_per_pass=per_pass)

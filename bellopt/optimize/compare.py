@@ -15,6 +15,7 @@ the "robust" verdict.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -26,6 +27,7 @@ from ..sim.simulator import simulate
 from .launch import default_amax, optimize_launch
 from .launches import energy_pumping
 from .orbit import find_orbit
+from .results import LaunchComparison
 from .validate import replay
 
 __all__ = ["compare_launches", "motor_energy", "LAUNCH_NAMES", "SAMPLE_RATE", "ROBUST_COLUMNS"]
@@ -75,12 +77,11 @@ def motor_energy(bell, *, lr, torque, schedule, t_end: float) -> float:
 
 def _row(bell, name, schedule, *, lr, torque, target, t_settle):
     r = replay(bell, lr=lr, torque=torque, schedule=schedule, t_settle=t_settle)
-    ttr = r["transient_time"]
-    res = r["result"]
-    turns = res.events.select("bell_turn", "motor_reverse")
-    return {"launch": name, "transient_time": ttr, "scheme_2min": r["scheme_2min"],
-            "scheme_settled": r["scheme_settled"],
-            "reaches_target": r["scheme_settled"] == target,
+    ttr = r.transient_time
+    turns = r.result.events.select("bell_turn", "motor_reverse")
+    return {"launch": name, "transient_time": ttr, "scheme_2min": r.scheme_2min,
+            "scheme_settled": r.scheme_settled,
+            "reaches_target": r.scheme_settled == target,
             "peak_torque": float(schedule.peak(torque, lr)),
             "motor_energy": motor_energy(bell, lr=lr, torque=torque, schedule=schedule,
                                          t_end=ttr) if math.isfinite(ttr) else math.nan,
@@ -93,7 +94,7 @@ def compare_launches(bell=None, *, lr: float, torque: float, target: str | None 
                      t_settle: float = DEFAULT_AT["settled"], optimised=None,
                      robustness: bool = True, passes: int | None = None, uncertainty=None,
                      plants: int = 64, seed: int = 0, extra_launches=(),
-                     workers: int = 2) -> dict:
+                     workers: int = 2) -> LaunchComparison:
     """Simulate the four launches and tabulate them.
 
     Parameters
@@ -128,14 +129,9 @@ def compare_launches(bell=None, *, lr: float, torque: float, target: str | None 
 
     Returns
     -------
-    dict
-        ``rows`` (one dict per launch: ``launch, transient_time, scheme_2min,
-        scheme_settled, reaches_target, peak_torque, motor_energy, schedule,
-        turn_t, turn_amplitude``), ``optimisation`` (the LaunchResult),
-        ``target``, ``amax``, ``lr``, ``torque``, ``ratios`` (optimised over
-        quadratic and over energy pumping, and over the bound), ``robustness``
-        (the :class:`~bellopt.robust.evaluate.RobustnessResult`, or None); with
-        ``robustness`` each row also has :data:`ROBUST_COLUMNS`.
+    LaunchComparison
+        With ``robustness`` each row also has :data:`ROBUST_COLUMNS`, and the
+        optimised launch's validation holds its evaluation on the plants.
     """
     from ..robust import OpenLoopLaunch, UncertaintySet, nominal_plant
 
@@ -168,25 +164,28 @@ def compare_launches(bell=None, *, lr: float, torque: float, target: str | None 
         launches = [OpenLoopLaunch(r["launch"], r["schedule"], lr=lr if r["launch"] != "optimised"
                                    else optimised.lr)
                     for r in rows[:4] if r["schedule"] is not None] + extra
-        ev = _evaluate(launches, rows, bell, uset, optimised, lr=lr, torque=torque,
+        ev = _evaluate(launches, rows, bell, uset, lr=lr, torque=torque,
                        target=target, t_settle=t_settle, plants=plants, seed=seed,
                        workers=workers)
+        if optimised.ok:
+            from .validate import robustness_entry
+
+            optimised = replace(optimised, validation=optimised.validation.with_robustness(
+                robustness_entry(ev, "optimised")))
     t = {r["launch"]: r["transient_time"] for r in rows}
-    bound = optimised.bound.get("time", math.nan) if optimised.bound else math.nan
+    bound = optimised.bound.time if optimised.bound is not None else math.nan
     ratios = {"optimised_over_quadratic": t["optimised"] / t["quadratic"],
               "optimised_over_energy_pumping": t["optimised"] / t["energy_pumping"],
               "optimised_over_bound": t["optimised"] / bound if bound and bound > 0 else math.nan}
-    return {"lr": lr, "torque": torque, "target": target, "amax": amax, "rows": rows,
-            "optimisation": optimised, "ratios": ratios, "bound": optimised.bound,
-            "robustness": ev}
+    return LaunchComparison(lr=lr, torque=torque, target=target, amax=amax, rows=tuple(rows),
+                            optimisation=optimised, ratios=ratios, bound=optimised.bound,
+                            robustness=ev)
 
 
-def _evaluate(launches, rows, bell, uset, optimised, *, lr, torque, target, t_settle, plants,
+def _evaluate(launches, rows, bell, uset, *, lr, torque, target, t_settle, plants,
               seed, workers):
-    """Replay the launches over the plants; fill the rows' robustness columns and the
-    optimised launch's validation."""
+    """Replay the launches over the plants; fill the rows' robustness columns."""
     from ..robust import evaluate_launches, sample_plants
-    from .validate import robustness_entry
 
     ev = evaluate_launches(launches, sample_plants(uset, bell, lr, n=plants, seed=seed),
                            torque=torque, target=target, bell=bell, lr=lr, t_settle=t_settle,
@@ -201,7 +200,4 @@ def _evaluate(launches, rows, bell, uset, optimised, *, lr, torque, target, t_se
                  on_target_2min_share=s.on_target_2min_share,
                  on_target_settled_share=s.on_target_settled_share,
                  worst_peak_torque=s.worst_peak_torque, robust=s.robust)
-    if optimised.ok:
-        optimised.validation["robustness"] = robustness_entry(ev, "optimised")
-        optimised.validation["robust"] = optimised.validation["robustness"]["robust"]
     return ev

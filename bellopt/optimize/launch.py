@@ -36,6 +36,7 @@ from .launches import energy_pumping, push_amplitudes, schedule_from_pushes
 from .nlp import IPOPT_HINTS, NLPBuilder, add_phase_chain, solve_ipopt
 from .orbit import PeriodicOrbit, find_orbit
 from .phases import append_orbit, phases_from_events
+from .results import LaunchBound, LaunchSettings, SolverStats, Validation
 from .transcription import MultipleShooting
 from .validate import validate_schedule
 
@@ -71,7 +72,7 @@ def default_amax(torque: float, lr: float) -> float:
     return max(2.0 * float(torque), QuadraticLaunch().peak(torque, lr))
 
 
-@dataclass
+@dataclass(frozen=True)
 class LaunchResult:
     """Outcome of :func:`optimize_launch`.
 
@@ -98,15 +99,18 @@ class LaunchResult:
         Zone exits of the launch.
     amplitudes : ndarray
         Amplitude per push, N m.
-    validation : dict
-    solver : dict
+    validation : Validation or None
+        The replay's verdict (None if no schedule was found).
+    solver : SolverStats
         IPOPT status and statistics of the accepted solve; ``attempts`` lists all.
-    orbit : dict
-    bound : dict
+    orbit : PeriodicOrbit or None
+        The target orbit.
+    bound : LaunchBound or None
         :func:`~bellopt.optimize.bounds.launch_time_bound`; ``ratio`` = transient
         time / bound.
-    settings : dict
+    settings : LaunchSettings or None
     wall_time : float
+        s.
     """
 
     status: str
@@ -119,11 +123,11 @@ class LaunchResult:
     target: str = ""
     passes: int = 0
     amplitudes: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    validation: dict = field(default_factory=dict)
-    solver: dict = field(default_factory=dict)
-    orbit: dict = field(default_factory=dict)
-    bound: dict = field(default_factory=dict)
-    settings: dict = field(default_factory=dict)
+    validation: Validation | None = None
+    solver: SolverStats = field(default_factory=SolverStats)
+    orbit: PeriodicOrbit | None = None
+    bound: LaunchBound | None = None
+    settings: LaunchSettings | None = None
     wall_time: float = 0.0
 
     @property
@@ -138,8 +142,12 @@ class LaunchResult:
                 "target": self.target, "passes": self.passes,
                 "amplitudes": [float(a) for a in self.amplitudes],
                 "schedule": [list(r) for r in self.schedule.rows] if self.schedule else None,
-                "validation": self.validation, "solver": self.solver, "orbit": self.orbit,
-                "bound": self.bound, "settings": self.settings, "wall_time": self.wall_time}
+                "validation": {} if self.validation is None else self.validation.to_dict(),
+                "solver": self.solver.to_dict(),
+                "orbit": {} if self.orbit is None else self.orbit.to_dict(),
+                "bound": {} if self.bound is None else self.bound.to_dict(),
+                "settings": {} if self.settings is None else self.settings.to_dict(),
+                "wall_time": self.wall_time}
 
 
 def _pick_mirror(orbit, guess, n_pump):
@@ -340,13 +348,13 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
         uncertainty = UncertaintySet() if uncertainty is None else uncertainty
         uncertainty.check(bell, lr)
     tr = MultipleShooting() if transcription is None else transcription
-    settings = {"amax": amax, "amin": amin, "braking": braking, "free_lr": free_lr,
-                "transcription": tr.describe(), "time_limit": time_limit}
+    settings = LaunchSettings(amax=amax, amin=amin, braking=braking, free_lr=free_lr,
+                              transcription=tr.describe(), time_limit=time_limit)
     deadline = start + float(time_limit)
     orbit = find_orbit(bell, lr=lr, torque=torque, target=target)
     p = bell.vector(lr)
     bound = launch_time_bound(orbit, max(abs(amin), amax), p)
-    base = dict(lr=lr, torque=torque, target=orbit.scheme, orbit=orbit.to_dict(), bound=bound,
+    base = dict(lr=lr, torque=torque, target=orbit.scheme, orbit=orbit, bound=bound,
                 settings=settings)
     pump, t_sw = energy_pumping(bell, lr=lr, torque=torque, amax=amax, orbit=orbit)
     if not math.isfinite(t_sw):
@@ -423,18 +431,17 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
         else:
             log.append({"passes": best[2], "status": "kept the fixed-l_r launch",
                         "note": "the free-l_r solve failed or was not shorter"})
-    solver = {"attempts": log}
     if best is None:
         last = next((e for e in reversed(log) if "status" in e), {"status": "not_run"})
         st = last["status"]
         hint = IPOPT_HINTS.get(st, "try other amplitude bounds or more passes")
-        return LaunchResult(status="solver_failed", solver=solver,
+        return LaunchResult(status="solver_failed", solver=SolverStats(attempts=tuple(log)),
                             wall_time=time.perf_counter() - start,
                             message=f"no launch found (IPOPT status {st}): {hint}", **base)
     sol, sched, n, _ = best
     lr_opt = sol["lr"]
-    solver.update({k: sol[k] for k in ("status", "iterations", "wall_time", "n_variables",
-                                       "n_constraints", "g_violation")})
+    solver = SolverStats(attempts=tuple(log), **{k: sol[k] for k in (
+        "status", "iterations", "wall_time", "n_variables", "n_constraints", "g_violation")})
     val = validate_schedule(bell, lr=lr_opt, torque=torque, schedule=sched, target=orbit.scheme,
                             robustness=robustness, uncertainty=uncertainty, plants=plants,
                             seed=seed)
@@ -442,21 +449,19 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
     if free_lr is not None:
         try:
             moved = find_orbit(bell, lr=lr_opt, torque=torque, target=orbit.scheme)
-            base["orbit"] = moved.to_dict()
+            base["orbit"] = moved
             base["bound"] = launch_time_bound(moved, max(abs(amin), amax), bell.vector(lr_opt))
         except ParameterError as exc:
-            val["passed"] = False
-            val["reasons"].append(f"at the optimised l_r: {exc}")
-    ttr = val["transient_time"]
-    base["bound"] = dict(base["bound"], ratio=ttr / base["bound"]["time"]
-                         if base["bound"]["time"] > 0 else math.nan)
+            val = val.failed(f"at the optimised l_r: {exc}")
+    ttr = val.transient_time
+    base["bound"] = base["bound"].with_ratio(ttr)
     common = dict(objective=sol["objective"], transient_time=ttr, passes=n,
                   amplitudes=sol["amplitudes"], validation=val, solver=solver,
                   wall_time=time.perf_counter() - start, **base)
-    if not val["passed"]:
+    if not val.passed:
         return LaunchResult(status="failed_validation", schedule=None,
                             message="the optimised schedule failed validation: "
-                                    + "; ".join(val["reasons"]), **common)
+                                    + "; ".join(val.reasons), **common)
     return LaunchResult(status="ok", schedule=sched,
                         message=f"launch of {n} passes onto {orbit.scheme} in "
                                 f"{sol['objective']:.4g} s (simulated transient {ttr:.4g} s)",

@@ -50,8 +50,8 @@ def plot_comparison(comparison: dict, *, t_max: float | None = None):
     matplotlib.figure.Figure
         The amplitude schedules (top) and the bell's amplitude at its turns (bottom).
     """
-    rows = comparison["rows"]
-    torque, lr = comparison["torque"], comparison["lr"]
+    rows = comparison.rows
+    torque, lr = comparison.torque, comparison.lr
     ttr = [r["transient_time"] for r in rows if math.isfinite(r["transient_time"])]
     if t_max is None:
         t_max = min(max(ttr + [60.0]) * 1.15, DEFAULT_AT["settled"])
@@ -72,8 +72,8 @@ def plot_comparison(comparison: dict, *, t_max: float | None = None):
     ax1.set_ylabel("motor amplitude A (N m)")
     ax2.set_ylabel("bell amplitude |phi1| at turns (rad)")
     ax2.set_xlabel("time (s)")
-    ax1.set_title(f"launches onto {comparison['target']}: l_r = {lr:g} m, T = {torque:g} N m, "
-                  f"A_max = {comparison['amax']:g} N m")
+    ax1.set_title(f"launches onto {comparison.target}: l_r = {lr:g} m, T = {torque:g} N m, "
+                  f"A_max = {comparison.amax:g} N m")
     ax1.legend(fontsize=8, loc="upper right")
     ax2.legend(fontsize=8, loc="lower right")
     return fig
@@ -98,8 +98,8 @@ def plot_launch(result, replay_result=None):
         for a, b, amp in rows:
             ax1.hlines(amp, a, b, color="tab:green")
         ax1.axhline(result.torque, color="0.5", ls=":", lw=0.8, label="T")
-        ax1.axhline(result.settings.get("amax", np.nan), color="tab:red", ls=":", lw=0.8,
-                    label="A_max")
+        amax = result.settings.amax if result.settings is not None else np.nan
+        ax1.axhline(amax, color="tab:red", ls=":", lw=0.8, label="A_max")
         ax1.legend(fontsize=8)
     ax1.set_ylabel("amplitude per push (N m)")
     ax1.set_title(f"optimised launch onto {result.target}: {result.status}, "

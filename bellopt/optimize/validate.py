@@ -14,6 +14,7 @@ import math
 
 from ..classify import DEFAULT_AT, classify
 from ..sim.simulator import Simulator
+from .results import Replay, Validation
 
 __all__ = ["replay", "validate_schedule"]
 
@@ -24,9 +25,7 @@ def replay(bell, *, lr, torque, schedule, t_settle: float = DEFAULT_AT["settled"
 
     Returns
     -------
-    dict
-        ``status``, ``transient_time`` (s, NaN if not periodic), ``scheme_2min``,
-        ``scheme_settled``, ``period`` (s), and ``result`` (the SimulationResult).
+    Replay
     """
     sim = Simulator(bell, lr=lr, torque=torque, schedule=schedule)
     sim.advance(t_perceived)
@@ -34,13 +33,13 @@ def replay(bell, *, lr, torque, schedule, t_settle: float = DEFAULT_AT["settled"
     sim.advance(t_settle)
     res = sim.result()
     c = classify(res)
-    return {"status": res.status, "transient_time": c.transient_time, "scheme_2min": c2.scheme,
-            "scheme_settled": c.scheme, "period": c.period, "result": res}
+    return Replay(status=res.status, transient_time=c.transient_time, scheme_2min=c2.scheme,
+                  scheme_settled=c.scheme, period=c.period, result=res)
 
 
 def validate_schedule(bell, *, lr, torque, schedule, target: str, robustness: bool = True,
                       t_settle: float = DEFAULT_AT["settled"], uncertainty=None,
-                      plants: int = 64, seed: int = 0) -> dict:
+                      plants: int = 64, seed: int = 0) -> Validation:
     """Replay ``schedule`` and judge it against ``target``.
 
     Parameters
@@ -61,25 +60,24 @@ def validate_schedule(bell, *, lr, torque, schedule, target: str, robustness: bo
 
     Returns
     -------
-    dict
-        ``passed`` (bool), ``transient_time`` (s), ``scheme_2min``, ``scheme_settled``,
-        ``reasons`` (why it failed), ``robustness`` (the launch's
+    Validation
+        ``robustness`` holds the launch's
         :class:`~bellopt.robust.evaluate.LaunchRobustness` as a dict, with the
-        ``uncertainty`` and the per-plant rows ``plants``), ``robust`` (the verdict).
+        ``uncertainty`` and the per-plant rows ``plants``.
     """
     r = replay(bell, lr=lr, torque=torque, schedule=schedule, t_settle=t_settle)
     reasons = []
-    if r["status"] != "ok":
-        reasons.append(f"the replay stopped early ({r['status']})")
-    if r["scheme_settled"] != target:
-        reasons.append(f"the replay settles in {r['scheme_settled']}, not {target}")
-    if r["scheme_2min"] != target:
-        reasons.append(f"at 2 minutes the replay is perceived as {r['scheme_2min']}, not {target}")
-    if not math.isfinite(r["transient_time"]):
+    if r.status != "ok":
+        reasons.append(f"the replay stopped early ({r.status})")
+    if r.scheme_settled != target:
+        reasons.append(f"the replay settles in {r.scheme_settled}, not {target}")
+    if r.scheme_2min != target:
+        reasons.append(f"at 2 minutes the replay is perceived as {r.scheme_2min}, not {target}")
+    if not math.isfinite(r.transient_time):
         reasons.append("no transient time: the end of the replay is not periodic")
-    out = {"passed": not reasons, "transient_time": r["transient_time"],
-           "scheme_2min": r["scheme_2min"], "scheme_settled": r["scheme_settled"],
-           "reasons": reasons, "robustness": {}, "robust": None}
+    out = Validation(passed=not reasons, transient_time=r.transient_time,
+                     scheme_2min=r.scheme_2min, scheme_settled=r.scheme_settled,
+                     reasons=tuple(reasons))
     if robustness:
         from ..robust import OpenLoopLaunch, UncertaintySet, evaluate_launches, sample_plants
 
@@ -88,8 +86,7 @@ def validate_schedule(bell, *, lr, torque, schedule, target: str, robustness: bo
                                sample_plants(uset, bell, lr, n=plants, seed=seed),
                                torque=torque, target=target, bell=bell, lr=lr,
                                t_settle=t_settle, uncertainty=uset, seed=seed)
-        out["robustness"] = robustness_entry(ev, "optimised")
-        out["robust"] = out["robustness"]["robust"]
+        out = out.with_robustness(robustness_entry(ev, "optimised"))
     return out
 
 

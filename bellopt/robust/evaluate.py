@@ -345,10 +345,10 @@ def _replay_one(task):
                    transient_time=math.nan, scheme_2min=None, scheme_settled=None,
                    on_target_2min=False, on_target_settled=False, peak_torque=math.nan)
         return row
-    settled = r["status"] == "ok" and r["scheme_settled"] == target
-    ttr = float(r["transient_time"])
-    if r["status"] != "ok":
-        status = r["status"]
+    settled = r.status == "ok" and r.scheme_settled == target
+    ttr = float(r.transient_time)
+    if r.status != "ok":
+        status = r.status
     elif not settled:
         status = "missed_target"
     elif not math.isfinite(ttr):
@@ -356,8 +356,8 @@ def _replay_one(task):
     else:
         status = "ok"
     row.update(status=status, transient_time=ttr if status == "ok" else math.nan,
-               scheme_2min=r["scheme_2min"], scheme_settled=r["scheme_settled"],
-               on_target_2min=r["scheme_2min"] == target, on_target_settled=settled,
+               scheme_2min=r.scheme_2min, scheme_settled=r.scheme_settled,
+               on_target_2min=r.scheme_2min == target, on_target_settled=settled,
                peak_torque=float(sched.peak(delivered, plant.lr)))
     return row
 

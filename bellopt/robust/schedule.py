@@ -227,13 +227,14 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
     Returns
     -------
     LaunchResult
-        As :func:`~bellopt.optimize.launch.optimize_launch`; ``settings["robust"]``
+        As :func:`~bellopt.optimize.launch.optimize_launch`; ``settings.extra["robust"]``
         holds the scenarios, the candidates (simulated worst transient over the
         scenarios) and which one was kept.
     """
     from ..optimize.launch import default_amax, optimize_launch
     from ..optimize.launches import push_amplitudes
     from ..optimize.phases import phases_from_events
+    from ..optimize.results import SolverStats
     from ..optimize.transcription import MultipleShooting
     from ..optimize.validate import validate_schedule
 
@@ -246,9 +247,9 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
                           braking=braking, time_limit=time_limit, passes=passes,
                           robustness=False)
     if not nom.ok:
-        nom.message = f"robust schedule: the nominal optimisation failed: {nom.message}"
-        return nom
-    amin = nom.settings["amin"]
+        return replace(nom, message=f"robust schedule: the nominal optimisation failed: "
+                                    f"{nom.message}")
+    amin = nom.settings.amin
     target = nom.target
     scen, dropped = [], []
     s_set = replace(uset, corner_keys=uset.corners()[:2])
@@ -259,7 +260,7 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
     run = simulate(bell, lr=lr, torque=torque, t_end=nom.objective + 2.0, schedule=nom.schedule)
     ph_nom = phases_from_events(run.events, n_passes=nom.passes)
     amp_guess = push_amplitudes(ph_nom, nom.schedule, torque, lr)
-    half = nom.orbit["period"] / 2.0
+    half = nom.orbit.period / 2.0
     from ..optimize.launches import energy_pumping
     from ..optimize.orbit import find_orbit
 
@@ -284,24 +285,25 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
     sched = cands[best.launch]
     val = validate_schedule(bell, lr=lr, torque=torque, schedule=sched, target=target,
                             robustness=robustness, uncertainty=uset, plants=plants, seed=seed)
-    settings = dict(nom.settings, robust={
+    settings = replace(nom.settings, extra={"robust": {
         "objective": "worst-case transient over the scenarios",
         "scenarios": [s[0].label for s in scen], "dropped_scenarios": dropped,
         "selection_plants": [p.label for p in sel],
-        "solves": log, "candidates": table, "kept": best.launch, "k_periods": K_PERIODS})
+        "solves": log, "candidates": table, "kept": best.launch, "k_periods": K_PERIODS}})
     # zone exits while the kept time table runs (energy pumping has no pass count of its own)
     kept_run = simulate(bell, lr=lr, torque=torque, t_end=sched.rows[-1][1], schedule=sched)
     kept_n = len(kept_run.events.select("zone_exit"))
-    res = type(nom)(status="ok" if val["passed"] else "failed_validation",
+    res = type(nom)(status="ok" if val.passed else "failed_validation",
                     message=(f"robust open-loop launch ({best.launch}): simulated worst transient "
                              f"over {len(sel)} selection plants {best.worst:.4g} s "
                              f"(nominal optimum: {ev.summary('nominal_optimum').worst:.4g} s)"
-                             if val["passed"] else "the robust schedule failed validation: "
-                             + "; ".join(val["reasons"])),
-                    schedule=sched if val["passed"] else None, objective=math.nan,
-                    transient_time=val["transient_time"], lr=lr, torque=torque, target=target,
+                             if val.passed else "the robust schedule failed validation: "
+                             + "; ".join(val.reasons)),
+                    schedule=sched if val.passed else None, objective=math.nan,
+                    transient_time=val.transient_time, lr=lr, torque=torque, target=target,
                     passes=kept_n, amplitudes=np.array([r[2] for r in sched.rows]),
-                    validation=val, solver={"nominal": nom.solver, "robust": log},
+                    validation=val,
+                    solver=SolverStats(extra={"nominal": nom.solver.to_dict(), "robust": log}),
                     orbit=nom.orbit, bound=nom.bound, settings=settings,
                     wall_time=time.perf_counter() - start)
     return res

@@ -236,8 +236,8 @@ def test_launch_onto_falling_2_at_190_validates():
     res = optimize_launch(lr=0.0, torque=190.0, target="falling_2", time_limit=400.0,
                           robustness=False)
     assert res.status == "ok", res.message
-    assert res.validation["scheme_2min"] == "falling_2"
-    assert res.validation["scheme_settled"] == "falling_2"
+    assert res.validation.scheme_2min == "falling_2"
+    assert res.validation.scheme_settled == "falling_2"
 
 
 def test_exact_boundaries_of_a_column_match_the_located_ends():

@@ -128,11 +128,11 @@ def test_lower_bound_counts_passes_and_half_periods(ref_orbit):
     p = BELL.vector(0.0)
     b = launch_time_bound(ref_orbit, 459.2, p)
     per_pass = 459.2 * 2 / 7.5
-    assert b["energy_per_pass"] == pytest.approx(per_pass)
-    assert b["passes"] == math.ceil((b["energy_needed"] - 459.2 / 7.5) / per_pass)
-    assert b["time"] == pytest.approx(b["passes"] * b["half_period"])
-    assert b["half_period"] <= linear_half_period(p) + 1e-12
-    assert 1.0 < b["half_period"] < ref_orbit.period / 2 + 1e-12
+    assert b.energy_per_pass == pytest.approx(per_pass)
+    assert b.passes == math.ceil((b.energy_needed - 459.2 / 7.5) / per_pass)
+    assert b.time == pytest.approx(b.passes * b.half_period)
+    assert b.half_period <= linear_half_period(p) + 1e-12
+    assert 1.0 < b.half_period < ref_orbit.period / 2 + 1e-12
 
 
 def test_optimised_launch_is_validated_by_simulation(dk_launch):
@@ -140,7 +140,7 @@ def test_optimised_launch_is_validated_by_simulation(dk_launch):
     assert r.status == "ok", r.message
     assert r.target == "double_kiss"
     v = r.validation
-    assert v["passed"] and v["scheme_2min"] == "double_kiss" and v["scheme_settled"] == "double_kiss"
+    assert v.passed and v.scheme_2min == "double_kiss" and v.scheme_settled == "double_kiss"
     # replay of the schedule from rest: the bell is on the target orbit at the launch's end
     run = simulate(BELL, **DK, t_end=r.objective + 1.0, schedule=r.schedule)
     orbit = find_orbit(BELL, **DK)
@@ -156,10 +156,10 @@ def test_optimised_launch_is_validated_by_simulation(dk_launch):
     assert r.transient_time <= r.objective + 1e-6
     # amplitudes within the bounds, physical lower bound respected
     assert np.all(r.amplitudes <= default_amax(275.0, 0.15)) and np.all(r.amplitudes >= 0)
-    assert r.bound["time"] <= r.transient_time
+    assert r.bound.time <= r.transient_time
     # robustness was run on the default set's 64 plants and is reported per plant
-    rob = v["robustness"]
-    assert rob["n_plants"] == 64 and len(rob["plants"]) == 65 and v["robust"] in (True, False)
+    rob = v.robustness
+    assert rob["n_plants"] == 64 and len(rob["plants"]) == 65 and v.robust in (True, False)
     assert rob["nominal"] == pytest.approx(r.transient_time)
     assert rob["median"] <= rob["p95"] <= rob["worst"]
     d = r.to_dict()
@@ -187,7 +187,7 @@ def test_ipopt_failure_gives_status_and_hint_not_a_traceback():
     r = optimize_launch(BELL, **DK, passes=2, robustness=False, time_limit=30.0)
     assert r.status == "solver_failed" and r.schedule is None
     assert "IPOPT status" in r.message and ":" in r.message
-    assert r.solver["attempts"] and all("status" in a for a in r.solver["attempts"])
+    assert r.solver.attempts and all("status" in a for a in r.solver.attempts)
     assert not math.isfinite(r.transient_time)
 
 
@@ -219,10 +219,10 @@ def test_benchmark_problem_meets_the_targets(name):
     pb = load_problem(Path(__file__).resolve().parents[2] / "problems" / f"launch_{name}.toml")
     c = compare_launches(pb.bell, lr=pb.lr.lo, torque=pb.torque.lo, target=pb.schemes[0],
                          amax=pb.motor.amax, robustness=False)
-    assert c["optimisation"].ok, c["optimisation"].message
-    assert c["ratios"]["optimised_over_quadratic"] <= 0.5
-    assert c["ratios"]["optimised_over_energy_pumping"] <= 1.0
-    assert c["optimisation"].wall_time <= 60.0
+    assert c.optimisation.ok, c.optimisation.message
+    assert c.ratios["optimised_over_quadratic"] <= 0.5
+    assert c.ratios["optimised_over_energy_pumping"] <= 1.0
+    assert c.optimisation.wall_time <= 60.0
 
 
 def test_phases_from_a_simulation_end_on_their_guards():
@@ -250,7 +250,7 @@ def test_joint_design_with_free_lr():
     assert 0.14 - 1e-9 <= r.lr <= 0.16 + 1e-9
     # warm-started from the fixed-l_r launch, kept only if no longer
     assert r.objective <= fixed.objective + 1e-6
-    assert any("l_r free" in a.get("guess", "") for a in r.solver["attempts"])
+    assert any("l_r free" in a.get("guess", "") for a in r.solver.attempts)
     # the reported orbit is the one at the optimised l_r, and the replay reaches it
-    assert r.orbit["lr"] == pytest.approx(r.lr)
-    assert r.validation["scheme_settled"] == "double_kiss"
+    assert r.orbit.lr == pytest.approx(r.lr)
+    assert r.validation.scheme_settled == "double_kiss"

@@ -125,9 +125,9 @@ def test_nominal_row_equals_a_plain_replay(small_eval):
     ev, _, pump = small_eval
     r = replay(BELL, lr=0.0, torque=229.6, schedule=pump)
     row = next(x for x in ev.rows if x["launch"] == "pump" and x["plant"] == "nominal")
-    assert row["transient_time"] == r["transient_time"]
-    assert row["scheme_settled"] == r["scheme_settled"] == "falling_2"
-    assert ev.summary("pump").nominal == r["transient_time"]
+    assert row["transient_time"] == r.transient_time
+    assert row["scheme_settled"] == r.scheme_settled == "falling_2"
+    assert ev.summary("pump").nominal == r.transient_time
 
 
 def test_a_plant_row_equals_a_replay_with_the_gain_applied(small_eval):
