@@ -18,13 +18,12 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import sys
 from pathlib import Path
 
 from .._io import json_safe
 from ..params import REFERENCE_TORQUE
-from ._common import EXIT_INCOMPLETE, EXIT_OK, UsageError, _number, _positive, _print_json
+from ._common import EXIT_INCOMPLETE, EXIT_OK, UsageError, _number, _outdir, _positive, _print_json
 
 __all__ = ["register"]
 
@@ -70,18 +69,6 @@ def register(sub) -> None:
                    help="output directory: branch.csv, points.json, branch.png")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.set_defaults(func=cmd_continue)
-
-
-def _outdir(path: Path) -> Path:
-    if path.exists() and not path.is_dir():
-        raise UsageError(f"--out: {path} exists and is not a directory")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"--out: cannot create {path} ({exc.strerror or exc})") from None
-    if not os.access(path, os.W_OK | os.X_OK):
-        raise UsageError(f"--out: directory {path} is not writable")
-    return path
 
 
 def _write_branch(path: Path, res) -> None:
