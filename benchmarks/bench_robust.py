@@ -11,7 +11,8 @@ the target after 2 minutes and settled, and the "robust" verdict (worst <=
 pumping, optimised, robust open loop, and any registered in LAUNCH_KINDS
 (the closed-loop controller is one of them). Also checks the robust open loop's target
 (worst <= 0.5 x the quadratic launch's worst on the same plants; also given
-over the plants both reach) and times one plant's replay against the plain
+over the plants both reach, and over the plants on which the target has a stable
+orbit at all: evaluate_launches checks every missed plant) and times one plant's replay against the plain
 scipy reference (tests/independent_scipy.py) in the same process.
 
     python benchmarks/bench_robust.py [--problem NAME] [--plants N] [--json OUT.json]
@@ -34,6 +35,7 @@ from bench_optimize import launch_problems  # noqa: E402
 from independent_scipy import simulate_scipy  # noqa: E402
 
 from bellopt import simulate  # noqa: E402
+from bellopt.optimize import optimize_launch  # noqa: E402
 from bellopt.optimize.compare import compare_launches  # noqa: E402
 from bellopt.robust import OpenLoopLaunch, UncertaintySet, sample_plants  # noqa: E402
 from bellopt.robust.schedule import optimize_robust_launch  # noqa: E402
@@ -42,16 +44,17 @@ from bellopt.robust.schedule import optimize_robust_launch  # noqa: E402
 TIME_LIMIT = 180.0
 
 
-def _robust_open_loop(pb, uset, seed):
+def _robust_open_loop(pb, uset, seed, nominal):
     res = optimize_robust_launch(pb["bell"], lr=pb["lr"], torque=pb["torque"],
                                  target=pb["target"], amax=pb["amax"], robustness=False,
-                                 uncertainty=uset, seed=seed, time_limit=TIME_LIMIT)
+                                 uncertainty=uset, seed=seed, time_limit=TIME_LIMIT,
+                                 nominal=nominal)
     if not res.ok:
         return None, f"robust open loop: {res.status}: {res.message}"
     return OpenLoopLaunch("robust_open_loop", res.schedule, lr=pb["lr"]), res.message
 
 
-def _closed_loop(pb, uset, seed):
+def _closed_loop(pb, uset, seed, nominal):
     """The closed-loop controller, started from the shipped open-loop optimum of the problem."""
     import json
 
@@ -106,6 +109,7 @@ def main(argv=None) -> int:
     ap.add_argument("--problem", default=None, help="run only this problem")
     ap.add_argument("--plants", type=int, default=64, help="plants of the set (default 64)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=2, help="replay processes (default 2)")
     ap.add_argument("--json", type=Path, default=None, help="write the numbers as JSON")
     ap.add_argument("--figures", type=Path, default=None,
                     help="write DIR/<problem>/robustness.png")
@@ -117,24 +121,36 @@ def main(argv=None) -> int:
             continue
         t0 = time.perf_counter()
         extra, notes = [], {}
+        # one nominal optimisation: the optimised row and the robust search's start
+        nominal = optimize_launch(pb["bell"], lr=pb["lr"], torque=pb["torque"],
+                                  target=pb["target"], amax=pb["amax"], time_limit=TIME_LIMIT,
+                                  robustness=False)
+        notes["optimised"] = {"note": nominal.message, "wall_time": nominal.wall_time}
         for name, factory in LAUNCH_KINDS.items():
             t1 = time.perf_counter()
-            launch, note = factory(pb, uset, args.seed)
+            launch, note = factory(pb, uset, args.seed, nominal)
             notes[name] = {"note": note, "wall_time": time.perf_counter() - t1}
             if launch is not None:
                 extra.append(launch)
         c = compare_launches(pb["bell"], lr=pb["lr"], torque=pb["torque"], target=pb["target"],
                              amax=pb["amax"], uncertainty=uset, plants=args.plants,
-                             seed=args.seed, extra_launches=extra, time_limit=TIME_LIMIT)
+                             seed=args.seed, extra_launches=extra, time_limit=TIME_LIMIT,
+                             optimised=nominal, workers=args.workers)
         ev = c.robustness
         worst = {s.launch: s.worst for s in ev.summaries}
         q, r, n_common = _common_worst(ev, "quadratic", "robust_open_loop")
         ratio = worst.get("robust_open_loop", math.nan) / worst["quadratic"] \
             if worst["quadratic"] > 0 else math.nan
+        w_ex = {s.launch: s.worst_target_exists for s in ev.summaries}
+        ratio_ex = w_ex.get("robust_open_loop", math.nan) / w_ex["quadratic"] \
+            if w_ex["quadratic"] > 0 else math.nan
         row = {"problem": pb["name"], "lr": pb["lr"], "torque": pb["torque"],
                "target": c.target, "plants": args.plants,
                "launches": [s.to_dict() for s in ev.summaries], "notes": notes,
                "robust_over_quadratic_worst": ratio,
+               "robust_over_quadratic_worst_target_exists": ratio_ex,
+               "no_target_orbit": sorted({r["plant"] for r in ev.rows
+                                          if r["status"] == "no_target_orbit"}),
                "common_plants": {"n": n_common, "quadratic_worst": q,
                                  "robust_open_loop_worst": r},
                "wall_time": time.perf_counter() - t0}
@@ -157,6 +173,13 @@ def main(argv=None) -> int:
             print(f"  {name}: {n['note']} ({n['wall_time']:.0f} s)")
         print(f"  robust open loop worst / quadratic worst = {_f(ratio, 3)} (target <= 0.5); over "
               f"the {row['common_plants']['n']} plants both reach: {_f(r)} / {_f(q)} s")
+        if row["no_target_orbit"]:
+            print(f"  target has no stable orbit on {len(row['no_target_orbit'])} plant(s): "
+                  f"{', '.join(row['no_target_orbit'])}; over the others: robust open loop "
+                  f"worst / quadratic worst = {_f(ratio_ex, 3)}")
+            for s in ev.summaries:
+                print(f"    {s.launch:<18} worst where the target exists {_f(s.worst_target_exists)}"
+                      f" s (p95 {_f(s.p95_target_exists)}, {s.n_target_exists} plants)")
         if "scipy_over_bellopt" in row:
             print(f"  one plant's 120 s replay: scipy reference {row['scipy_over_bellopt']:.0f}x "
                   f"slower; final states differ by {row['scipy_state_diff']:.1e}")

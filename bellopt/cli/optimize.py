@@ -245,15 +245,20 @@ def cmd_compare(args) -> int:
 
     bell = _bell(args)
     out = _outdir(args.out)
-    extra = []
+    extra, nominal = [], None
     if args.robust:
+        from ..optimize import optimize_launch
         from ..robust import OpenLoopLaunch
         from ..robust.schedule import optimize_robust_launch
 
+        # one nominal optimisation: the comparison's row and the robust search's start
+        nominal = optimize_launch(bell, lr=args.lr, torque=args.torque, target=args.target,
+                                  amax=args.amax, time_limit=args.time_limit,
+                                  passes=args.passes, robustness=False)
         rob = optimize_robust_launch(bell, lr=args.lr, torque=args.torque, target=args.target,
                                      amax=args.amax, time_limit=args.time_limit,
                                      passes=args.passes, robustness=False,
-                                     uncertainty=args.uset, seed=args.seed)
+                                     uncertainty=args.uset, seed=args.seed, nominal=nominal)
         if rob.ok:
             extra.append(OpenLoopLaunch("robust_open_loop", rob.schedule, lr=args.lr))
             rob.schedule.to_csv(out / "robust_schedule.csv")
@@ -262,7 +267,7 @@ def cmd_compare(args) -> int:
     cmp = compare_launches(bell, lr=args.lr, torque=args.torque, target=args.target,
                            amax=args.amax, time_limit=args.time_limit, passes=args.passes,
                            uncertainty=args.uset, plants=args.plants, seed=args.seed,
-                           extra_launches=extra)
+                           extra_launches=extra, optimised=nominal)
     res = cmp.optimisation
     _write_launch(out, res, bell)
     table = [{k: r.get(k) for k in _COLUMNS} for r in cmp.rows]

@@ -212,6 +212,14 @@ class LaunchRobustness:
         Largest delivered amplitude over the plants, N m.
     robust : bool
     reason : str
+    n_no_target_orbit : int
+        Plants of the set on which the target has no stable orbit
+        (:func:`~bellopt.robust.existence.target_orbit_on_plant`; 0 when not checked).
+    n_target_exists : int
+        Plants of the set on which it has one (reached by some launch, or a stable
+        continued orbit); -1 when not checked.
+    median_target_exists, p95_target_exists, worst_target_exists : float
+        As ``median``, ``p95``, ``worst`` over those plants only (NaN when not checked).
     """
 
     launch: str
@@ -226,6 +234,11 @@ class LaunchRobustness:
     worst_peak_torque: float
     robust: bool
     reason: str
+    n_no_target_orbit: int = 0
+    n_target_exists: int = -1
+    median_target_exists: float = math.nan
+    p95_target_exists: float = math.nan
+    worst_target_exists: float = math.nan
 
     def to_dict(self) -> dict:
         """The summary as a plain dict.
@@ -259,7 +272,11 @@ class RobustnessResult:
     rows : tuple of dict
         One per (launch, plant), the nominal plant included (``in_set`` False):
         ``launch, plant, in_set, torque_gain, lr, <offsets>, status, transient_time,
-        scheme_2min, scheme_settled, on_target_2min, on_target_settled, peak_torque``.
+        scheme_2min, scheme_settled, on_target_2min, on_target_settled, peak_torque``,
+        and ``target_orbit`` when the target's existence was checked. ``status`` is
+        ``"ok"``, ``"missed_target"``, ``"no_target_orbit"`` (missed, and the target has
+        no stable orbit on this plant), ``"not_periodic"``, ``"error"`` or the
+        simulation's status.
     """
 
     status: str
@@ -362,19 +379,30 @@ def _replay_one(task):
     return row
 
 
-def _summarise(name, rows) -> LaunchRobustness:
+def _stats(t):
+    if not len(t):
+        return math.nan, math.nan, math.nan
+    return (float(np.percentile(t, 50, method="higher")),
+            float(np.percentile(t, 95, method="higher")), float(t.max()))
+
+
+def _summarise(name, rows, exists=None) -> LaunchRobustness:
     nom = [r for r in rows if not r["in_set"]]
     inset = [r for r in rows if r["in_set"]]
     t = np.array([r["transient_time"] if r["status"] == "ok" else math.inf for r in inset])
     nominal = nom[0]["transient_time"] if nom and nom[0]["status"] == "ok" else math.nan
     n_missed = int(np.count_nonzero(~np.isfinite(t)))
-    if len(t):
-        median = float(np.percentile(t, 50, method="higher"))
-        p95 = float(np.percentile(t, 95, method="higher"))
-        worst = float(t.max())
-    else:
-        median = p95 = worst = math.nan
+    median, p95, worst = _stats(t)
+    extra = {}
+    if exists is not None:
+        keep = np.array([r["plant"] in exists for r in inset], bool)
+        m_e, p_e, w_e = _stats(t[keep]) if len(t) else (math.nan,) * 3
+        extra = dict(n_no_target_orbit=int(sum(r["status"] == "no_target_orbit" for r in inset)),
+                     n_target_exists=int(keep.sum()), median_target_exists=m_e,
+                     p95_target_exists=p_e, worst_target_exists=w_e)
     robust, reason = robust_verdict(nominal, worst, n_missed)
+    if extra.get("n_no_target_orbit"):
+        reason += f" ({extra['n_no_target_orbit']} of them: the target has no stable orbit there)"
     peaks = [r["peak_torque"] for r in rows if math.isfinite(r["peak_torque"])]
     def share(k):
         return (float(np.mean([bool(r[k]) for r in inset])) if inset else math.nan)
@@ -383,7 +411,7 @@ def _summarise(name, rows) -> LaunchRobustness:
                             on_target_settled_share=share("on_target_settled"),
                             n_plants=len(inset), n_missed=n_missed,
                             worst_peak_torque=float(max(peaks)) if peaks else math.nan,
-                            robust=robust, reason=reason)
+                            robust=robust, reason=reason, **extra)
 
 
 def _run(tasks, workers):
@@ -396,10 +424,40 @@ def _run(tasks, workers):
         return list(ex.map(_replay_one, tasks, chunksize=max(1, len(tasks) // (4 * workers))))
 
 
+def _check_targets(rows, plants, bell, lr, torque, target):
+    """Labels of the plants on which the target has a stable orbit; relabels the missed rows
+    of the plants on which it has none (``rows`` is changed in place)."""
+    from ..continuation import start_orbit
+    from ..optimize.orbit import TargetError
+    from .existence import target_orbit_on_plant
+
+    reached = {r["plant"] for r in rows if r["status"] == "ok"}
+    missed = [p for p in plants if p.label not in reached]
+    exists = {p.label for p in plants if p.label in reached}
+    if not missed:
+        return exists
+    try:
+        start = start_orbit(bell, lr=lr, torque=torque, scheme=target)
+    except TargetError as exc:  # no orbit to continue: unknown, the plants count as existing
+        for r in rows:
+            r.setdefault("target_orbit", f"not checked: {exc}")
+        return exists | {p.label for p in missed}
+    verdicts = {p.label: target_orbit_on_plant(p, start=start, bell=bell, lr=lr, torque=torque)
+                for p in missed}
+    for r in rows:
+        v = verdicts.get(r["plant"])
+        r["target_orbit"] = "stable" if v is None else v.status
+        if v is not None and not v.exists and r["status"] != "ok":
+            r.update(status="no_target_orbit",
+                     message=f"target has no stable orbit on this plant ({v.status}: "
+                             f"{v.message})")
+    return exists | {k for k, v in verdicts.items() if v.exists}
+
+
 def evaluate_launches(launches, plants, *, torque: float, target: str, bell,
                       lr: float, t_settle: float = 2400.0, workers: int = 2,
                       uncertainty: UncertaintySet | None = None, seed: int | None = None,
-                      ) -> RobustnessResult:
+                      check_target: bool = True) -> RobustnessResult:
     """Replay every launch on the nominal plant and on every plant of the set.
 
     Parameters
@@ -424,6 +482,13 @@ def evaluate_launches(launches, plants, *, torque: float, target: str, bell,
         Recorded in the result.
     seed : int, optional
         Recorded in the result.
+    check_target : bool
+        On every plant of the set that some launch does not bring onto the target,
+        find out whether the target has a stable orbit there at all
+        (:func:`~bellopt.robust.existence.target_orbit_on_plant`); where it has
+        none, the missed rows get the status ``"no_target_orbit"`` (the plant is
+        kept: it still counts as missed) and the summaries' ``*_target_exists``
+        figures leave it out.
 
     Returns
     -------
@@ -440,7 +505,10 @@ def evaluate_launches(launches, plants, *, torque: float, target: str, bell,
     tasks = [(launch, p, float(torque), target, float(t_settle), bell, lr)
              for launch in launches for p in everyone]
     rows = _run(tasks, int(workers))
-    summaries = tuple(_summarise(n, [r for r in rows if r["launch"] == n]) for n in names)
+    exists = _check_targets(rows, plants, bell, lr, float(torque), target) if check_target \
+        else None
+    summaries = tuple(_summarise(n, [r for r in rows if r["launch"] == n], exists)
+                      for n in names)
     errors = sum(r["status"] == "error" for r in rows)
     status = "incomplete" if errors else "ok"
     msg = (f"{len(launches)} launch(es) on {len(plants)} plant(s) + nominal; "
@@ -471,7 +539,7 @@ def result_from_entry(entry: dict, *, target: str, torque: float, lr: float) -> 
     RobustnessResult
     """
     names = [f for f in LaunchRobustness.__dataclass_fields__]
-    summary = LaunchRobustness(**{k: entry[k] for k in names})
+    summary = LaunchRobustness(**{k: entry[k] for k in names if k in entry})
     return RobustnessResult(status="ok", message="", target=target, torque=float(torque),
                             lr=float(lr), uncertainty=entry.get("uncertainty", {}),
                             summaries=(summary,), rows=tuple(entry.get("plants", ())))

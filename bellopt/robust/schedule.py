@@ -35,7 +35,8 @@ import numpy as np
 from ..classify import ClassifierOptions, classify
 from ..params import heart_of_lodz
 from ..sim.simulator import simulate
-from .evaluate import OpenLoopLaunch, evaluate_launches
+from .evaluate import OpenLoopLaunch, _summarise, evaluate_launches
+from .polish import polish_schedule
 from .uncertainty import UncertaintySet, nominal_plant, sample_plants
 
 __all__ = ["EXTRA_PASSES", "K_PERIODS", "SCENARIOS", "optimize_robust_launch"]
@@ -44,8 +45,11 @@ __all__ = ["EXTRA_PASSES", "K_PERIODS", "SCENARIOS", "optimize_robust_launch"]
 EXTRA_PASSES = (0, 2)
 #: Periods of the linearised Poincaré map applied to each scenario's miss.
 K_PERIODS = 6
-#: Scenario plants besides the nominal one: the corners of the two most influential keys.
+#: Scenario plants besides the nominal one: the corners of the two most influential keys
+#: (the eight corners of three keys were measured no better, at twice the solve time).
 SCENARIOS = 4
+#: Objective evaluations of the final polish (:func:`~bellopt.robust.polish.polish_schedule`).
+POLISH_EVALUATIONS = 160
 #: Plants on which the candidates are judged by simulation: the corners of the set's three
 #: most influential keys and a Sobol sample (seeded apart from the evaluation's).
 SELECTION_PLANTS = 16
@@ -189,12 +193,43 @@ def _solve(scen, n_pass, amp_guess, amin, amax, torque, t_end, tr, time_limit):
     return schedule_from_pushes(ph, t0, d, A), info
 
 
+def _judge(cands, sel, torque, target, bell, lr, uset, seed):
+    """The candidates replayed on the selection plants; the worst over the plants that some
+    candidate reaches (a plant no candidate reaches does not decide between them)."""
+    ev = evaluate_launches([OpenLoopLaunch(k, v, lr=lr) for k, v in cands.items()],
+                           sel, torque=torque, target=target, bell=bell, lr=lr,
+                           uncertainty=uset, seed=seed + 1, check_target=False)
+    reached = {r["plant"] for r in ev.rows if r["status"] == "ok"}
+    rows = tuple(r for r in ev.rows if r["plant"] in reached or not r["in_set"])
+    summaries = tuple(_summarise(s.launch, [r for r in rows if r["launch"] == s.launch])
+                      for s in ev.summaries)
+    return type(ev)(**{**ev.__dict__, "summaries": summaries, "rows": rows})
+
+
+def _polish(sched, ev, sel, bell, lr, torque, target, amin, amax):
+    """The kept candidate polished on the selection plants it can reach (and the nominal
+    one): (name, schedule, info, its evaluation) or None."""
+    reached = {r["plant"] for r in ev.rows if r["status"] == "ok"}
+    plants = (nominal_plant(bell, lr),) + tuple(p for p in sel if p.label in reached)
+    worst = max(s.worst for s in ev.summaries if math.isfinite(s.worst)) if any(
+        math.isfinite(s.worst) for s in ev.summaries) else 600.0
+    new, info = polish_schedule(sched, plants, bell=bell, lr=lr, torque=torque, target=target,
+                                amin=amin, amax=amax, evaluations=POLISH_EVALUATIONS,
+                                t_settle=min(2400.0, max(400.0, 2.0 * worst + 200.0)))
+    if new is sched:
+        return None
+    name = "polished"
+    ev_p = evaluate_launches([OpenLoopLaunch(name, new, lr=lr)], plants[1:], torque=torque,
+                             target=target, bell=bell, lr=lr, check_target=False)
+    return name, new, info, ev_p
+
+
 def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str | None = None,
                            amax: float | None = None, amin: float = 0.0, braking: bool = False,
                            time_limit: float = 60.0, passes: int | None = None,
                            robustness: bool = True, uncertainty: UncertaintySet | None = None,
                            plants: int = 64, seed: int = 0, scenarios: int = SCENARIOS,
-                           solve_limit: float = 90.0):
+                           solve_limit: float = 90.0, nominal=None):
     """One open-loop schedule with the smallest worst-case transient over a scenario set.
 
     Parameters
@@ -223,6 +258,9 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
         Scenario plants besides the nominal one (the first ones are corners).
     solve_limit : float
         Wall-time cap of each multi-scenario IPOPT solve, s.
+    nominal : LaunchResult, optional
+        The nominal optimum of the same problem, when already computed (e.g. by
+        :func:`~bellopt.optimize.compare.compare_launches`'s caller); default: optimised here.
 
     Returns
     -------
@@ -243,16 +281,18 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
     uset = UncertaintySet() if uncertainty is None else uncertainty
     uset.check(bell, lr)
     amax = default_amax(torque, lr) if amax is None else float(amax)
-    nom = optimize_launch(bell, lr=lr, torque=torque, target=target, amax=amax, amin=amin,
-                          braking=braking, time_limit=time_limit, passes=passes,
-                          robustness=False)
+    nom = nominal if nominal is not None else optimize_launch(
+        bell, lr=lr, torque=torque, target=target, amax=amax, amin=amin, braking=braking,
+        time_limit=time_limit, passes=passes, robustness=False)
     if not nom.ok:
         return replace(nom, message=f"robust schedule: the nominal optimisation failed: "
                                     f"{nom.message}")
     amin = nom.settings.amin
     target = nom.target
     scen, dropped = [], []
-    s_set = replace(uset, corner_keys=uset.corners()[:2])
+    # as many of the most influential keys' corners as the scenario count holds
+    n_keys = max(1, min(len(uset.corners()), int(math.log2(max(scenarios, 2)))))
+    s_set = replace(uset, corner_keys=uset.corners()[:n_keys])
     for plant in (nominal_plant(bell, lr),) + sample_plants(s_set, bell, lr, n=scenarios,
                                                             seed=seed + 1):
         got = _scenario(plant, torque, target, nom.schedule, lr)
@@ -276,12 +316,19 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
         if sched is not None:
             cands[f"robust_{n}_passes"] = sched
     sel = sample_plants(uset, bell, lr, n=SELECTION_PLANTS, seed=seed + 1)
-    ev = evaluate_launches([OpenLoopLaunch(k, v, lr=lr) for k, v in cands.items()],
-                           sel, torque=torque, target=target, bell=bell, lr=lr,
-                           uncertainty=uset, seed=seed + 1)
+    ev = _judge(cands, sel, torque, target, bell, lr, uset, seed)
+    best = min(ev.summaries, key=lambda s: (s.n_missed, s.worst, s.p95, s.nominal))
+    polish = _polish(cands[best.launch], ev, sel, bell, lr, torque, target, amin, amax)
+    if polish is not None:
+        name, sched_p, pinfo, ev_p = polish
+        s_p = ev_p.summary(name)
+        log.append({"polish": best.launch, **pinfo})
+        cands[name] = sched_p
+        ev = type(ev)(**{**ev.__dict__, "summaries": ev.summaries + (s_p,)})
+        if (s_p.n_missed, s_p.worst, s_p.p95) < (best.n_missed, best.worst, best.p95):
+            best = s_p
     table = [{"candidate": s.launch, "selection_worst": s.worst, "selection_p95": s.p95,
               "nominal": s.nominal, "missed": s.n_missed} for s in ev.summaries]
-    best = min(ev.summaries, key=lambda s: (s.worst, s.p95, s.nominal))
     sched = cands[best.launch]
     val = validate_schedule(bell, lr=lr, torque=torque, schedule=sched, target=target,
                             robustness=robustness, uncertainty=uset, plants=plants, seed=seed)
