@@ -112,7 +112,7 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="replay processes (default 2)")
     ap.add_argument("--json", type=Path, default=None, help="write the numbers as JSON")
     ap.add_argument("--figures", type=Path, default=None,
-                    help="write DIR/<problem>/robustness.png")
+                    help="write DIR/<problem>/robustness.png (and robust_schedule.csv)")
     args = ap.parse_args(argv)
     uset = UncertaintySet()
     out = []
@@ -193,6 +193,9 @@ def main(argv=None) -> int:
             d = args.figures / pb["name"]
             d.mkdir(parents=True, exist_ok=True)
             plot_robustness(ev).savefig(d / "robustness.png", dpi=110)
+            rob = next((x for x in extra if x.name == "robust_open_loop"), None)
+            if rob is not None:  # the kept robust table, to replay it without the search
+                rob.schedule.to_csv(d / "robust_schedule.csv")
         if args.json:
             args.json.parent.mkdir(parents=True, exist_ok=True)
             args.json.write_text(json.dumps(_clean(out), indent=2) + "\n")

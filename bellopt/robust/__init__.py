@@ -2,9 +2,11 @@
 
 Modules: ``uncertainty`` (uncertainty sets, plants, sampling), ``evaluate``
 (the :class:`~bellopt.robust.evaluate.Launch` abstraction and the replay of
-every launch on every plant, with the "robust" verdict), ``schedule`` (the
-robust open-loop schedule: one time table for a scenario set), ``plot``
-(figures; the only module that imports matplotlib).
+every launch on every plant, with the "robust" verdict), ``existence`` (whether
+the target has a stable orbit on a plant at all), ``schedule`` (the robust
+open-loop schedule: one time table for a scenario set), ``polish`` (its final
+derivative-free polish judged by simulation), ``plot`` (figures; the only module
+that imports matplotlib).
 """
 from .evaluate import (
     PERCEIVED_AT,
