@@ -47,8 +47,10 @@ def plot_robustness(result, *, title: str | None = None):
         ax.plot(t[ok], y[ok], ".", ms=4, color="tab:blue", alpha=0.7)
         if (~ok).any():
             ax.plot(np.full((~ok).sum(), hi / 1.1), y[~ok], "x", color="tab:red", ms=5)
-            ax.text(hi / 1.05, i, f"{(~ok).sum()} missed", va="center", ha="right",
-                    fontsize=7, color="tab:red")
+            k = s.n_no_target_orbit
+            ax.text(hi / 1.2, i, f"{(~ok).sum()} missed" + (f" ({k}: no target orbit)" if k
+                                                             else ""),
+                    va="center", ha="right", fontsize=7, color="tab:red")
         for v, w in ((s.median, 2.0), (s.p95, 1.0)):
             if math.isfinite(v):
                 ax.plot([v, v], [i - 0.3, i + 0.3], color="k", lw=w)

@@ -20,8 +20,13 @@ optimum's and :data:`EXTRA_PASSES` more); every candidate, the nominal
 optimum and the energy-pumping launch (``A_max`` until the orbit's energy,
 then ``T``) too, is replayed by the simulator on :data:`SELECTION_PLANTS`
 plants of the set (its corners and a Sobol sample seeded apart from the
-evaluation's) and the one with the smallest simulated *worst* transient there
-is kept, then validated on the evaluation plants like any optimised launch.
+evaluation's) and the one with the fewest misses and then the smallest
+simulated *worst* transient there (over the plants some candidate reaches) is
+kept. Last, its amplitudes around the end of the launch are polished by
+Nelder-Mead on the simulated worst over those plants
+(:func:`~bellopt.robust.polish.polish_schedule`); the polished table is kept
+when it is better there. The result is validated on the evaluation plants like
+any optimised launch.
 """
 from __future__ import annotations
 
@@ -50,9 +55,11 @@ K_PERIODS = 6
 SCENARIOS = 4
 #: Objective evaluations of the final polish (:func:`~bellopt.robust.polish.polish_schedule`).
 POLISH_EVALUATIONS = 160
-#: Plants on which the candidates are judged by simulation: the corners of the set's three
-#: most influential keys and a Sobol sample (seeded apart from the evaluation's).
-SELECTION_PLANTS = 16
+#: Plants on which the candidates are judged and the polish is done, by simulation: the
+#: corners of the set's three most influential keys and a Sobol sample (seeded apart from
+#: the evaluation's). 24 rather than 16: with 16 the reference bell's polished table was
+#: 1.6 s slower on the evaluation plants than on these, and the polish overfits less on more.
+SELECTION_PLANTS = 24
 #: Transcription of the multi-scenario NLP (coarser than the nominal optimiser's: several
 #: chains share one solve; the candidates are judged by simulation anyway).
 TRANSCRIPTION = {"node_dt": 0.5, "substeps": 10}

@@ -78,3 +78,33 @@ def test_polish_does_not_worsen_the_objective_and_keeps_the_bounds():
         assert all(0.0 <= a <= 459.2 for _, _, a in new.rows)
         # the rows before the window are the original's
         assert new.rows[0] == (0.0, new.rows[0][1], 400.0)
+
+
+def test_compare_launch_robust_optimises_the_nominal_launch_once(tmp_path, monkeypatch, capsys):
+    import types
+
+    import bellopt.optimize as opt
+    import bellopt.optimize.compare as cmp
+    import bellopt.robust.schedule as rs
+    from bellopt.cli import main
+
+    calls, seen = [], {}
+    real = opt.optimize_launch
+
+    def counting(*a, **kw):
+        calls.append(kw)
+        return real(*a, **kw)
+
+    def fake_robust(*a, nominal=None, **kw):  # the search itself is tested elsewhere (slow)
+        seen["nominal"] = nominal
+        return types.SimpleNamespace(ok=False, status="skipped", message="stub")
+
+    monkeypatch.setattr(opt, "optimize_launch", counting)
+    monkeypatch.setattr(cmp, "optimize_launch", counting)
+    monkeypatch.setattr(rs, "optimize_robust_launch", fake_robust)
+    code = main(["compare-launch", "--lr", "0.15", "--torque", "275", "--passes", "7",
+                 "--plants", "1", "--uncertainty", "torque_gain=0.05", "--robust",
+                 "--out", str(tmp_path / "c")])
+    capsys.readouterr()
+    assert code == 0 and len(calls) == 1
+    assert seen["nominal"] is not None and seen["nominal"].ok
