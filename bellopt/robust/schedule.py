@@ -7,7 +7,7 @@ chain (its own parameters, its own phase sequence, its delivered amplitudes
 ``gain_s * A_j``), all chains share the commanded amplitudes ``A_j``. After
 the launch the motor runs at ``T`` and each plant converges to *its own*
 orbit with its slowest Floquet multiplier ``rho_s``, so the NLP minimises the
-worst (epigraph) estimated transient over the scenarios,
+worst (epigraph) estimated transient over the scenarios::
 
     t_s = launch_s + P_s log(sqrt(|e_s|^2 + tol^2) / tol) / log(1 / rho_s),
 
