@@ -1,7 +1,7 @@
 """Benchmark of the launches on a bell that is not known exactly.
 
 For each launch problem (problems/launch_*.toml) and the default uncertainty
-set (64 plants: the corners of torque_gain, D_b, B_b and a scrambled Sobol
+set (64 plants: the corners of D_b, lr, torque_gain and a scrambled Sobol
 sample, seed 0) every launch kind is replayed from rest on every plant
 (2400 s, classifier as in the launch validation) and tabulated: transient
 time on the nominal plant, median, 95th percentile and worst over the
@@ -15,8 +15,11 @@ over the plants both reach, and over the plants on which the target has a stable
 orbit at all: evaluate_launches checks every missed plant) and times one plant's replay against the plain
 scipy reference (tests/independent_scipy.py) in the same process.
 
-    python benchmarks/bench_robust.py [--problem NAME] [--plants N] [--json OUT.json]
-                                      [--figures DIR]
+    python benchmarks/bench_robust.py [--problem NAME] [--plants N] [--workers W]
+                                      [--json OUT.json] [--figures DIR]
+
+The shipped results/robust/benchmark.json joins four runs, one --problem each,
+two at a time with --workers 1 (the --json file holds the problems of one run).
 """
 from __future__ import annotations
 
