@@ -25,7 +25,7 @@ def _bare_run(x, p, u, h, n, rtol, atol):
     K = np.empty((13, 4))
     xs = np.empty(4)
     xn = np.empty(4)
-    d = G.free_rhs(x, p, u)
+    d = G.free_rhs_off(x, p, u)
     for j in range(4):
         K[0, j] = d[j]
     tries = 0
@@ -48,7 +48,7 @@ def _bare_run(x, p, u, h, n, rtol, atol):
                 xs[1] = x[1] + h * a1
                 xs[2] = x[2] + h * a2
                 xs[3] = x[3] + h * a3
-                d = G.free_rhs(xs, p, u)
+                d = G.free_rhs_off(xs, p, u)
                 K[i, 0] = d[0]
                 K[i, 1] = d[1]
                 K[i, 2] = d[2]
@@ -67,7 +67,7 @@ def _bare_run(x, p, u, h, n, rtol, atol):
             xn[1] = x[1] + h * b1
             xn[2] = x[2] + h * b2
             xn[3] = x[3] + h * b3
-            d = G.free_rhs(xn, p, u)
+            d = G.free_rhs_off(xn, p, u)
             for j in range(4):
                 K[12, j] = d[j]
             e5 = 0.0

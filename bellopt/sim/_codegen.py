@@ -18,10 +18,13 @@ import casadi as ca
 
 from .model import MOTOR_ZONE, build_model
 
-__all__ = ["generate_function", "generate_module", "KERNEL_FUNCTIONS", "write_module"]
+__all__ = ["generate_function", "generate_module", "KERNEL_FUNCTIONS", "MOTOR_OFF_FUNCTIONS", "write_module"]
 
 #: Model functions exported to the kernel, in this order.
 KERNEL_FUNCTIONS = ("free_rhs", "stuck_rhs", "impact", "plastic", "energy", "momentum")
+#: Right-hand sides also exported with the motor off (``<name>_off``, ``u`` ignored): outside
+#: the motor zone the motor's cosine is skipped.
+MOTOR_OFF_FUNCTIONS = ("free_rhs", "stuck_rhs")
 
 _BINARY = {ca.OP_ADD: "{0} + {1}", ca.OP_SUB: "{0} - {1}", ca.OP_MUL: "{0} * {1}",
            ca.OP_DIV: "{0} / {1}", ca.OP_POW: "{0} ** {1}", ca.OP_CONSTPOW: "{0} ** {1}",
@@ -31,19 +34,40 @@ _BINARY = {ca.OP_ADD: "{0} + {1}", ca.OP_SUB: "{0} - {1}", ca.OP_MUL: "{0} * {1}
            ca.OP_EQ: "float({0} == {1})", ca.OP_NE: "float({0} != {1})",
            ca.OP_IF_ELSE_ZERO: "({1} if {0} != 0.0 else 0.0)"}
 _UNARY = {ca.OP_NEG: "-{0}", ca.OP_SQ: "{0} * {0}", ca.OP_TWICE: "2.0 * {0}",
-          ca.OP_INV: "1.0 / {0}", ca.OP_SQRT: "math.sqrt({0})", ca.OP_SIN: "math.sin({0})",
-          ca.OP_COS: "math.cos({0})", ca.OP_TAN: "math.tan({0})", ca.OP_EXP: "math.exp({0})",
+          ca.OP_INV: "1.0 / {0}", ca.OP_SQRT: "math.sqrt({0})", ca.OP_SIN: "sin({0})",
+          ca.OP_COS: "cos({0})", ca.OP_TAN: "math.tan({0})", ca.OP_EXP: "math.exp({0})",
           ca.OP_LOG: "math.log({0})", ca.OP_FABS: "abs({0})", ca.OP_ASSIGN: "{0}",
           ca.OP_SIGN: "(1.0 if {0} > 0 else (-1.0 if {0} < 0 else 0.0))",
           ca.OP_TANH: "math.tanh({0})", ca.OP_ATAN: "math.atan({0})"}
 
 
-def generate_function(f: ca.Function) -> str:
+def _fused_angles(f: ca.Function) -> set:
+    """Values (instruction index of their definition) whose sine AND cosine are both taken."""
+    defined, sin_of, cos_of = {}, set(), set()
+    for k in range(f.n_instructions()):
+        op = f.instruction_id(k)
+        i_in, i_out = f.instruction_input(k), f.instruction_output(k)
+        if op in (ca.OP_SIN, ca.OP_COS):
+            (sin_of if op == ca.OP_SIN else cos_of).add(defined[i_in[0]])
+        if op != ca.OP_OUTPUT and len(i_out):
+            defined[i_out[0]] = k
+    return sin_of & cos_of
+
+
+def generate_function(f: ca.Function, name: str | None = None) -> str:
     """Python source of one SX function as a scalar, straight-line ``def``.
 
     Scalar inputs become scalar arguments, vector inputs 1-D arrays; the
     function returns a flat tuple of all outputs' entries (dense, column-major),
-    in output order.
+    in output order. Sines and cosines go to :mod:`bellopt.sim._trig`; where
+    both are taken of the same value they are computed by one ``sincos``.
+
+    Parameters
+    ----------
+    f : casadi.Function
+        An SX function.
+    name : str, optional
+        Name of the generated ``def`` (default: the function's own).
     """
     if not f.is_a("SXFunction"):
         raise TypeError(f"{f.name()} is not an SX function")
@@ -54,6 +78,7 @@ def generate_function(f: ca.Function) -> str:
         offsets.append(n)
         n += f.numel_out(i)
     outputs = ["0.0"] * n
+    fused, defined, done = _fused_angles(f), {}, set()
     body = []
     for k in range(f.n_instructions()):
         op = f.instruction_id(k)
@@ -69,22 +94,48 @@ def generate_function(f: ca.Function) -> str:
             outputs[offsets[o] + dense] = var
         elif op == ca.OP_CONST:
             body.append(f"w{i_out[0]} = {float(f.instruction_constant(k))!r}")
+        elif op in (ca.OP_SIN, ca.OP_COS) and defined[i_in[0]] in fused:
+            v = defined[i_in[0]]
+            if v not in done:
+                body.append(f"s{v}, c{v} = sincos(w{i_in[0]})")
+                done.add(v)
+            body.append(f"w{i_out[0]} = {'s' if op == ca.OP_SIN else 'c'}{v}")
         elif op in _BINARY:
             body.append(f"w{i_out[0]} = " + _BINARY[op].format(f"w{i_in[0]}", f"w{i_in[1]}"))
         elif op in _UNARY:
             body.append(f"w{i_out[0]} = " + _UNARY[op].format(f"w{i_in[0]}"))
         else:
             raise NotImplementedError(f"{f.name()}: CasADi operation {op} has no translation")
-    lines = [f"def {f.name()}({', '.join(names)}):"]
+        if op != ca.OP_OUTPUT and len(i_out):
+            defined[i_out[0]] = k
+    lines = [f"def {name or f.name()}({', '.join(names)}):"]
     lines += ["    " + b for b in body]
     lines.append(f"    return ({', '.join(outputs)},)")
     return "\n".join(lines) + "\n"
+
+
+def _motor_off(f: ca.Function) -> ca.Function:
+    """``f`` with the motor amplitude ``u`` set to zero (same inputs; the motor's cosine
+    drops out of the expression graph), for the steps outside the motor zone."""
+    args = [ca.SX.sym(f.name_in(i), f.sparsity_in(i)) for i in range(f.n_in())]
+    call = list(args)
+    call[f.index_in("u")] = 0
+    return ca.Function(f.name() + "_off", args, f.call(call), f.name_in(), f.name_out())
+
+
+def _params_tuple(n: int) -> str:
+    """Source of ``params_tuple(p)``: the parameter vector as a tuple of ``n`` floats."""
+    items = ", ".join(f"p[{i}]" for i in range(n))
+    return ("def params_tuple(p):\n"
+            '    """The parameter vector as a tuple (kept in registers by the kernel, no reference count)."""\n'
+            f"    return ({items},)\n")
 
 
 def generate_module() -> str:
     """Source of ``bellopt/sim/_generated.py`` (numba-jitted model functions)."""
     model = build_model()
     funcs = [generate_function(getattr(model, name)) for name in KERNEL_FUNCTIONS]
+    funcs += [generate_function(_motor_off(getattr(model, name))) for name in MOTOR_OFF_FUNCTIONS]
     digest = hashlib.sha256("".join(funcs).encode()).hexdigest()[:16]
     head = [
         '"""Model equations for the compiled kernel. GENERATED by bellopt.sim._codegen: do not edit.',
@@ -96,10 +147,14 @@ def generate_module() -> str:
         "",
         "from numba import njit",
         "",
+        "from ._trig import cos, sin, sincos  # noqa: F401 (used by whichever body needs it)",
+        "",
         "#: Half-width of the motor zone, rad (copied from bellopt.sim.model.MOTOR_ZONE).",
         f"MOTOR_ZONE = {MOTOR_ZONE!r}",
         "",
     ]
+    n_p = model.free_rhs.numel_in(model.free_rhs.index_in("p"))
+    funcs.append(_params_tuple(n_p))
     blocks = ["\n@njit(cache=True, inline='always')\n" + src for src in funcs]
     return "\n".join(head) + "\n".join(blocks)
 

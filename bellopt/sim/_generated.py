@@ -2,10 +2,12 @@
 
 Regenerate with ``python -m bellopt.sim._codegen`` after changing bellopt/sim/model.py.
 """
-# casadi 3.8.2; body sha256 db77f72e8a95afaf
+# casadi 3.8.2; body sha256 6583e7bf30afc142
 import math
 
 from numba import njit
+
+from ._trig import cos, sin, sincos  # noqa: F401 (used by whichever body needs it)
 
 #: Half-width of the motor zone, rad (copied from bellopt.sim.model.MOTOR_ZONE).
 MOTOR_ZONE = 0.20943951023931953
@@ -21,7 +23,7 @@ def free_rhs(x, p, u):
     w4 = 7.5
     w5 = x[0]
     w4 = w4 * w5
-    w4 = math.cos(w4)
+    w4 = cos(w4)
     w3 = w3 * w4
     w4 = p[1]
     w6 = p[6]
@@ -32,7 +34,8 @@ def free_rhs(x, p, u):
     w8 = w8 * w9
     w10 = x[1]
     w11 = w10 - w5
-    w12 = math.sin(w11)
+    s19, c19 = sincos(w11)
+    w12 = s19
     w8 = w8 * w12
     w12 = w1 * w1
     w12 = w8 * w12
@@ -45,7 +48,7 @@ def free_rhs(x, p, u):
     w14 = w14 + w15
     w15 = p[11]
     w14 = w14 * w15
-    w5 = math.sin(w5)
+    w5 = sin(w5)
     w14 = w14 * w5
     w3 = w3 - w14
     w14 = p[9]
@@ -58,13 +61,13 @@ def free_rhs(x, p, u):
     w5 = w2 * w3
     w16 = w4 * w6
     w16 = w16 * w9
-    w11 = math.cos(w11)
+    w11 = c19
     w16 = w16 * w11
     w11 = w0 * w0
     w8 = w8 * w11
     w15 = w4 * w15
     w15 = w15 * w9
-    w10 = math.sin(w10)
+    w10 = sin(w10)
     w15 = w15 * w10
     w8 = w8 + w15
     w1 = w1 - w0
@@ -106,7 +109,7 @@ def stuck_rhs(x, p, u, sigma):
     w3 = 7.5
     w4 = x[0]
     w3 = w3 * w4
-    w3 = math.cos(w3)
+    w3 = cos(w3)
     w2 = w2 * w3
     w3 = p[1]
     w5 = p[6]
@@ -117,7 +120,8 @@ def stuck_rhs(x, p, u, sigma):
     w7 = w7 * w8
     w9 = x[1]
     w10 = w9 - w4
-    w11 = math.sin(w10)
+    s18, c18 = sincos(w10)
+    w11 = s18
     w7 = w7 * w11
     w11 = w1 * w1
     w11 = w7 * w11
@@ -130,7 +134,7 @@ def stuck_rhs(x, p, u, sigma):
     w13 = w13 + w14
     w14 = p[11]
     w13 = w13 * w14
-    w4 = math.sin(w4)
+    w4 = sin(w4)
     w13 = w13 * w4
     w2 = w2 - w13
     w13 = p[9]
@@ -144,7 +148,7 @@ def stuck_rhs(x, p, u, sigma):
     w7 = w7 * w4
     w14 = w3 * w14
     w14 = w14 * w8
-    w9 = math.sin(w9)
+    w9 = sin(w9)
     w14 = w14 * w9
     w7 = w7 + w14
     w1 = w1 - w0
@@ -163,7 +167,7 @@ def stuck_rhs(x, p, u, sigma):
     w13 = w13 + w11
     w3 = w3 * w5
     w3 = w3 * w8
-    w10 = math.cos(w10)
+    w10 = c18
     w3 = w3 * w10
     w10 = 2.0 * w3
     w10 = w13 + w10
@@ -208,7 +212,7 @@ def impact(x, p):
     w4 = p[5]
     w3 = w3 * w4
     w1 = w1 - w0
-    w1 = math.cos(w1)
+    w1 = cos(w1)
     w3 = w3 * w1
     w1 = w2 + w3
     w0 = x[2]
@@ -280,7 +284,7 @@ def plastic(x, p):
     w4 = p[5]
     w3 = w3 * w4
     w1 = w1 - w0
-    w1 = math.cos(w1)
+    w1 = cos(w1)
     w3 = w3 * w1
     w1 = w2 + w3
     w0 = x[2]
@@ -354,7 +358,7 @@ def energy(x, p):
     w9 = x[1]
     w10 = x[0]
     w11 = w9 - w10
-    w11 = math.cos(w11)
+    w11 = cos(w11)
     w0 = w0 * w11
     w0 = w0 * w4
     w0 = w0 * w7
@@ -365,11 +369,11 @@ def energy(x, p):
     w2 = w2 + w6
     w6 = p[11]
     w2 = w2 * w6
-    w10 = math.cos(w10)
+    w10 = cos(w10)
     w2 = w2 * w10
     w5 = w5 * w6
     w5 = w5 * w8
-    w9 = math.cos(w9)
+    w9 = cos(w9)
     w5 = w5 * w9
     w2 = w2 + w5
     w2 = -w2
@@ -402,7 +406,7 @@ def momentum(x, p):
     w2 = x[1]
     w3 = x[0]
     w2 = w2 - w3
-    w2 = math.cos(w2)
+    w2 = cos(w2)
     w1 = w1 * w2
     w0 = w0 + w1
     w2 = x[2]
@@ -414,3 +418,170 @@ def momentum(x, p):
     w0 = w0 + w1
     o0 = w0
     return (o0,)
+
+
+@njit(cache=True, inline='always')
+def free_rhs_off(x, p, u):
+    w0 = x[2]
+    o0 = w0
+    w1 = x[3]
+    o1 = w1
+    w2 = p[3]
+    w3 = p[1]
+    w4 = p[6]
+    w5 = p[12]
+    w4 = w4 - w5
+    w6 = w3 * w4
+    w7 = p[5]
+    w6 = w6 * w7
+    w8 = x[1]
+    w9 = x[0]
+    w10 = w8 - w9
+    s14, c14 = sincos(w10)
+    w11 = s14
+    w6 = w6 * w11
+    w11 = w1 * w1
+    w11 = w6 * w11
+    w12 = p[0]
+    w13 = p[4]
+    w5 = w13 - w5
+    w14 = w12 * w5
+    w15 = w3 * w4
+    w14 = w14 + w15
+    w15 = p[11]
+    w14 = w14 * w15
+    w9 = sin(w9)
+    w14 = w14 * w9
+    w11 = w11 - w14
+    w14 = p[9]
+    w14 = w14 * w0
+    w11 = w11 - w14
+    w14 = p[8]
+    w9 = w1 - w0
+    w9 = w14 * w9
+    w11 = w11 + w9
+    w9 = w2 * w11
+    w16 = w3 * w4
+    w16 = w16 * w7
+    w10 = c14
+    w16 = w16 * w10
+    w10 = w0 * w0
+    w6 = w6 * w10
+    w15 = w3 * w15
+    w15 = w15 * w7
+    w8 = sin(w8)
+    w15 = w15 * w8
+    w6 = w6 + w15
+    w1 = w1 - w0
+    w14 = w14 * w1
+    w6 = w6 + w14
+    w14 = w16 * w6
+    w9 = w9 + w14
+    w14 = p[2]
+    w13 = w13 * w13
+    w13 = w12 * w13
+    w14 = w14 - w13
+    w5 = w5 * w5
+    w12 = w12 * w5
+    w14 = w14 + w12
+    w4 = w4 * w4
+    w3 = w3 * w4
+    w14 = w14 + w3
+    w2 = w14 * w2
+    w3 = w16 * w16
+    w2 = w2 - w3
+    w9 = w9 / w2
+    o2 = w9
+    w14 = w14 * w6
+    w16 = w16 * w11
+    w14 = w14 + w16
+    w14 = w14 / w2
+    w14 = -w14
+    o3 = w14
+    return (o0, o1, o2, o3,)
+
+
+@njit(cache=True, inline='always')
+def stuck_rhs_off(x, p, u, sigma):
+    w0 = x[2]
+    o0 = w0
+    w1 = x[3]
+    o1 = w1
+    w2 = p[1]
+    w3 = p[6]
+    w4 = p[12]
+    w3 = w3 - w4
+    w5 = w2 * w3
+    w6 = p[5]
+    w5 = w5 * w6
+    w7 = x[1]
+    w8 = x[0]
+    w9 = w7 - w8
+    s13, c13 = sincos(w9)
+    w10 = s13
+    w5 = w5 * w10
+    w10 = w1 * w1
+    w10 = w5 * w10
+    w11 = p[0]
+    w12 = p[4]
+    w4 = w12 - w4
+    w13 = w11 * w4
+    w14 = w2 * w3
+    w13 = w13 + w14
+    w14 = p[11]
+    w13 = w13 * w14
+    w8 = sin(w8)
+    w13 = w13 * w8
+    w10 = w10 - w13
+    w13 = p[9]
+    w13 = w13 * w0
+    w10 = w10 - w13
+    w13 = p[8]
+    w8 = w1 - w0
+    w8 = w13 * w8
+    w10 = w10 + w8
+    w8 = w0 * w0
+    w5 = w5 * w8
+    w14 = w2 * w14
+    w14 = w14 * w6
+    w7 = sin(w7)
+    w14 = w14 * w7
+    w5 = w5 + w14
+    w1 = w1 - w0
+    w13 = w13 * w1
+    w5 = w5 + w13
+    w5 = w10 - w5
+    w13 = p[2]
+    w12 = w12 * w12
+    w12 = w11 * w12
+    w13 = w13 - w12
+    w4 = w4 * w4
+    w11 = w11 * w4
+    w13 = w13 + w11
+    w11 = w3 * w3
+    w11 = w2 * w11
+    w13 = w13 + w11
+    w2 = w2 * w3
+    w2 = w2 * w6
+    w9 = c13
+    w2 = w2 * w9
+    w9 = 2.0 * w2
+    w9 = w13 + w9
+    w6 = p[3]
+    w9 = w9 + w6
+    w5 = w5 / w9
+    o2 = w5
+    o3 = w5
+    w9 = sigma
+    w13 = w13 + w2
+    w13 = w13 * w5
+    w13 = w13 - w10
+    w9 = w9 * w13
+    o4 = w9
+    return (o0, o1, o2, o3, o4,)
+
+
+@njit(cache=True, inline='always')
+def params_tuple(p):
+    """The parameter vector as a tuple (kept in registers by the kernel, no reference count)."""
+    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12],)

@@ -40,13 +40,13 @@ def rhs(x, p, u, mode, sigma, out):
     evaluation saves a second call of the stuck right-hand side.
     """
     if mode == 0:
-        d = G.free_rhs(x, p, u)
+        d = G.free_rhs(x, p, u) if u != 0.0 else G.free_rhs_off(x, p, u)
         out[0] = d[0]
         out[1] = d[1]
         out[2] = d[2]
         out[3] = d[3]
         return INACTIVE
-    r = G.stuck_rhs(x, p, u, float(sigma))
+    r = G.stuck_rhs(x, p, u, float(sigma)) if u != 0.0 else G.stuck_rhs_off(x, p, u, float(sigma))
     out[0] = r[0]
     out[1] = r[1]
     out[2] = r[2]
@@ -54,12 +54,16 @@ def rhs(x, p, u, mode, sigma, out):
     return r[4]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def step(t, x, h, p, c, gate, mode, sigma, K, xs, xnew):
     """One DOP853 step of length ``h`` from ``(t, x)`` into ``xnew``; ``K[0]`` holds f(t, x).
 
-    Fills the stages ``K[1..11]``.
+    Fills the stages ``K[1..11]``. ``p`` is best a tuple (:func:`params_tuple`):
+    the stage states are tuples too, so that the compiler keeps them in registers
+    (arrays there cost a reference count per stage and a trip through memory).
+    ``xs`` is unused scratch, kept for the callers' signature.
     """
+    x0, x1, x2, x3 = x[0], x[1], x[2], x[3]
     for i in range(1, 12):
         a0 = 0.0
         a1 = 0.0
@@ -72,19 +76,16 @@ def step(t, x, h, p, c, gate, mode, sigma, K, xs, xnew):
             a1 += a * K[m, 1]
             a2 += a * K[m, 2]
             a3 += a * K[m, 3]
-        xs[0] = x[0] + h * a0
-        xs[1] = x[1] + h * a1
-        xs[2] = x[2] + h * a2
-        xs[3] = x[3] + h * a3
+        y = (x0 + h * a0, x1 + h * a1, x2 + h * a2, x3 + h * a3)
         u = amp(t + _C[i] * h, c) * gate
         if mode == 0:
-            d = G.free_rhs(xs, p, u)
+            d = G.free_rhs(y, p, u) if u != 0.0 else G.free_rhs_off(y, p, u)
             K[i, 0] = d[0]
             K[i, 1] = d[1]
             K[i, 2] = d[2]
             K[i, 3] = d[3]
         else:
-            e = G.stuck_rhs(xs, p, u, float(sigma))
+            e = G.stuck_rhs(y, p, u, float(sigma)) if u != 0.0 else G.stuck_rhs_off(y, p, u, float(sigma))
             K[i, 0] = e[0]
             K[i, 1] = e[1]
             K[i, 2] = e[2]
@@ -99,10 +100,10 @@ def step(t, x, h, p, c, gate, mode, sigma, K, xs, xnew):
         b1 += b * K[m, 1]
         b2 += b * K[m, 2]
         b3 += b * K[m, 3]
-    xnew[0] = x[0] + h * b0
-    xnew[1] = x[1] + h * b1
-    xnew[2] = x[2] + h * b2
-    xnew[3] = x[3] + h * b3
+    xnew[0] = x0 + h * b0
+    xnew[1] = x1 + h * b1
+    xnew[2] = x2 + h * b2
+    xnew[3] = x3 + h * b3
 
 
 @njit(cache=True, inline='always')
@@ -152,7 +153,7 @@ def accepted_step(t, x, hh, p, c, gate, mode, sigma, rtol, atol, K, xs, xnew, co
         rejected = True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
     """Coefficients ``F`` (7, 4) of DOP853's 7th-order interpolant over the step.
 

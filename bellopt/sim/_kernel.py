@@ -40,6 +40,7 @@ from ._hybrid import (
     locate_passages,
     transition,
 )
+from ._generated import params_tuple
 from ._integrator import accepted_step, amp, dense_eval, dense_prepare, rhs, step
 
 __all__ = [
@@ -53,9 +54,11 @@ __all__ = [
     "Model",
     "Options",
     "Samples",
+    "Work",
     "State",
     "init_discrete",
     "new_log",
+    "new_work",
     "new_state",
     "options",
     "run",
@@ -72,12 +75,22 @@ Model = namedtuple("Model", "p breaks coefs")
 Options = namedtuple("Options", "rtol atol hmax stick_speed max_rate ttol turns zero")
 Log = namedtuple("Log", "t kind side xb xa ed")
 Samples = namedtuple("Samples", "t x")
+Work = namedtuple("Work", "K Kr F xs xnew xt xe g0 g1 which when")
 
 
 def new_state(x, h0):
     """A :class:`State` at ``t = 0`` with state ``x`` and first step ``h0`` (s)."""
     return State(np.array(x, dtype=float), np.zeros(6, np.int64), np.zeros(N_GUARDS, np.int64),
                  np.array([0.0, h0]), np.zeros(5, np.int64))
+
+
+def new_work():
+    """Scratch arrays of :func:`run`. The compiled code runs without numba's reference
+    counting (``_nrt=False``: it allocates nothing, and the atomic counts on every array
+    handed to a helper cost a fifth of a run), so its arrays come from here."""
+    return Work(np.empty((16, 4)), np.empty((16, 4)), np.empty((7, 4)), np.empty(4), np.empty(4),
+                np.empty(4), np.empty(4), np.empty(N_GUARDS), np.empty(N_GUARDS),
+                np.empty(N_GUARDS, np.int64), np.empty(N_GUARDS))
 
 
 def new_log(cap):
@@ -112,7 +125,7 @@ def init_discrete(st, model, opt):
     accelerating the other way (so a bell at rest in the zone starts in +phi1).
     Signs of zero quantities follow their accelerations, so no event fires at t0.
     """
-    x, ds, p = st.x, st.ds, model.p
+    x, ds, p = st.x, st.ds, params_tuple(model.p)
     amp0 = model.coefs[0, 0]
     ds[0] = 0
     ds[1] = 1
@@ -154,7 +167,7 @@ def set_recording(st, opt, turns, zero):
     return opt._replace(turns=int(turns), zero=int(zero))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _emit_samples(samples, n, F, x, t, hh, t_new, xt):
     """Dense samples with times in ``(t, t_new]`` from the step's interpolant; new count."""
     st, sx = samples.t, samples.x
@@ -187,7 +200,7 @@ def _over_rate(counters, t, max_rate):
     return counters[C_RATE_N] > max_rate
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _log_passages(n_pass, which, when, log, n_log, t, hh, x, F, p, c, gate, ds, armed, g1, opt,
                   counters, xt, xe):
     """Log the recorded passages of a step from its interpolant and flip their signs.
@@ -263,28 +276,20 @@ def _apply(best, t, x, xe, p, c, gate, ds, opt, log, n_log, f, g0, armed):
     return n_log + 1
 
 
-@njit(cache=True)
-def run(st, model, opt, log, samples, t_end):
-    """Integrate from the state ``st`` to ``t_end`` or until the log is full.
+@njit(cache=True, _nrt=False)
+def run(st, model, opt, log, samples, t_end, work):
+    """Integrate from the state ``st`` to ``t_end`` or until the log is full (``work``: the
+    scratch arrays of :func:`new_work`, reused between calls).
 
     Returns ``(status, n_log)``: why it stopped and the events written to ``log``.
     """
     x, ds, armed, counters = st.x, st.ds, st.armed, st.counters
-    p, breaks, coefs = model.p, model.breaks, model.coefs
+    p, breaks, coefs = params_tuple(model.p), model.breaks, model.coefs
     t, h = st.clock[0], st.clock[1]
     cap = log.t.shape[0]
     n_samp = counters[C_SAMPLES]
-    K = np.empty((16, 4))
-    Kr = np.empty((16, 4))
-    F = np.empty((7, 4))
-    xs = np.empty(4)
-    xnew = np.empty(4)
-    xt = np.empty(4)
-    xe = np.empty(4)
-    g0 = np.empty(N_GUARDS)
-    g1 = np.empty(N_GUARDS)
-    which = np.empty(N_GUARDS, np.int64)
-    when = np.empty(N_GUARDS)
+    K, Kr, F, xs, xnew, xt, xe = work.K, work.Kr, work.F, work.xs, work.xnew, work.xt, work.xe
+    g0, g1, which, when = work.g0, work.g1, work.which, work.when
     k_int = 0
     need_f = True
     n_log = 0

@@ -238,6 +238,7 @@ class Simulator:
                               max_event_rate=options.max_event_rate, event_tol=options.event_tol,
                               turns=options.record_turns, zero=options.record_zero_passages)
         self._state = K.new_state(self.x0, 1e-3)
+        self._work = K.new_work()
         K.init_discrete(self._state, self._model, self._opt)
         self._code = K.DONE
         self._chunks: list[EventLog] = []
@@ -313,6 +314,7 @@ class Simulator:
         other._state = K.State(*(a.copy() for a in self._state))
         other._samples = K.Samples(self._samples.t, self._samples.x.copy())
         other._chunks = list(self._chunks)
+        other._work = K.new_work()  # scratch: separate, so that copies may run side by side
         return other
 
     def samples(self) -> tuple[np.ndarray, np.ndarray]:
@@ -368,7 +370,8 @@ class Simulator:
         start = time.perf_counter()
         while self.t < t_end:
             log = K.new_log(cap)
-            code, n_log = K.run(self._state, self._model, self._opt, log, self._samples, t_end)
+            code, n_log = K.run(self._state, self._model, self._opt, log, self._samples, t_end,
+                                self._work)
             if n_log:
                 self._chunks.append(EventLog(log.t[:n_log], log.kind[:n_log], log.side[:n_log],
                                              log.xb[:n_log], log.xa[:n_log], log.ed[:n_log]))
