@@ -127,6 +127,12 @@ def error_norm(K, h, x, xnew, rtol, atol):
 
 
 @njit(cache=True, inline='always')
+def _root8(e):
+    """``e ** (1/8)`` by three square roots (the step control's exponent; a fraction of pow's cost)."""
+    return math.sqrt(math.sqrt(math.sqrt(e)))
+
+
+@njit(cache=True, inline='always')
 def accepted_step(t, x, hh, p, c, gate, mode, sigma, rtol, atol, K, xs, xnew, counters):
     """Try steps from ``hh`` down until one passes the error test.
 
@@ -144,12 +150,12 @@ def accepted_step(t, x, hh, p, c, gate, mode, sigma, rtol, atol, K, xs, xnew, co
         lam = rhs(xnew, p, amp(t + hh, c) * gate, mode, sigma, K[12])
         err = error_norm(K, hh, x, xnew, rtol, atol)
         if err < 1.0:
-            fac = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY * err ** (-1.0 / 8.0))
+            fac = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY / _root8(err))
             if rejected:
                 fac = min(1.0, fac)
             return hh, hh * fac, rejected, lam
         counters[1] += 1
-        hh *= max(_MIN_FACTOR, _SAFETY * err ** (-1.0 / 8.0))
+        hh *= max(_MIN_FACTOR, _SAFETY / _root8(err))
         rejected = True
 
 
@@ -186,6 +192,23 @@ def dense_component(F, x, s, j):
         y += F[6 - i, j]
         y *= s if i % 2 == 0 else (1.0 - s)
     return x[j] + y
+
+
+@njit(cache=True, inline='always')
+def dense_component_d(F, x, s, j):
+    """Component ``j`` of the interpolated state at fraction ``s`` and its derivative in ``s``
+    (the value is :func:`dense_component`'s, bit for bit)."""
+    y = 0.0
+    dy = 0.0
+    for i in range(7):
+        y += F[6 - i, j]
+        if i % 2 == 0:
+            dy = dy * s + y
+            y *= s
+        else:
+            dy = dy * (1.0 - s) - y
+            y *= 1.0 - s
+    return x[j] + y, dy
 
 
 @njit(cache=True, inline='always')
