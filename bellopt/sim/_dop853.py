@@ -8,7 +8,7 @@ nonzeros in CSR form for the compiled stage loop.
 import numpy as np
 
 __all__ = ["_C", "_A", "_B", "_E3", "_E5", "_C_EXTRA", "_A_EXTRA", "_D",
-           "_NZ_PTR", "_NZ_IDX", "_NZ_VAL"]
+           "_NZ_PTR", "_NZ_IDX", "_NZ_VAL", "_AX_IDX", "_D_IDX"]
 
 _C = np.array([0.0, 0.526001519587677318785587544488e-01, 0.789002279381515978178381316732e-01,
                0.118350341907227396726757197510, 0.281649658092772603273242802490,
@@ -116,3 +116,8 @@ _NZ_IDX = np.array([m for i in range(12) for m in range(i) if _A[i, m] != 0.0], 
 _NZ_VAL = np.array([_A[i, m] for i in range(12) for m in range(i) if _A[i, m] != 0.0])
 _NZ_PTR[1:] = np.cumsum([np.count_nonzero(_A[i, :i]) for i in range(12)])
 
+
+# Nonzero columns of the dense output's extra stages (8 each) and of D (the same 12 in every row):
+# the interpolant's coefficients skip the zero products (adding them changes no bit).
+_AX_IDX = np.array([np.flatnonzero(_A_EXTRA[s]) for s in range(3)], dtype=np.int64)
+_D_IDX = np.flatnonzero(np.any(_D != 0.0, axis=0)).astype(np.int64)

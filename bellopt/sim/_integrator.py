@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from . import _generated as G
-from ._dop853 import _A_EXTRA, _B, _C, _C_EXTRA, _D, _E3, _E5, _NZ_IDX, _NZ_PTR, _NZ_VAL
+from ._dop853 import _A_EXTRA, _AX_IDX, _B, _C, _C_EXTRA, _D, _D_IDX, _E3, _E5, _NZ_IDX, _NZ_PTR, _NZ_VAL
 
 #: Value of a guard that is not watched (never crosses zero).
 INACTIVE = 1.0
@@ -32,12 +32,13 @@ def amp(t, c):
     return c[0] + t * (c[1] + t * c[2])
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True, _nrt=False)
 def rhs(x, p, u, mode, sigma, out):
     """Write the state's rate into ``out``; return the contact torque (stuck) or INACTIVE.
 
     The contact torque is the release guard; taking it from the same
-    evaluation saves a second call of the stuck right-hand side.
+    evaluation saves a second call of the stuck right-hand side. Not inlined: its four
+    bodies (free or stuck, motor on or off) would be compiled again at every call site.
     """
     if mode == 0:
         d = G.free_rhs(x, p, u) if u != 0.0 else G.free_rhs_off(x, p, u)
@@ -168,7 +169,8 @@ def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
     for s in range(3):
         for j in range(4):
             acc = 0.0
-            for m in range(13 + s):
+            for q in range(_AX_IDX.shape[1]):
+                m = _AX_IDX[s, q]
                 acc += _A_EXTRA[s, m] * K[m, j]
             xs[j] = x[j] + h * acc
         rhs(xs, p, amp(t + _C_EXTRA[s] * h, c) * gate, mode, sigma, K[13 + s])
@@ -179,7 +181,8 @@ def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
         F[2, j] = 2.0 * dy - h * (K[12, j] + K[0, j])
         for r in range(4):
             acc = 0.0
-            for m in range(16):
+            for q in range(_D_IDX.shape[0]):
+                m = _D_IDX[q]
                 acc += _D[r, m] * K[m, j]
             F[3 + r, j] = h * acc
 

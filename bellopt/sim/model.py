@@ -102,8 +102,13 @@ def build_model() -> Model:
     m, l, g, B_c = P["m"], P["l"], P["g"], P["B_c"]
     l_cr, B_br = P["l_cr"], P["B_br"]
     r = phi2 - phi1
-    c = m * l_cr * l * ca.cos(r)
-    s = m * l_cr * l * ca.sin(r)
+    # phi2's sine and cosine from those of phi1 and r: |r| stays below pi/4, where a sine
+    # needs no argument reduction, so the compiled kernel reduces one angle per evaluation.
+    s1, c1, sr, cr = ca.sin(phi1), ca.cos(phi1), ca.sin(r), ca.cos(r)
+    s2 = s1 * cr + c1 * sr
+    c2 = c1 * cr - s1 * sr
+    c = m * l_cr * l * cr
+    s = m * l_cr * l * sr
 
     # Lagrangian pieces: T = 1/2 q'^T Mq q', V below; F = all non-inertial terms.
     M11 = B_br + m * l_cr ** 2
@@ -111,9 +116,9 @@ def build_model() -> Model:
     M22 = B_c
     Mq = ca.vertcat(ca.horzcat(M11, M12), ca.horzcat(M12, M22))
     motor = u * ca.cos(MOTOR_WAVENUMBER * phi1)
-    F1 = (motor + s * w2 ** 2 - (P["M"] * P["L_r"] + m * l_cr) * g * ca.sin(phi1)
+    F1 = (motor + s * w2 ** 2 - (P["M"] * P["L_r"] + m * l_cr) * g * s1
           - P["D_b"] * w1 + P["D_c"] * (w2 - w1))
-    F2 = -s * w1 ** 2 - m * g * l * ca.sin(phi2) - P["D_c"] * (w2 - w1)
+    F2 = -s * w1 ** 2 - m * g * l * s2 - P["D_c"] * (w2 - w1)
 
     # Free flight: explicit 2x2 inverse keeps the generated code branch-free.
     det = M11 * M22 - M12 * M12
@@ -135,7 +140,7 @@ def build_model() -> Model:
     h2 = M12 + M22
     H = h1 * w1 + h2 * w2
     T_kin = 0.5 * M11 * w1 ** 2 + 0.5 * M22 * w2 ** 2 + M12 * w1 * w2
-    V = -(P["M"] * P["L_r"] + m * l_cr) * g * ca.cos(phi1) - m * g * l * ca.cos(phi2)
+    V = -(P["M"] * P["L_r"] + m * l_cr) * g * c1 - m * g * l * c2
 
     def _reset(rel_after):
         w1p = (H - h2 * rel_after) / (h1 + h2)
