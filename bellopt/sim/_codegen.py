@@ -127,7 +127,7 @@ def _params_tuple(n: int) -> str:
     """Source of ``params_tuple(p)``: the parameter vector as a tuple of ``n`` floats."""
     items = ", ".join(f"p[{i}]" for i in range(n))
     return ("def params_tuple(p):\n"
-            '    """The parameter vector as a tuple (kept in registers by the kernel, no reference count)."""\n'
+            '    """The parameter vector as a tuple (kept in registers, no reference count)."""\n'
             f"    return ({items},)\n")
 
 

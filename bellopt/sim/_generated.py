@@ -605,5 +605,5 @@ def stuck_rhs_off(x, p, u, sigma):
 
 @njit(cache=True, inline='always')
 def params_tuple(p):
-    """The parameter vector as a tuple (kept in registers by the kernel, no reference count)."""
+    """The parameter vector as a tuple (kept in registers, no reference count)."""
     return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12],)

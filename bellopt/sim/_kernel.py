@@ -27,6 +27,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from ._generated import params_tuple
 from ._hybrid import (
     G_BELL_DIR,
     G_CLAPPER_DIR,
@@ -40,7 +41,6 @@ from ._hybrid import (
     locate_passages,
     transition,
 )
-from ._generated import params_tuple
 from ._integrator import accepted_step, amp, dense_eval, dense_prepare, rhs, step
 
 __all__ = [
