@@ -2,10 +2,12 @@
 
 Regenerate with ``python -m bellopt.sim._codegen`` after changing bellopt/sim/model.py.
 """
-# casadi 3.8.2; body sha256 db77f72e8a95afaf
+# casadi 3.8.2; body sha256 bbcff32833028996
 import math
 
 from numba import njit
+
+from ._trig import cos, sin, sincos  # noqa: F401 (used by whichever body needs it)
 
 #: Half-width of the motor zone, rad (copied from bellopt.sim.model.MOTOR_ZONE).
 MOTOR_ZONE = 0.20943951023931953
@@ -21,7 +23,7 @@ def free_rhs(x, p, u):
     w4 = 7.5
     w5 = x[0]
     w4 = w4 * w5
-    w4 = math.cos(w4)
+    w4 = cos(w4)
     w3 = w3 * w4
     w4 = p[1]
     w6 = p[6]
@@ -31,9 +33,10 @@ def free_rhs(x, p, u):
     w9 = p[5]
     w8 = w8 * w9
     w10 = x[1]
-    w11 = w10 - w5
-    w12 = math.sin(w11)
-    w8 = w8 * w12
+    w10 = w10 - w5
+    s19, c19 = sincos(w10)
+    w11 = s19
+    w8 = w8 * w11
     w12 = w1 * w1
     w12 = w8 * w12
     w3 = w3 + w12
@@ -45,33 +48,37 @@ def free_rhs(x, p, u):
     w14 = w14 + w15
     w15 = p[11]
     w14 = w14 * w15
-    w5 = math.sin(w5)
-    w14 = w14 * w5
+    s7, c7 = sincos(w5)
+    w16 = s7
+    w14 = w14 * w16
     w3 = w3 - w14
     w14 = p[9]
     w14 = w14 * w0
     w3 = w3 - w14
     w14 = p[8]
-    w5 = w1 - w0
-    w5 = w14 * w5
-    w3 = w3 + w5
-    w5 = w2 * w3
-    w16 = w4 * w6
-    w16 = w16 * w9
-    w11 = math.cos(w11)
-    w16 = w16 * w11
-    w11 = w0 * w0
-    w8 = w8 * w11
+    w17 = w1 - w0
+    w17 = w14 * w17
+    w3 = w3 + w17
+    w17 = w2 * w3
+    w18 = w4 * w6
+    w18 = w18 * w9
+    w10 = c19
+    w18 = w18 * w10
+    w19 = w0 * w0
+    w8 = w8 * w19
     w15 = w4 * w15
     w15 = w15 * w9
-    w10 = math.sin(w10)
-    w15 = w15 * w10
+    w16 = w16 * w10
+    w5 = c7
+    w5 = w5 * w11
+    w16 = w16 + w5
+    w15 = w15 * w16
     w8 = w8 + w15
     w1 = w1 - w0
     w14 = w14 * w1
     w8 = w8 + w14
-    w14 = w16 * w8
-    w5 = w5 + w14
+    w14 = w18 * w8
+    w17 = w17 + w14
     w14 = p[2]
     w13 = w13 * w13
     w13 = w12 * w13
@@ -83,13 +90,13 @@ def free_rhs(x, p, u):
     w4 = w4 * w6
     w14 = w14 + w4
     w2 = w14 * w2
-    w4 = w16 * w16
+    w4 = w18 * w18
     w2 = w2 - w4
-    w5 = w5 / w2
-    o2 = w5
+    w17 = w17 / w2
+    o2 = w17
     w14 = w14 * w8
-    w16 = w16 * w3
-    w14 = w14 + w16
+    w18 = w18 * w3
+    w14 = w14 + w18
     w14 = w14 / w2
     w14 = -w14
     o3 = w14
@@ -106,7 +113,7 @@ def stuck_rhs(x, p, u, sigma):
     w3 = 7.5
     w4 = x[0]
     w3 = w3 * w4
-    w3 = math.cos(w3)
+    w3 = cos(w3)
     w2 = w2 * w3
     w3 = p[1]
     w5 = p[6]
@@ -116,9 +123,10 @@ def stuck_rhs(x, p, u, sigma):
     w8 = p[5]
     w7 = w7 * w8
     w9 = x[1]
-    w10 = w9 - w4
-    w11 = math.sin(w10)
-    w7 = w7 * w11
+    w9 = w9 - w4
+    s18, c18 = sincos(w9)
+    w10 = s18
+    w7 = w7 * w10
     w11 = w1 * w1
     w11 = w7 * w11
     w2 = w2 + w11
@@ -130,22 +138,27 @@ def stuck_rhs(x, p, u, sigma):
     w13 = w13 + w14
     w14 = p[11]
     w13 = w13 * w14
-    w4 = math.sin(w4)
-    w13 = w13 * w4
+    s6, c6 = sincos(w4)
+    w15 = s6
+    w13 = w13 * w15
     w2 = w2 - w13
     w13 = p[9]
     w13 = w13 * w0
     w2 = w2 - w13
     w13 = p[8]
-    w4 = w1 - w0
-    w4 = w13 * w4
-    w2 = w2 + w4
-    w4 = w0 * w0
-    w7 = w7 * w4
+    w16 = w1 - w0
+    w16 = w13 * w16
+    w2 = w2 + w16
+    w16 = w0 * w0
+    w7 = w7 * w16
     w14 = w3 * w14
     w14 = w14 * w8
-    w9 = math.sin(w9)
-    w14 = w14 * w9
+    w9 = c18
+    w15 = w15 * w9
+    w4 = c6
+    w4 = w4 * w10
+    w15 = w15 + w4
+    w14 = w14 * w15
     w7 = w7 + w14
     w1 = w1 - w0
     w13 = w13 * w1
@@ -163,21 +176,20 @@ def stuck_rhs(x, p, u, sigma):
     w13 = w13 + w11
     w3 = w3 * w5
     w3 = w3 * w8
-    w10 = math.cos(w10)
-    w3 = w3 * w10
-    w10 = 2.0 * w3
-    w10 = w13 + w10
+    w3 = w3 * w9
+    w9 = 2.0 * w3
+    w9 = w13 + w9
     w8 = p[3]
-    w10 = w10 + w8
-    w7 = w7 / w10
+    w9 = w9 + w8
+    w7 = w7 / w9
     o2 = w7
     o3 = w7
-    w10 = sigma
+    w9 = sigma
     w13 = w13 + w3
     w13 = w13 * w7
     w13 = w13 - w2
-    w10 = w10 * w13
-    o4 = w10
+    w9 = w9 * w13
+    o4 = w9
     return (o0, o1, o2, o3, o4,)
 
 
@@ -208,7 +220,7 @@ def impact(x, p):
     w4 = p[5]
     w3 = w3 * w4
     w1 = w1 - w0
-    w1 = math.cos(w1)
+    w1 = cos(w1)
     w3 = w3 * w1
     w1 = w2 + w3
     w0 = x[2]
@@ -280,7 +292,7 @@ def plastic(x, p):
     w4 = p[5]
     w3 = w3 * w4
     w1 = w1 - w0
-    w1 = math.cos(w1)
+    w1 = cos(w1)
     w3 = w3 * w1
     w1 = w2 + w3
     w0 = x[2]
@@ -353,8 +365,9 @@ def energy(x, p):
     w0 = w0 * w8
     w9 = x[1]
     w10 = x[0]
-    w11 = w9 - w10
-    w11 = math.cos(w11)
+    w9 = w9 - w10
+    s33, c33 = sincos(w9)
+    w11 = c33
     w0 = w0 * w11
     w0 = w0 * w4
     w0 = w0 * w7
@@ -365,12 +378,17 @@ def energy(x, p):
     w2 = w2 + w6
     w6 = p[11]
     w2 = w2 * w6
-    w10 = math.cos(w10)
-    w2 = w2 * w10
+    s32, c32 = sincos(w10)
+    w3 = c32
+    w2 = w2 * w3
     w5 = w5 * w6
     w5 = w5 * w8
-    w9 = math.cos(w9)
-    w5 = w5 * w9
+    w3 = w3 * w11
+    w10 = s32
+    w9 = s33
+    w10 = w10 * w9
+    w3 = w3 - w10
+    w5 = w5 * w3
     w2 = w2 + w5
     w2 = -w2
     o1 = w2
@@ -402,7 +420,7 @@ def momentum(x, p):
     w2 = x[1]
     w3 = x[0]
     w2 = w2 - w3
-    w2 = math.cos(w2)
+    w2 = cos(w2)
     w1 = w1 * w2
     w0 = w0 + w1
     w2 = x[2]
@@ -414,3 +432,178 @@ def momentum(x, p):
     w0 = w0 + w1
     o0 = w0
     return (o0,)
+
+
+@njit(cache=True, inline='always')
+def free_rhs_off(x, p, u):
+    w0 = x[2]
+    o0 = w0
+    w1 = x[3]
+    o1 = w1
+    w2 = p[3]
+    w3 = p[1]
+    w4 = p[6]
+    w5 = p[12]
+    w4 = w4 - w5
+    w6 = w3 * w4
+    w7 = p[5]
+    w6 = w6 * w7
+    w8 = x[1]
+    w9 = x[0]
+    w8 = w8 - w9
+    s14, c14 = sincos(w8)
+    w10 = s14
+    w6 = w6 * w10
+    w11 = w1 * w1
+    w11 = w6 * w11
+    w12 = p[0]
+    w13 = p[4]
+    w5 = w13 - w5
+    w14 = w12 * w5
+    w15 = w3 * w4
+    w14 = w14 + w15
+    w15 = p[11]
+    w14 = w14 * w15
+    s13, c13 = sincos(w9)
+    w16 = s13
+    w14 = w14 * w16
+    w11 = w11 - w14
+    w14 = p[9]
+    w14 = w14 * w0
+    w11 = w11 - w14
+    w14 = p[8]
+    w17 = w1 - w0
+    w17 = w14 * w17
+    w11 = w11 + w17
+    w17 = w2 * w11
+    w18 = w3 * w4
+    w18 = w18 * w7
+    w8 = c14
+    w18 = w18 * w8
+    w19 = w0 * w0
+    w6 = w6 * w19
+    w15 = w3 * w15
+    w15 = w15 * w7
+    w16 = w16 * w8
+    w9 = c13
+    w9 = w9 * w10
+    w16 = w16 + w9
+    w15 = w15 * w16
+    w6 = w6 + w15
+    w1 = w1 - w0
+    w14 = w14 * w1
+    w6 = w6 + w14
+    w14 = w18 * w6
+    w17 = w17 + w14
+    w14 = p[2]
+    w13 = w13 * w13
+    w13 = w12 * w13
+    w14 = w14 - w13
+    w5 = w5 * w5
+    w12 = w12 * w5
+    w14 = w14 + w12
+    w4 = w4 * w4
+    w3 = w3 * w4
+    w14 = w14 + w3
+    w2 = w14 * w2
+    w3 = w18 * w18
+    w2 = w2 - w3
+    w17 = w17 / w2
+    o2 = w17
+    w14 = w14 * w6
+    w18 = w18 * w11
+    w14 = w14 + w18
+    w14 = w14 / w2
+    w14 = -w14
+    o3 = w14
+    return (o0, o1, o2, o3,)
+
+
+@njit(cache=True, inline='always')
+def stuck_rhs_off(x, p, u, sigma):
+    w0 = x[2]
+    o0 = w0
+    w1 = x[3]
+    o1 = w1
+    w2 = p[1]
+    w3 = p[6]
+    w4 = p[12]
+    w3 = w3 - w4
+    w5 = w2 * w3
+    w6 = p[5]
+    w5 = w5 * w6
+    w7 = x[1]
+    w8 = x[0]
+    w7 = w7 - w8
+    s13, c13 = sincos(w7)
+    w9 = s13
+    w5 = w5 * w9
+    w10 = w1 * w1
+    w10 = w5 * w10
+    w11 = p[0]
+    w12 = p[4]
+    w4 = w12 - w4
+    w13 = w11 * w4
+    w14 = w2 * w3
+    w13 = w13 + w14
+    w14 = p[11]
+    w13 = w13 * w14
+    s12, c12 = sincos(w8)
+    w15 = s12
+    w13 = w13 * w15
+    w10 = w10 - w13
+    w13 = p[9]
+    w13 = w13 * w0
+    w10 = w10 - w13
+    w13 = p[8]
+    w16 = w1 - w0
+    w16 = w13 * w16
+    w10 = w10 + w16
+    w16 = w0 * w0
+    w5 = w5 * w16
+    w14 = w2 * w14
+    w14 = w14 * w6
+    w7 = c13
+    w15 = w15 * w7
+    w8 = c12
+    w8 = w8 * w9
+    w15 = w15 + w8
+    w14 = w14 * w15
+    w5 = w5 + w14
+    w1 = w1 - w0
+    w13 = w13 * w1
+    w5 = w5 + w13
+    w5 = w10 - w5
+    w13 = p[2]
+    w12 = w12 * w12
+    w12 = w11 * w12
+    w13 = w13 - w12
+    w4 = w4 * w4
+    w11 = w11 * w4
+    w13 = w13 + w11
+    w11 = w3 * w3
+    w11 = w2 * w11
+    w13 = w13 + w11
+    w2 = w2 * w3
+    w2 = w2 * w6
+    w2 = w2 * w7
+    w7 = 2.0 * w2
+    w7 = w13 + w7
+    w6 = p[3]
+    w7 = w7 + w6
+    w5 = w5 / w7
+    o2 = w5
+    o3 = w5
+    w7 = sigma
+    w13 = w13 + w2
+    w13 = w13 * w5
+    w13 = w13 - w10
+    w7 = w7 * w13
+    o4 = w7
+    return (o0, o1, o2, o3, o4,)
+
+
+@njit(cache=True, inline='always')
+def params_tuple(p):
+    """The parameter vector as a tuple (kept in registers, no reference count)."""
+    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12],)

@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from . import _generated as G
-from ._dop853 import _A_EXTRA, _B, _C, _C_EXTRA, _D, _E3, _E5, _NZ_IDX, _NZ_PTR, _NZ_VAL
+from ._dop853 import _A_EXTRA, _AX_IDX, _B, _C, _C_EXTRA, _D, _D_IDX, _E3, _E5, _NZ_IDX, _NZ_PTR, _NZ_VAL
 
 #: Value of a guard that is not watched (never crosses zero).
 INACTIVE = 1.0
@@ -32,21 +32,22 @@ def amp(t, c):
     return c[0] + t * (c[1] + t * c[2])
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True, _nrt=False)
 def rhs(x, p, u, mode, sigma, out):
     """Write the state's rate into ``out``; return the contact torque (stuck) or INACTIVE.
 
     The contact torque is the release guard; taking it from the same
-    evaluation saves a second call of the stuck right-hand side.
+    evaluation saves a second call of the stuck right-hand side. Not inlined: its four
+    bodies (free or stuck, motor on or off) would be compiled again at every call site.
     """
     if mode == 0:
-        d = G.free_rhs(x, p, u)
+        d = G.free_rhs(x, p, u) if u != 0.0 else G.free_rhs_off(x, p, u)
         out[0] = d[0]
         out[1] = d[1]
         out[2] = d[2]
         out[3] = d[3]
         return INACTIVE
-    r = G.stuck_rhs(x, p, u, float(sigma))
+    r = G.stuck_rhs(x, p, u, float(sigma)) if u != 0.0 else G.stuck_rhs_off(x, p, u, float(sigma))
     out[0] = r[0]
     out[1] = r[1]
     out[2] = r[2]
@@ -54,12 +55,16 @@ def rhs(x, p, u, mode, sigma, out):
     return r[4]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def step(t, x, h, p, c, gate, mode, sigma, K, xs, xnew):
     """One DOP853 step of length ``h`` from ``(t, x)`` into ``xnew``; ``K[0]`` holds f(t, x).
 
-    Fills the stages ``K[1..11]``.
+    Fills the stages ``K[1..11]``. ``p`` is best a tuple (:func:`params_tuple`):
+    the stage states are tuples too, so that the compiler keeps them in registers
+    (arrays there cost a reference count per stage and a trip through memory).
+    ``xs`` is unused scratch, kept for the callers' signature.
     """
+    x0, x1, x2, x3 = x[0], x[1], x[2], x[3]
     for i in range(1, 12):
         a0 = 0.0
         a1 = 0.0
@@ -72,19 +77,16 @@ def step(t, x, h, p, c, gate, mode, sigma, K, xs, xnew):
             a1 += a * K[m, 1]
             a2 += a * K[m, 2]
             a3 += a * K[m, 3]
-        xs[0] = x[0] + h * a0
-        xs[1] = x[1] + h * a1
-        xs[2] = x[2] + h * a2
-        xs[3] = x[3] + h * a3
+        y = (x0 + h * a0, x1 + h * a1, x2 + h * a2, x3 + h * a3)
         u = amp(t + _C[i] * h, c) * gate
         if mode == 0:
-            d = G.free_rhs(xs, p, u)
+            d = G.free_rhs(y, p, u) if u != 0.0 else G.free_rhs_off(y, p, u)
             K[i, 0] = d[0]
             K[i, 1] = d[1]
             K[i, 2] = d[2]
             K[i, 3] = d[3]
         else:
-            e = G.stuck_rhs(xs, p, u, float(sigma))
+            e = G.stuck_rhs(y, p, u, float(sigma)) if u != 0.0 else G.stuck_rhs_off(y, p, u, float(sigma))
             K[i, 0] = e[0]
             K[i, 1] = e[1]
             K[i, 2] = e[2]
@@ -99,10 +101,10 @@ def step(t, x, h, p, c, gate, mode, sigma, K, xs, xnew):
         b1 += b * K[m, 1]
         b2 += b * K[m, 2]
         b3 += b * K[m, 3]
-    xnew[0] = x[0] + h * b0
-    xnew[1] = x[1] + h * b1
-    xnew[2] = x[2] + h * b2
-    xnew[3] = x[3] + h * b3
+    xnew[0] = x0 + h * b0
+    xnew[1] = x1 + h * b1
+    xnew[2] = x2 + h * b2
+    xnew[3] = x3 + h * b3
 
 
 @njit(cache=True, inline='always')
@@ -126,6 +128,12 @@ def error_norm(K, h, x, xnew, rtol, atol):
 
 
 @njit(cache=True, inline='always')
+def _root8(e):
+    """``e ** (1/8)`` by three square roots (the step control's exponent; a fraction of pow's cost)."""
+    return math.sqrt(math.sqrt(math.sqrt(e)))
+
+
+@njit(cache=True, inline='always')
 def accepted_step(t, x, hh, p, c, gate, mode, sigma, rtol, atol, K, xs, xnew, counters):
     """Try steps from ``hh`` down until one passes the error test.
 
@@ -143,16 +151,16 @@ def accepted_step(t, x, hh, p, c, gate, mode, sigma, rtol, atol, K, xs, xnew, co
         lam = rhs(xnew, p, amp(t + hh, c) * gate, mode, sigma, K[12])
         err = error_norm(K, hh, x, xnew, rtol, atol)
         if err < 1.0:
-            fac = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY * err ** (-1.0 / 8.0))
+            fac = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY / _root8(err))
             if rejected:
                 fac = min(1.0, fac)
             return hh, hh * fac, rejected, lam
         counters[1] += 1
-        hh *= max(_MIN_FACTOR, _SAFETY * err ** (-1.0 / 8.0))
+        hh *= max(_MIN_FACTOR, _SAFETY / _root8(err))
         rejected = True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
     """Coefficients ``F`` (7, 4) of DOP853's 7th-order interpolant over the step.
 
@@ -161,7 +169,8 @@ def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
     for s in range(3):
         for j in range(4):
             acc = 0.0
-            for m in range(13 + s):
+            for q in range(_AX_IDX.shape[1]):
+                m = _AX_IDX[s, q]
                 acc += _A_EXTRA[s, m] * K[m, j]
             xs[j] = x[j] + h * acc
         rhs(xs, p, amp(t + _C_EXTRA[s] * h, c) * gate, mode, sigma, K[13 + s])
@@ -172,7 +181,8 @@ def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
         F[2, j] = 2.0 * dy - h * (K[12, j] + K[0, j])
         for r in range(4):
             acc = 0.0
-            for m in range(16):
+            for q in range(_D_IDX.shape[0]):
+                m = _D_IDX[q]
                 acc += _D[r, m] * K[m, j]
             F[3 + r, j] = h * acc
 
@@ -185,6 +195,23 @@ def dense_component(F, x, s, j):
         y += F[6 - i, j]
         y *= s if i % 2 == 0 else (1.0 - s)
     return x[j] + y
+
+
+@njit(cache=True, inline='always')
+def dense_component_d(F, x, s, j):
+    """Component ``j`` of the interpolated state at fraction ``s`` and its derivative in ``s``
+    (the value is :func:`dense_component`'s, bit for bit)."""
+    y = 0.0
+    dy = 0.0
+    for i in range(7):
+        y += F[6 - i, j]
+        if i % 2 == 0:
+            dy = dy * s + y
+            y *= s
+        else:
+            dy = dy * (1.0 - s) - y
+            y *= 1.0 - s
+    return x[j] + y, dy
 
 
 @njit(cache=True, inline='always')
