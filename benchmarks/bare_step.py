@@ -23,7 +23,6 @@ from bellopt import heart_of_lodz
 from bellopt.sim import _generated as G
 from bellopt.sim._dop853 import _B, _E3, _E5, _NZ_IDX, _NZ_PTR, _NZ_VAL
 
-
 #: Steps per batch from the swinging start (about 40 s of swing).
 BATCH = 500
 
