@@ -52,3 +52,19 @@ def test_unknown_operation_is_refused():
     f = ca.Function("f", [x], [ca.erf(x)])
     with pytest.raises(NotImplementedError, match="no translation"):
         codegen.generate_function(f)
+
+
+@pytest.mark.parametrize("name", codegen.MOTOR_OFF_FUNCTIONS)
+def test_motor_off_bodies_match_the_model_at_zero_amplitude(name):
+    f = getattr(build_model(), name)
+    g = getattr(G, name + "_off")
+    for args in _random_inputs(f, 100):
+        args[f.index_in("u")] = 0.0
+        want = np.concatenate([np.asarray(o, dtype=float).ravel(order="F") for o in f.call(args)])
+        got = np.array(g(*args))
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * (1 + np.abs(want).max()))
+
+
+def test_params_tuple_keeps_the_order():
+    p = heart_of_lodz().vector(0.1)
+    assert G.params_tuple(p) == tuple(p)
