@@ -67,6 +67,9 @@ __all__ = [
 
 # Statuses.
 DONE, LOG_FULL, EVENT_RATE, STEP_TOO_SMALL, NONFINITE = range(5)
+# "No event in this step"; typed as the guards' indices are, so that the transition is
+# compiled for one signature only (a literal -1 made numba compile it twice).
+NO_EVENT = np.int64(-1)
 # Counters.
 C_STEPS, C_REJECTED, C_RATE_T0, C_RATE_N, C_SAMPLES = range(5)
 
@@ -338,7 +341,7 @@ def run(st, model, opt, log, samples, t_end, work):
         dense = fired or (n_samp < samples.t.shape[0] and samples.t[n_samp] <= t + hh)
         if dense:
             dense_prepare(t, x, xnew, hh, p, c, gate, mode, sigma, K, xs, F)
-        best, tau, over = -1, hh, False
+        best, tau, over = NO_EVENT, hh, False
         if fired:
             best, tau = locate(t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt)
             # Passages up to the event (or the step end) are logged now; the step goes on.
