@@ -34,8 +34,8 @@ _BINARY = {ca.OP_ADD: "{0} + {1}", ca.OP_SUB: "{0} - {1}", ca.OP_MUL: "{0} * {1}
            ca.OP_EQ: "float({0} == {1})", ca.OP_NE: "float({0} != {1})",
            ca.OP_IF_ELSE_ZERO: "({1} if {0} != 0.0 else 0.0)"}
 _UNARY = {ca.OP_NEG: "-{0}", ca.OP_SQ: "{0} * {0}", ca.OP_TWICE: "2.0 * {0}",
-          ca.OP_INV: "1.0 / {0}", ca.OP_SQRT: "math.sqrt({0})", ca.OP_SIN: "sincos({0})[0]",
-          ca.OP_COS: "sincos({0})[1]", ca.OP_TAN: "math.tan({0})", ca.OP_EXP: "math.exp({0})",
+          ca.OP_INV: "1.0 / {0}", ca.OP_SQRT: "math.sqrt({0})", ca.OP_SIN: "sin({0})",
+          ca.OP_COS: "cos({0})", ca.OP_TAN: "math.tan({0})", ca.OP_EXP: "math.exp({0})",
           ca.OP_LOG: "math.log({0})", ca.OP_FABS: "abs({0})", ca.OP_ASSIGN: "{0}",
           ca.OP_SIGN: "(1.0 if {0} > 0 else (-1.0 if {0} < 0 else 0.0))",
           ca.OP_TANH: "math.tanh({0})", ca.OP_ATAN: "math.atan({0})"}
@@ -147,7 +147,7 @@ def generate_module() -> str:
         "",
         "from numba import njit",
         "",
-        "from ._trig import sincos",
+        "from ._trig import cos, sin, sincos  # noqa: F401 (used by whichever body needs it)",
         "",
         "#: Half-width of the motor zone, rad (copied from bellopt.sim.model.MOTOR_ZONE).",
         f"MOTOR_ZONE = {MOTOR_ZONE!r}",

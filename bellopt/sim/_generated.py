@@ -2,12 +2,12 @@
 
 Regenerate with ``python -m bellopt.sim._codegen`` after changing bellopt/sim/model.py.
 """
-# casadi 3.8.2; body sha256 b60b4207fd18ed7b
+# casadi 3.8.2; body sha256 bbcff32833028996
 import math
 
 from numba import njit
 
-from ._trig import sincos
+from ._trig import cos, sin, sincos  # noqa: F401 (used by whichever body needs it)
 
 #: Half-width of the motor zone, rad (copied from bellopt.sim.model.MOTOR_ZONE).
 MOTOR_ZONE = 0.20943951023931953
@@ -23,7 +23,7 @@ def free_rhs(x, p, u):
     w4 = 7.5
     w5 = x[0]
     w4 = w4 * w5
-    w4 = sincos(w4)[1]
+    w4 = cos(w4)
     w3 = w3 * w4
     w4 = p[1]
     w6 = p[6]
@@ -113,7 +113,7 @@ def stuck_rhs(x, p, u, sigma):
     w3 = 7.5
     w4 = x[0]
     w3 = w3 * w4
-    w3 = sincos(w3)[1]
+    w3 = cos(w3)
     w2 = w2 * w3
     w3 = p[1]
     w5 = p[6]
@@ -220,7 +220,7 @@ def impact(x, p):
     w4 = p[5]
     w3 = w3 * w4
     w1 = w1 - w0
-    w1 = sincos(w1)[1]
+    w1 = cos(w1)
     w3 = w3 * w1
     w1 = w2 + w3
     w0 = x[2]
@@ -292,7 +292,7 @@ def plastic(x, p):
     w4 = p[5]
     w3 = w3 * w4
     w1 = w1 - w0
-    w1 = sincos(w1)[1]
+    w1 = cos(w1)
     w3 = w3 * w1
     w1 = w2 + w3
     w0 = x[2]
@@ -420,7 +420,7 @@ def momentum(x, p):
     w2 = x[1]
     w3 = x[0]
     w2 = w2 - w3
-    w2 = sincos(w2)[1]
+    w2 = cos(w2)
     w1 = w1 * w2
     w0 = w0 + w1
     w2 = x[2]

@@ -18,7 +18,7 @@ import math
 
 from numba import njit
 
-__all__ = ["sincos", "REDUCE_LIMIT"]
+__all__ = ["sincos", "sin", "cos", "REDUCE_LIMIT"]
 
 #: Largest |x| reduced here (2^19 pi/2, fdlibm's medium range); beyond it the C library.
 REDUCE_LIMIT = 823549.6653973004
@@ -47,48 +47,59 @@ _C6 = -1.13596475577881948265e-11
 
 
 @njit(cache=True, inline='always')
-def sincos(x):
-    """``(sin x, cos x)`` sharing one argument reduction.
+def _ksin(x, y):
+    """sin(x + y) for |x + y| <= pi/4, ``y`` the tail of the reduced argument."""
+    z = x * x
+    v = z * x
+    r = _S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))
+    return x - ((z * (0.5 * y - v * r) - y) - v * _S1)
 
-    One flat body (the reduction and both polynomials written out, no nested helpers):
-    the kernel inlines it a dozen times, and each nested inline costs compile time.
-    """
+
+@njit(cache=True, inline='always')
+def _kcos(x, y):
+    """cos(x + y) for |x + y| <= pi/4."""
+    z = x * x
+    w = z * z
+    r = z * (_C1 + z * (_C2 + z * _C3)) + w * w * (_C4 + z * (_C5 + z * _C6))
+    hz = 0.5 * z
+    w = 1.0 - hz
+    return w + (((1.0 - w) - hz) + (z * r - x * y))
+
+
+@njit(cache=True, inline='always')
+def _reduce(x):
+    """``(n, y0, y1)`` with ``x = n pi/2 + y0 + y1``, ``|y0 + y1| <= pi/4`` (about)."""
+    fn = float(round(x * _INVPIO2))
+    r = x - fn * _PIO2_1
+    w = fn * _PIO2_1T
+    y0 = r - w
+    # A second and third round only when the first lost too many bits (x near a multiple of pi/2).
+    if abs(y0) < 1.52587890625e-05 * abs(x):  # lost more than 16 bits
+        t = r
+        w = fn * _PIO2_2
+        r = t - w
+        w = fn * _PIO2_2T - ((t - r) - w)
+        y0 = r - w
+        if abs(y0) < 1.7763568394002505e-15 * abs(x):  # more than 49
+            t = r
+            w = fn * _PIO2_3
+            r = t - w
+            w = fn * _PIO2_3T - ((t - r) - w)
+            y0 = r - w
+    y1 = (r - y0) - w
+    return int(fn) & 3, y0, y1
+
+
+@njit(cache=True, inline='always')
+def sincos(x):
+    """``(sin x, cos x)`` sharing one argument reduction."""
+    if abs(x) <= 0.7853981633974483:
+        return _ksin(x, 0.0), _kcos(x, 0.0)
     if not abs(x) <= REDUCE_LIMIT:
         return math.sin(x), math.cos(x)
-    n = 0
-    y0 = x
-    y1 = 0.0
-    if abs(x) > 0.7853981633974483:
-        # x = fn pi/2 + y0 + y1 (Cody-Waite in up to three rounds, fdlibm's medium case).
-        fn = float(round(x * _INVPIO2))
-        r = x - fn * _PIO2_1
-        w = fn * _PIO2_1T
-        y0 = r - w
-        # A second and third round only when the first lost too many bits (x near a multiple of pi/2).
-        if abs(y0) < 1.52587890625e-05 * abs(x):  # lost more than 16 bits
-            t = r
-            w = fn * _PIO2_2
-            r = t - w
-            w = fn * _PIO2_2T - ((t - r) - w)
-            y0 = r - w
-            if abs(y0) < 1.7763568394002505e-15 * abs(x):  # more than 49
-                t = r
-                w = fn * _PIO2_3
-                r = t - w
-                w = fn * _PIO2_3T - ((t - r) - w)
-                y0 = r - w
-        y1 = (r - y0) - w
-        n = int(fn) & 3
-    # sin(y0 + y1) and cos(y0 + y1) on [-pi/4, pi/4] (fdlibm's k_sin.c and k_cos.c).
-    z = y0 * y0
-    v = z * y0
-    rs = _S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))
-    s = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * _S1)
-    zz = z * z
-    rc = z * (_C1 + z * (_C2 + z * _C3)) + zz * zz * (_C4 + z * (_C5 + z * _C6))
-    hz = 0.5 * z
-    w1 = 1.0 - hz
-    c = w1 + (((1.0 - w1) - hz) + (z * rc - y0 * y1))
+    n, y0, y1 = _reduce(x)
+    s = _ksin(y0, y1)
+    c = _kcos(y0, y1)
     if n == 0:
         return s, c
     if n == 1:
@@ -96,3 +107,15 @@ def sincos(x):
     if n == 2:
         return -s, -c
     return -c, s
+
+
+@njit(cache=True, inline='always')
+def sin(x):
+    """sin x."""
+    return sincos(x)[0]
+
+
+@njit(cache=True, inline='always')
+def cos(x):
+    """cos x."""
+    return sincos(x)[1]
