@@ -18,7 +18,7 @@ import math
 from numba import njit
 
 from . import _generated as G
-from ._integrator import INACTIVE, amp, dense_component, dense_component_d, dense_eval
+from ._integrator import INACTIVE, amp, dense_component_d, dense_eval
 
 # Event kinds (index into bellopt.sim.events.EVENT_KINDS).
 IMPACT, STICK, RELEASE, ZONE_ENTER, ZONE_EXIT, MOTOR_REVERSE, BELL_TURN, CLAPPER_ZERO, \
@@ -161,8 +161,10 @@ def any_fired(x, xnew, ds, armed, g0, g1):
 
 
 @njit(cache=True, inline='always')
-def _guard_at(tau, i, t, h, x, F, p, c, gate, ds, opt, xt):
-    """Value of guard ``i`` at ``t + tau`` on the interpolant.
+def _guard_and_rate(tau, i, h, x, F, ds, opt, alpha):
+    """Guard ``i`` (any but the release guard) at ``t + tau`` on the interpolant and its rate
+    there (d/dtau of the same interpolant); ``(INACTIVE, 0)`` where :func:`guard` gives
+    INACTIVE.
 
     Only the components the guard reads are interpolated (each component is
     interpolated alone, so the values are those of the full interpolant).
@@ -170,17 +172,41 @@ def _guard_at(tau, i, t, h, x, F, p, c, gate, ds, opt, xt):
     s = tau / h
     if i == G_IMPACT_P or i == G_IMPACT_M:
         if ds[0] == 1:
-            return INACTIVE
-        r = dense_component(F, x, s, 1) - dense_component(F, x, s, 0)
-        return p[7] - r if i == G_IMPACT_P else p[7] + r
+            return INACTIVE, 0.0
+        y1, d1 = dense_component_d(F, x, s, 1)
+        y0, d0 = dense_component_d(F, x, s, 0)
+        r = y1 - y0
+        if i == G_IMPACT_P:
+            return alpha - r, -(d1 - d0) / h
+        return alpha + r, (d1 - d0) / h
     if i == G_ZONE:
-        a = abs(dense_component(F, x, s, 0))
-        return (ZONE - a) if ds[2] == 1 else (a - ZONE)
-    if i == G_RELEASE:
-        dense_eval(F, x, s, xt)
+        y, d = dense_component_d(F, x, s, 0)
+        a = abs(y)
+        da = d / h if y >= 0.0 else -d / h
+        return ((ZONE - a), -da) if ds[2] == 1 else ((a - ZONE), da)
+    if i == G_BELL_DIR:
+        if not (ds[2] == 1 or opt.turns != 0):
+            return INACTIVE, 0.0
+        j, sg = 2, ds[3]
+    elif i == G_CLAPPER_ZERO:
+        if opt.zero == 0:
+            return INACTIVE, 0.0
+        j, sg = 1, ds[4]
     else:
-        j = 2 if i == G_BELL_DIR else (1 if i == G_CLAPPER_ZERO else 3)
-        xt[j] = dense_component(F, x, s, j)
+        if opt.turns == 0:
+            return INACTIVE, 0.0
+        j, sg = 3, ds[5]
+    y, d = dense_component_d(F, x, s, j)
+    return sg * y, sg * d / h
+
+
+@njit(cache=True, inline='always')
+def _guard_at(tau, i, t, h, x, F, p, c, gate, ds, opt, xt):
+    """Value of guard ``i`` at ``t + tau`` on the interpolant (the release guard evaluates
+    the contact torque at the interpolated state, the others :func:`_guard_and_rate`)."""
+    if i != G_RELEASE:
+        return _guard_and_rate(tau, i, h, x, F, ds, opt, p[7])[0]
+    dense_eval(F, x, tau / h, xt)
     return guard(i, xt, p, amp(t + tau, c) * gate, ds, opt)
 
 
@@ -211,29 +237,6 @@ def _first_positive(i, t, hh, x, F, p, c, gate, ds, opt, xt):
         if gv > 0.0:
             return tau, gv
     return -1.0, 0.0
-
-
-@njit(cache=True, inline='always')
-def _guard_and_rate(tau, i, h, x, F, ds, opt, alpha):
-    """Guard ``i`` (any but the release guard) at ``t + tau`` on the interpolant and its rate
-    there (d/dtau of the same interpolant); the value is :func:`_guard_at`'s, bit for bit."""
-    s = tau / h
-    if i == G_IMPACT_P or i == G_IMPACT_M:
-        y1, d1 = dense_component_d(F, x, s, 1)
-        y0, d0 = dense_component_d(F, x, s, 0)
-        r = y1 - y0
-        if i == G_IMPACT_P:
-            return alpha - r, -(d1 - d0) / h
-        return alpha + r, (d1 - d0) / h
-    if i == G_ZONE:
-        y, d = dense_component_d(F, x, s, 0)
-        a = abs(y)
-        da = d / h if y >= 0.0 else -d / h
-        return ((ZONE - a), -da) if ds[2] == 1 else ((a - ZONE), da)
-    j = 2 if i == G_BELL_DIR else (1 if i == G_CLAPPER_ZERO else 3)
-    y, d = dense_component_d(F, x, s, j)
-    sg = ds[3] if i == G_BELL_DIR else (ds[4] if i == G_CLAPPER_ZERO else ds[5])
-    return sg * y, sg * d / h
 
 
 @njit(cache=True, _nrt=False)

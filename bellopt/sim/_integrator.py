@@ -32,6 +32,18 @@ def amp(t, c):
     return c[0] + t * (c[1] + t * c[2])
 
 
+@njit(cache=True, inline='always')
+def _free(x, p, u):
+    """Free-flight rate at ``x``; outside the motor zone (``u = 0``) the body without the motor."""
+    return G.free_rhs(x, p, u) if u != 0.0 else G.free_rhs_off(x, p, u)
+
+
+@njit(cache=True, inline='always')
+def _stuck(x, p, u, sigma):
+    """Stuck-phase rate and contact torque at ``x`` (motor-off body when ``u = 0``)."""
+    return G.stuck_rhs(x, p, u, float(sigma)) if u != 0.0 else G.stuck_rhs_off(x, p, u, float(sigma))
+
+
 @njit(cache=True, _nrt=False)
 def rhs(x, p, u, mode, sigma, out):
     """Write the state's rate into ``out``; return the contact torque (stuck) or INACTIVE.
@@ -41,13 +53,13 @@ def rhs(x, p, u, mode, sigma, out):
     bodies (free or stuck, motor on or off) would be compiled again at every call site.
     """
     if mode == 0:
-        d = G.free_rhs(x, p, u) if u != 0.0 else G.free_rhs_off(x, p, u)
+        d = _free(x, p, u)
         out[0] = d[0]
         out[1] = d[1]
         out[2] = d[2]
         out[3] = d[3]
         return INACTIVE
-    r = G.stuck_rhs(x, p, u, float(sigma)) if u != 0.0 else G.stuck_rhs_off(x, p, u, float(sigma))
+    r = _stuck(x, p, u, sigma)
     out[0] = r[0]
     out[1] = r[1]
     out[2] = r[2]
@@ -56,13 +68,12 @@ def rhs(x, p, u, mode, sigma, out):
 
 
 @njit(cache=True, _nrt=False)
-def step(t, x, h, p, c, gate, mode, sigma, K, xs, xnew):
+def step(t, x, h, p, c, gate, mode, sigma, K, xnew):
     """One DOP853 step of length ``h`` from ``(t, x)`` into ``xnew``; ``K[0]`` holds f(t, x).
 
     Fills the stages ``K[1..11]``. ``p`` is best a tuple (:func:`params_tuple`):
     the stage states are tuples too, so that the compiler keeps them in registers
     (arrays there cost a reference count per stage and a trip through memory).
-    ``xs`` is unused scratch, kept for the callers' signature.
     """
     x0, x1, x2, x3 = x[0], x[1], x[2], x[3]
     for i in range(1, 12):
@@ -80,13 +91,13 @@ def step(t, x, h, p, c, gate, mode, sigma, K, xs, xnew):
         y = (x0 + h * a0, x1 + h * a1, x2 + h * a2, x3 + h * a3)
         u = amp(t + _C[i] * h, c) * gate
         if mode == 0:
-            d = G.free_rhs(y, p, u) if u != 0.0 else G.free_rhs_off(y, p, u)
+            d = _free(y, p, u)
             K[i, 0] = d[0]
             K[i, 1] = d[1]
             K[i, 2] = d[2]
             K[i, 3] = d[3]
         else:
-            e = G.stuck_rhs(y, p, u, float(sigma)) if u != 0.0 else G.stuck_rhs_off(y, p, u, float(sigma))
+            e = _stuck(y, p, u, sigma)
             K[i, 0] = e[0]
             K[i, 1] = e[1]
             K[i, 2] = e[2]
@@ -134,7 +145,7 @@ def _root8(e):
 
 
 @njit(cache=True, inline='always')
-def accepted_step(t, x, hh, p, c, gate, mode, sigma, rtol, atol, K, xs, xnew, counters):
+def accepted_step(t, x, hh, p, c, gate, mode, sigma, rtol, atol, K, xnew, counters):
     """Try steps from ``hh`` down until one passes the error test.
 
     Returns ``(hh, h_next, rejected, lam)``: the accepted length, the
@@ -147,7 +158,7 @@ def accepted_step(t, x, hh, p, c, gate, mode, sigma, rtol, atol, K, xs, xnew, co
     while True:
         if hh < 1e-14 * max(1.0, abs(t)):
             return 0.0, 0.0, rejected, INACTIVE
-        step(t, x, hh, p, c, gate, mode, sigma, K, xs, xnew)
+        step(t, x, hh, p, c, gate, mode, sigma, K, xnew)
         lam = rhs(xnew, p, amp(t + hh, c) * gate, mode, sigma, K[12])
         err = error_norm(K, hh, x, xnew, rtol, atol)
         if err < 1.0:
@@ -188,19 +199,9 @@ def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
 
 
 @njit(cache=True, inline='always')
-def dense_component(F, x, s, j):
-    """Component ``j`` of the interpolated state at fraction ``s`` of the step."""
-    y = 0.0
-    for i in range(7):
-        y += F[6 - i, j]
-        y *= s if i % 2 == 0 else (1.0 - s)
-    return x[j] + y
-
-
-@njit(cache=True, inline='always')
 def dense_component_d(F, x, s, j):
     """Component ``j`` of the interpolated state at fraction ``s`` and its derivative in ``s``
-    (the value is :func:`dense_component`'s, bit for bit)."""
+    (the value is that component of :func:`dense_eval`, bit for bit)."""
     y = 0.0
     dy = 0.0
     for i in range(7):

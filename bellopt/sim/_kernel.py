@@ -242,7 +242,7 @@ def _step_limit(t, t_end, hmax, breaks, k_int):
 
 
 @njit(cache=True, inline='always')
-def _state_at(tau, t, x, p, c, gate, mode, sigma, K, Kr, xs, xnew):
+def _state_at(tau, t, x, p, c, gate, mode, sigma, K, Kr, xnew):
     """The state at ``t + tau`` into ``xnew``, from a fresh step of that length."""
     if tau == 0.0:
         for j in range(4):
@@ -250,7 +250,7 @@ def _state_at(tau, t, x, p, c, gate, mode, sigma, K, Kr, xs, xnew):
         return
     for j in range(4):
         Kr[0, j] = K[0, j]
-    step(t, x, tau, p, c, gate, mode, sigma, Kr, xs, xnew)
+    step(t, x, tau, p, c, gate, mode, sigma, Kr, xnew)
 
 
 @njit(cache=True, inline='always')
@@ -323,7 +323,7 @@ def run(st, model, opt, log, samples, t_end, work):
         if mode == 0:
             hh = contact_bound(x, K[0], p[7], hh)
         hh, h_next, rejected, lam1 = accepted_step(t, x, hh, p, c, gate, mode, sigma, opt.rtol,
-                                                   opt.atol, K, xs, xnew, counters)
+                                                   opt.atol, K, xnew, counters)
         if hh == 0.0:
             status = STEP_TOO_SMALL
             break
@@ -354,7 +354,7 @@ def run(st, model, opt, log, samples, t_end, work):
                                             gate, ds, armed, g1, opt, counters, xt, xe)
         if best >= 0 and tau < hh:
             # The state at the event from a fresh step of that length, not the interpolant.
-            _state_at(tau, t, x, p, c, gate, mode, sigma, K, Kr, xs, xnew)
+            _state_at(tau, t, x, p, c, gate, mode, sigma, K, Kr, xnew)
         t_new = t_lim if tau == h_lim else t + tau
         if dense:
             n_samp = _emit_samples(samples, n_samp, F, x, t, hh, t_new, xt)
