@@ -160,24 +160,33 @@ def polish_schedule(schedule: PiecewiseConstant, plants, *, bell, lr: float, tor
             r[i] = (r[i][0], r[i][1], float(x))
         return r
 
-    def objective(u):
-        t = _worst(table(u), plants, torque, target, t_settle)
+    def soft_worst(t):
         m = float(t.max())
         return m + SOFTMAX_TEMPERATURE * math.log(np.exp((t - m) / SOFTMAX_TEMPERATURE).sum())
 
+    # The replays of the best point met so far are kept: the result needs them, and
+    # replaying every plant again for it would repeat the search's own work.
+    best = {}
+
+    def objective(u):
+        t = _worst(table(u), plants, torque, target, t_settle)
+        f = soft_worst(t)
+        if not best or f < best["f"]:
+            best.update(f=f, u=np.array(u, float), t=t)
+        return f
+
     u0 = np.clip((np.array([rows[i][2] for i in free]) - amin) / span, 0.0, 1.0)
     f0 = objective(u0)
+    start = best["t"]
     step = [np.where(np.arange(len(u0)) == i, -0.1 if u0[i] > 0.5 else 0.1, 0.0)
             for i in range(len(u0))]
     res = minimize(objective, u0, method="Nelder-Mead",
                    options={"maxfev": int(evaluations), "xatol": 1e-3, "fatol": 0.05,
                             "initial_simplex": np.array([u0] + [np.clip(u0 + d, 0, 1)
                                                                 for d in step])})
-    start = _worst(table(u0), plants, torque, target, t_settle)
-    best = _worst(table(res.x), plants, torque, target, t_settle)
-    info = {"start_worst": float(start.max()), "worst": float(best.max()),
-            "start_objective": f0, "objective": float(res.fun), "evaluations": int(res.nfev),
+    info = {"start_worst": float(start.max()), "worst": float(best["t"].max()),
+            "start_objective": f0, "objective": best["f"], "evaluations": int(res.nfev),
             "free": len(free)}
-    if res.fun >= f0:
+    if best["f"] >= f0:
         return schedule, info
-    return PiecewiseConstant(tuple(table(res.x))), info
+    return PiecewiseConstant(tuple(table(best["u"]))), info

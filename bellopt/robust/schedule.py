@@ -210,7 +210,7 @@ def _judge(cands, sel, torque, target, bell, lr, uset, seed):
     rows = tuple(r for r in ev.rows if r["plant"] in reached or not r["in_set"])
     summaries = tuple(_summarise(s.launch, [r for r in rows if r["launch"] == s.launch])
                       for s in ev.summaries)
-    return type(ev)(**{**ev.__dict__, "summaries": summaries, "rows": rows})
+    return replace(ev, summaries=summaries, rows=rows)
 
 
 def _polish(sched, ev, sel, bell, lr, torque, target, amin, amax):
@@ -331,7 +331,7 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
         s_p = ev_p.summary(name)
         log.append({"polish": best.launch, **pinfo})
         cands[name] = sched_p
-        ev = type(ev)(**{**ev.__dict__, "summaries": ev.summaries + (s_p,)})
+        ev = replace(ev, summaries=ev.summaries + (s_p,))
         if (s_p.n_missed, s_p.worst, s_p.p95) < (best.n_missed, best.worst, best.p95):
             best = s_p
     table = [{"candidate": s.launch, "selection_worst": s.worst, "selection_p95": s.p95,
