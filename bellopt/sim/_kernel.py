@@ -14,8 +14,9 @@ place, so that a call can be resumed):
   stuck), ``zone`` (1 inside the motor zone), ``sb`` (bell's direction of
   motion, the motor's ``sgn(w1)``), ``sc`` (sign of ``phi2``), ``sw``
   (clapper's direction of motion); ``armed`` int64 (7,) (a guard that fired
-  waits to turn positive before it can fire again); ``clock`` (2,) the time
-  and the next step size; ``counters`` int64 (5,) steps, rejected steps, the
+  waits to turn positive before it can fire again); ``clock`` (4,) the time,
+  the next step size, and the controller's last size outside and inside the
+  motor zone (0: none yet); ``counters`` int64 (5,) steps, rejected steps, the
   event-rate window's start and count, dense samples written;
 - :class:`Model`: parameter vector, schedule breakpoints and quadratic pieces;
 - :class:`Options`: tolerances and what is logged;
@@ -84,7 +85,7 @@ Work = namedtuple("Work", "K Kr F xs xnew xt xe g0 g1 which when")
 def new_state(x, h0):
     """A :class:`State` at ``t = 0`` with state ``x`` and first step ``h0`` (s)."""
     return State(np.array(x, dtype=float), np.zeros(6, np.int64), np.zeros(N_GUARDS, np.int64),
-                 np.array([0.0, h0]), np.zeros(5, np.int64))
+                 np.array([0.0, h0, 0.0, 0.0]), np.zeros(5, np.int64))
 
 
 def new_work():
@@ -364,13 +365,21 @@ def run(st, model, opt, log, samples, t_end, work):
         if best < 0:
             _carry_on(K, g0, g1, armed)
             h = h_next
+            st.clock[2 + ds[2]] = h_next
             if over:
                 status = EVENT_RATE
                 break
             continue
+        zone = ds[2]
         if tau > 0.0:
             h = max(h_next, 1e-6)
+            st.clock[2 + zone] = h
         n_log = _apply(best, t, x, xe, p, c, gate, ds, opt, log, n_log, K[0], g0, armed)
+        # The motor's profile makes the steps in the zone shorter than outside: a size
+        # carried across a zone crossing would be rejected (or too short) there, so the
+        # step starts from the controller's last size in the new zone state.
+        if ds[2] != zone and st.clock[2 + ds[2]] > 0.0:
+            h = st.clock[2 + ds[2]]
         # Bound on events per second of model time.
         if _over_rate(counters, t, opt.max_rate) or over:
             status = EVENT_RATE
