@@ -2,7 +2,7 @@
 
 Computes the default settled (38 min) and perceived (2 min) diagrams at the
 default ``rtol = 1e-10`` and at looser tolerances (``atol = rtol / 100`` as
-by default), compares them cell by cell with the ``1e-10`` diagram and sorts
+by default), optionally with a longer largest step (``RTOL:MAX_STEP``), compares them cell by cell with the ``1e-10`` diagram and sorts
 every cell whose scheme changes into one of
 
 - ``irregular``: the scheme is ``other`` at one of the tolerances (no period
@@ -21,7 +21,7 @@ Writes ``results/tolerance/<judge>_rtol<r>.csv`` (the diagram tables, not kept i
 the summary. A looser tolerance qualifies for the diagrams only if at least
 99.5 % of the cells are identical and no changed cell is ``interior``.
 
-    python benchmarks/tolerance_study.py [--rtol 1e-9 1e-8] [--judges settled perceived]
+    python benchmarks/tolerance_study.py [--rtol 1e-9 1e-8 1e-9:0.2 ...] [--judges settled perceived]
                                          [--every N]
 
 ``--every N`` keeps every N-th ``l_r`` column of the default grid (a sub-grid,
@@ -77,8 +77,19 @@ def _classify_changes(grid: Grid, ref: np.ndarray, other: np.ndarray) -> np.ndar
     return cls
 
 
-def _run(grid: Grid, judge: str, rtol: float):
-    opts = bellopt.SimulationOptions(rtol=rtol, atol=rtol / 100)
+def _variant(text: str) -> tuple[float, float]:
+    """``"RTOL"`` or ``"RTOL:MAX_STEP"`` -> (rtol, max_step); max_step defaults to the simulator's."""
+    rtol, _, step = text.partition(":")
+    return float(rtol), float(step) if step else bellopt.SimulationOptions().max_step
+
+
+def _label(rtol: float, max_step: float) -> str:
+    return f"{rtol:g}" + ("" if max_step == bellopt.SimulationOptions().max_step
+                          else f", max step {max_step:g} s")
+
+
+def _run(grid: Grid, judge: str, rtol: float, max_step: float):
+    opts = bellopt.SimulationOptions(rtol=rtol, atol=rtol / 100, max_step=max_step)
     t0 = time.perf_counter()
     d = compute_diagram(grid, judge=judge, simulation=opts, progress=False)
     return d.table, time.perf_counter() - t0
@@ -86,7 +97,9 @@ def _run(grid: Grid, judge: str, rtol: float):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--rtol", type=float, nargs="+", default=[1e-9, 1e-8])
+    ap.add_argument("--rtol", type=_variant, nargs="+", default=[_variant("1e-9"), _variant("1e-8")],
+                    metavar="RTOL[:MAX_STEP]",
+                    help="looser settings to compare (max step in s; default the simulator's)")
     ap.add_argument("--judges", nargs="+", default=["settled", "perceived"],
                     choices=["settled", "perceived"])
     ap.add_argument("--every", type=int, default=1, help="keep every N-th l_r column")
@@ -103,30 +116,30 @@ def main(argv=None):
              "scheme boundary | interior | qualifies |"), "|---|---|---|---|---|---|---|---|---|"]
     changes = []
     for judge in args.judges:
-        ref_table, ref_wall = _run(grid, judge, REFERENCE)
+        ref_table, ref_wall = _run(grid, judge, REFERENCE, bellopt.SimulationOptions().max_step)
         ref_table.to_csv(OUT / f"{judge}_rtol{REFERENCE:g}.csv", index=False)
         ref = ref_table["scheme"].to_numpy(dtype=object)
         lines.append(f"| {judge} | {REFERENCE:g} | {ref_wall:.1f} | reference | | | | | |")
         print(lines[-1], flush=True)
-        for rtol in args.rtol:
-            table, wall = _run(grid, judge, rtol)
-            table.to_csv(OUT / f"{judge}_rtol{rtol:g}.csv", index=False)
+        for rtol, max_step in args.rtol:
+            table, wall = _run(grid, judge, rtol, max_step)
+            table.to_csv(OUT / f"{judge}_rtol{rtol:g}_step{max_step:g}.csv", index=False)
             other = table["scheme"].to_numpy(dtype=object)
             cls = _classify_changes(grid, ref, other)
             same = float(np.mean(ref == other))
             counts = {k: int(np.sum(cls == k)) for k in ("irregular", "near_grazing",
                                                           "scheme_boundary", "interior")}
             ok = same >= THRESHOLD and counts["interior"] == 0
-            lines.append(f"| {judge} | {rtol:g} | {wall:.1f} | {int(np.sum(ref == other))} "
+            lines.append(f"| {judge} | {_label(rtol, max_step)} | {wall:.1f} | {int(np.sum(ref == other))} "
                          f"({same:.2%}) | {counts['irregular']} | {counts['near_grazing']} | "
                          f"{counts['scheme_boundary']} | {counts['interior']} | "
                          f"{'yes' if ok else 'no'} |")
             print(lines[-1], flush=True)
             for i in np.flatnonzero(cls != ""):
-                changes.append({"judge": judge, "rtol": rtol, "cell": int(ref_table.cell[i]),
+                changes.append({"judge": judge, "rtol": rtol, "max_step": max_step, "cell": int(ref_table.cell[i]),
                                 "lr": float(ref_table.lr[i]), "torque": float(ref_table.torque[i]),
                                 "scheme_ref": ref[i], "scheme": other[i], "class": cls[i]})
-    pd.DataFrame(changes, columns=["judge", "rtol", "cell", "lr", "torque", "scheme_ref",
+    pd.DataFrame(changes, columns=["judge", "rtol", "max_step", "cell", "lr", "torque", "scheme_ref",
                                    "scheme", "class"]).to_csv(OUT / "changes.csv", index=False)
     lines += ["", (f"A tolerance qualifies if at least {THRESHOLD:.1%} of the cells are identical "
               "and no changed cell is `interior` (see the module notes of "

@@ -46,12 +46,20 @@ from .grid import DEFAULT_LR, DEFAULT_TORQUE, Axis, Grid
 
 __all__ = ["compute_diagram", "compute_diagram_1d", "compare_diagrams", "read_diagram",
            "Diagram", "Diagram1D", "DiagramDifference", "Grid", "Axis", "EarlyStop",
-           "DEFAULT_AT", "DEFAULT_LR", "DEFAULT_TORQUE", "TABLE_SCHEMES"]
+           "DEFAULT_AT", "DEFAULT_LR", "DEFAULT_TORQUE", "TABLE_SCHEMES", "DIAGRAM_SIMULATION"]
 
 #: Default judging time per judge, s: 38 min + 120 s window; 2 minutes.
 #: Values of the ``scheme`` column: the classifier's schemes and ``failed``
 #: (the cell raised an exception; see its ``status`` and ``message``).
 TABLE_SCHEMES = SCHEMES + ("failed",)
+#: Integration options of the diagrams' cells: looser than a single simulation's
+#: (rtol 1e-10, max step 0.1 s). ``benchmarks/tolerance_study.py`` found these to
+#: change the scheme of 1 of the 6622 settled and 4 of the 6622 perceived default
+#: cells, all irregular ones (chaotic or very long transients), for 20 % less CPU
+#: (docs/guide/simulator.md, 'Tolerance study'). ``phi2 = 0`` passages are logged
+#: only for one-parameter diagrams (their indicators).
+DIAGRAM_SIMULATION = SimulationOptions(rtol=1e-8, atol=1e-10, max_step=0.2,
+                                       record_zero_passages=False)
 _VERSION = 1  # of the chunk format; part of the run description
 
 
@@ -276,7 +284,7 @@ def _prepare(grid, judge, at, schedule, bell, early_stop, simulation, classifier
         raise ParameterError(f"early_stop must be an EarlyStop, True/False or None, "
                              f"got {early_stop!r}")
     if simulation is None:
-        simulation = SimulationOptions(record_zero_passages=indicators)
+        simulation = dataclasses.replace(DIAGRAM_SIMULATION, record_zero_passages=indicators)
     schedule = as_schedule(schedule)
     spec = CellSpec(bell=bell, grid=grid, judge=judge, at=float(at), window=float(window),
                     schedule=schedule, early_stop=early_stop, simulation=simulation,
@@ -354,7 +362,8 @@ def compute_diagram(grid: Grid | None = None, *, judge: str = "settled", at: flo
     overwrite : bool
         Discard chunks of a *different* run found in ``out_dir``.
     simulation : SimulationOptions, optional
-        Default: the simulator's defaults without ``phi2 = 0`` passages.
+        Default: :data:`DIAGRAM_SIMULATION` (rtol 1e-8, max step 0.2 s, no
+        ``phi2 = 0`` passages).
     classifier : ClassifierOptions, optional
 
     Returns
