@@ -14,9 +14,10 @@ place, so that a call can be resumed):
   stuck), ``zone`` (1 inside the motor zone), ``sb`` (bell's direction of
   motion, the motor's ``sgn(w1)``), ``sc`` (sign of ``phi2``), ``sw``
   (clapper's direction of motion); ``armed`` int64 (7,) (a guard that fired
-  waits to turn positive before it can fire again); ``clock`` (4,) the time,
-  the next step size, and the controller's last size outside and inside the
-  motor zone (0: none yet); ``counters`` int64 (5,) steps, rejected steps, the
+  waits to turn positive before it can fire again); ``clock`` (5,) the time,
+  the next step size, the controller's last size outside and inside the
+  motor zone (0: none yet) and the cap on the steps of the current zone pass
+  (inf outside the zone); ``counters`` int64 (5,) steps, rejected steps, the
   event-rate window's start and count, dense samples written;
 - :class:`Model`: parameter vector, schedule breakpoints and quadratic pieces;
 - :class:`Options`: tolerances and what is logged;
@@ -85,7 +86,7 @@ Work = namedtuple("Work", "K Kr F xs xnew xt xe g0 g1 which when")
 def new_state(x, h0):
     """A :class:`State` at ``t = 0`` with state ``x`` and first step ``h0`` (s)."""
     return State(np.array(x, dtype=float), np.zeros(6, np.int64), np.zeros(N_GUARDS, np.int64),
-                 np.array([0.0, h0, 0.0, 0.0]), np.zeros(5, np.int64))
+                 np.array([0.0, h0, 0.0, 0.0, np.inf]), np.zeros(5, np.int64))
 
 
 def new_work():
@@ -320,7 +321,7 @@ def run(st, model, opt, log, samples, t_end, work):
             need_f = False
         # Step size: the controller's, within the limits and before a predicted contact.
         h_lim, t_lim = _step_limit(t, t_end, opt.hmax, breaks, k_int)
-        hh = min(h, h_lim)
+        hh = min(h, h_lim, st.clock[4])
         if mode == 0:
             hh = contact_bound(x, K[0], p[7], hh)
         hh, h_next, rejected, lam1 = accepted_step(t, x, hh, p, c, gate, mode, sigma, opt.rtol,
@@ -377,9 +378,14 @@ def run(st, model, opt, log, samples, t_end, work):
         n_log = _apply(best, t, x, xe, p, c, gate, ds, opt, log, n_log, K[0], g0, armed)
         # The motor's profile makes the steps in the zone shorter than outside: a size
         # carried across a zone crossing would be rejected (or too short) there, so the
-        # step starts from the controller's last size in the new zone state.
-        if ds[2] != zone and st.clock[2 + ds[2]] > 0.0:
-            h = st.clock[2 + ds[2]]
+        # step starts from the controller's last size in the new zone state. Inside
+        # the zone the error estimate swings by a factor of 3 from step to step (the
+        # profile's peak at phi1 = 0), and growing past the size the last pass ended
+        # with was rejected once per pass: that size caps the steps of the pass.
+        if ds[2] != zone:
+            if st.clock[2 + ds[2]] > 0.0:
+                h = st.clock[2 + ds[2]]
+            st.clock[4] = h if ds[2] == 1 and st.clock[3] > 0.0 else np.inf
         # Bound on events per second of model time.
         if _over_rate(counters, t, opt.max_rate) or over:
             status = EVENT_RATE
