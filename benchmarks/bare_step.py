@@ -5,7 +5,7 @@ generated right-hand side with the motor off, scipy's error norm and step
 control) from a swinging state, without events, guards, logging or dense
 output. It uses the coefficients and generated equations of the package but
 none of the kernel's code, and the same means of speed as the kernel (stage
-states and parameters as tuples, no reference counting), so it is the fastest
+states and parameters as tuples, no reference counting, fused multiply-adds), so it is the fastest
 step these equations allow; the kernel's cost per step divided by this one is
 its overhead factor. Batches of ``BATCH`` steps restart from the swinging state,
 so that the angles stay at a ringing bell's amplitudes (a bell decaying to rest
@@ -22,12 +22,13 @@ from numba import njit
 from bellopt import heart_of_lodz
 from bellopt.sim import _generated as G
 from bellopt.sim._dop853 import _B, _E3, _E5, _NZ_IDX, _NZ_PTR, _NZ_VAL
+from bellopt.sim._jit import FASTMATH
 
 #: Steps per batch from the swinging start (about 40 s of swing).
 BATCH = 500
 
 
-@njit(cache=False, _nrt=False)
+@njit(cache=False, _nrt=False, fastmath=FASTMATH)
 def _bare_run(x, pa, u, h, n, rtol, atol, K):
     p = G.params_tuple(pa)
     tries = 0

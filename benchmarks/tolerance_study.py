@@ -2,7 +2,8 @@
 
 Computes the default settled (38 min) and perceived (2 min) diagrams at the
 default ``rtol = 1e-10`` and at looser tolerances (``atol = rtol / 100`` as
-by default), optionally with a longer largest step (``RTOL:MAX_STEP``), compares them cell by cell with the ``1e-10`` diagram and sorts
+by default), optionally with a longer largest step (``RTOL:MAX_STEP``),
+compares them cell by cell with the ``1e-10`` diagram and sorts
 every cell whose scheme changes into one of
 
 - ``irregular``: the scheme is ``other`` at one of the tolerances (no period
@@ -136,7 +137,8 @@ def main(argv=None):
                          f"{'yes' if ok else 'no'} |")
             print(lines[-1], flush=True)
             for i in np.flatnonzero(cls != ""):
-                changes.append({"judge": judge, "rtol": rtol, "max_step": max_step, "cell": int(ref_table.cell[i]),
+                changes.append({"judge": judge, "rtol": rtol, "max_step": max_step,
+                                "cell": int(ref_table.cell[i]),
                                 "lr": float(ref_table.lr[i]), "torque": float(ref_table.torque[i]),
                                 "scheme_ref": ref[i], "scheme": other[i], "class": cls[i]})
     pd.DataFrame(changes, columns=["judge", "rtol", "max_step", "cell", "lr", "torque", "scheme_ref",

@@ -17,6 +17,7 @@ from numba import njit
 
 from . import _generated as G
 from ._dop853 import _A_EXTRA, _AX_IDX, _B, _C, _C_EXTRA, _D, _D_IDX, _E3, _E5, _NZ_IDX, _NZ_PTR, _NZ_VAL
+from ._jit import FASTMATH
 
 #: Value of a guard that is not watched (never crosses zero).
 INACTIVE = 1.0
@@ -44,7 +45,7 @@ def _stuck(x, p, u, sigma):
     return G.stuck_rhs(x, p, u, float(sigma)) if u != 0.0 else G.stuck_rhs_off(x, p, u, float(sigma))
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, fastmath=FASTMATH)
 def rhs(x, p, u, mode, sigma, out):
     """Write the state's rate into ``out``; return the contact torque (stuck) or INACTIVE.
 
@@ -67,7 +68,7 @@ def rhs(x, p, u, mode, sigma, out):
     return r[4]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, fastmath=FASTMATH)
 def step(t, x, h, p, c, gate, mode, sigma, K, xnew):
     """One DOP853 step of length ``h`` from ``(t, x)`` into ``xnew``; ``K[0]`` holds f(t, x).
 
@@ -171,7 +172,7 @@ def accepted_step(t, x, hh, p, c, gate, mode, sigma, rtol, atol, K, xnew, counte
         rejected = True
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, fastmath=FASTMATH)
 def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
     """Coefficients ``F`` (7, 4) of DOP853's 7th-order interpolant over the step.
 

@@ -5,21 +5,27 @@ import numpy as np
 import pytest
 from numba import njit
 
+from bellopt.sim._jit import FASTMATH
 from bellopt.sim._trig import REDUCE_LIMIT, sincos
 
 
-@njit(cache=False)
-def _many(xs, s, c):
+def _many_py(xs, s, c):
     for i in range(xs.size):
         s[i], c[i] = sincos(xs[i])
+
+
+_many = njit(cache=False)(_many_py)
+#: As compiled into the kernel: its functions let multiply-adds fuse (bellopt/sim/_jit.py).
+_many_fused = njit(cache=False, fastmath=FASTMATH)(_many_py)
 
 
 def _ulp_error(got, want):
     return np.abs(got.astype(np.longdouble) - want) / np.spacing(np.abs(want.astype(float)))
 
 
+@pytest.mark.parametrize("fused", [False, True])
 @pytest.mark.parametrize("scale", [0.7, 3.2, 40.0, 1e4, REDUCE_LIMIT])
-def test_sincos_within_one_ulp(scale):
+def test_sincos_within_one_ulp(scale, fused):
     if np.finfo(np.longdouble).nmant < 60:
         pytest.skip("no extended precision on this platform")
     rng = np.random.default_rng(7)
@@ -27,7 +33,7 @@ def test_sincos_within_one_ulp(scale):
                          [k * math.pi / 2 for k in range(-8, 9)],  # near the reduction's edges
                          np.nextafter(math.pi / 4, [0.0, 4.0]), [0.0, -0.0, 1e-300]])
     s, c = np.empty_like(xs), np.empty_like(xs)
-    _many(xs, s, c)
+    (_many_fused if fused else _many)(xs, s, c)
     X = xs.astype(np.longdouble)
     assert _ulp_error(s, np.sin(X)).max() < 1.0
     assert _ulp_error(c, np.cos(X)).max() < 1.0
