@@ -26,7 +26,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .sim.events import EventLog
+from ._periodicity import analyse
+from .sim.events import EVENT_KINDS, EventLog
 
 __all__ = ["SCHEMES", "JUDGES", "ClassifierOptions", "Classification", "classify", "transient_time"]
 
@@ -50,7 +51,9 @@ SCHEME_NAMES = {
     "other": "other motion",
 }
 _TURNS = ("bell_turn", "motor_reverse")  # both are turning points of the bell (w1 = 0)
-_MIN_REPEATS = 3
+_MIN_REPEATS = 3  # periods the window must show (the compiled core's 3 n + 1 events)
+#: Kind codes the compiled core needs: impact, stick and the two turning points of the bell.
+_CODES = tuple(EVENT_KINDS.index(k) for k in ("impact", "stick") + _TURNS)
 
 
 @dataclass(frozen=True)
@@ -189,59 +192,26 @@ def _same_phase(n: int, last: int) -> np.ndarray:
     return i + n * ((last - i) // n)
 
 
-def _lag_error(seq: EventLog, falling: np.ndarray, n: int, judge: str, scale: float,
-               t0: float, t1: float, tol: float) -> float:
-    """Deviation of the window's events from its last period for ``n`` events per period
-    (inf if sides, courses or the coverage of the window do not fit)."""
-    N = len(seq)
-    r = _same_phase(n, N - 1)
-    if np.any(seq.side != seq.side[r]) or np.any(falling != falling[r]):
-        return math.inf
-    P = seq.t[-1] - seq.t[-1 - n]
-    # The events must fill the window: motion whose impacts die out (or start late)
-    # leaves a gap longer than one period at an end of the window.
-    if max(seq.t[0] - t0, t1 - seq.t[-1]) > P * (1 + tol):
-        return math.inf
-    d = np.diff(seq.t)
-    err = float(np.max(np.abs(d - d[_same_phase(n, N - 2)]))) / P
-    if judge == "settled":
-        err = max(err, float(_state_distance(seq.x_before, seq.x_before[r]).max()) / scale)
-    return err
-
-
-def _find_period(seq, falling, judge, opts, scale, t0, t1):
-    """Smallest ``n`` with a repeating pattern: ``(n, error, note)``; n = 0 if none."""
-    tol = opts.settled_tol if judge == "settled" else opts.perceived_tol
-    best, tested = math.inf, 0
-    for n in range(1, opts.max_impacts_per_period + 1):
-        if len(seq) < _MIN_REPEATS * n + 1:
-            break
-        err = float(_lag_error(seq, falling, n, judge, scale, t0, t1, tol))
-        if err <= tol:
-            return n, err, ""
-        best, tested = min(best, err), n
+def _no_period_note(n_seq: int, tested: int, best: float, tol: float, max_n: int) -> str:
+    """Why no ``n`` up to ``max_n`` was accepted (``tested``: the largest ``n`` tried)."""
+    note = ""
     if tested:
         why = (f"smallest deviation {best:.3g} > tol {tol:g}" if math.isfinite(best) else
                "the sides and courses never repeat, or the events do not fill the window")
         note = f"no repeating pattern with up to {tested} events per period ({why})"
-    else:
-        note, best = "", math.nan
-    if tested < opts.max_impacts_per_period:
+    if tested < max_n:
         note += ("; " if note else "") + (
-            f"window too short: {len(seq)} events in it cannot show {_MIN_REPEATS} periods of "
+            f"window too short: {n_seq} events in it cannot show {_MIN_REPEATS} periods of "
             f"{tested + 1} or more events")
-    return 0, best, note
+    return note
 
 
-def _transient(full: EventLog, falling: np.ndarray, n: int, scale: float, tol: float) -> float:
-    """Time of the earliest event from which every later event matches the final period."""
-    N = len(full)
-    r = _same_phase(n, N - 1)
-    ok = ((full.side == full.side[r]) & (falling == falling[r])
-          & (_state_distance(full.x_before, full.x_before[r]) <= tol * scale))
-    bad = np.flatnonzero(~ok)
-    first = 0 if len(bad) == 0 else bad[-1] + 1
-    return float(full.t[first]) if first < N else math.nan
+def _log_arrays(ev: EventLog) -> tuple:
+    """The log's columns as the compiled core takes them (one signature: no recompiling)."""
+    return (np.ascontiguousarray(ev.t, np.float64), np.ascontiguousarray(ev.kind, np.int64),
+            np.ascontiguousarray(ev.side, np.int64), np.ascontiguousarray(ev.x_before, np.float64),
+            np.ascontiguousarray(ev.x_after, np.float64),
+            np.ascontiguousarray(ev.energy_dissipated, np.float64))
 
 
 def _is_double_kiss(pattern) -> bool:
@@ -289,18 +259,21 @@ def scheme_of_pattern(n: int, sides: tuple, falling: tuple) -> tuple[str, str]:
     return "other", f"periodic with {n} impacts per period, not a named pattern"
 
 
-def _analyse(result, judge: str, opts: ClassifierOptions):
-    """The :class:`Classification` of ``result`` (see :func:`classify`)."""
+def _analyse(result, judge: str, opts: ClassifierOptions, kind=None):
+    """The :class:`Classification` of ``result`` (see :func:`classify`); ``kind``: the
+    log's kind codes to use instead of its own (negative: ignore the event)."""
     if judge not in JUDGES:
         raise ValueError(f"judge must be one of {JUDGES}, got {judge!r}")
-    ev = result.events
     t1 = float(result.t)
     width = opts.window if opts.window is not None else DEFAULT_WINDOW[judge]
     t0 = max(0.0, t1 - width)
-    win = ev.window(t0, t1)
-    bell_amp = float(np.abs(win.x_before[:, 0]).max()) if len(win) else 0.0
-    clap_amp = float(np.abs(win.x_before[:, 1]).max()) if len(win) else 0.0
-    e_max = float(win.energy_dissipated.max()) if len(win) else 0.0
+    t, kinds, side, xb, xa, ed = _log_arrays(result.events)
+    if kind is not None:
+        kinds = np.ascontiguousarray(kind, np.int64)
+    tol = opts.settled_tol if judge == "settled" else opts.perceived_tol
+    (bell_amp, clap_amp, e_max, n_imp, n_sticks, n_seq, n, err, tested, period, t_tr,
+     last) = analyse(t, kinds, side, xb, xa, ed, t0, t1, judge == "settled", float(tol),
+                     int(opts.max_impacts_per_period), float(opts.transient_tol), *_CODES)
     base = dict(judge=judge, bell_amplitude=bell_amp, clapper_amplitude=clap_amp,
                 max_energy_dissipated=e_max, window=(t0, t1))
 
@@ -312,37 +285,24 @@ def _analyse(result, judge: str, opts: ClassifierOptions):
 
     if result.status != "ok":
         return result_of("other", f"the run stopped early ({result.status}): {result.message}")
-    impacts = win.select("impact", "stick")
-    n_sticks = win.count("stick")
     # The reference events: sticks if any (a bounce sequence before each stick makes the
     # period hold more impacts than max_impacts_per_period), else impacts, else the
     # bell's turning points.
-    kinds = ("stick",) if n_sticks else ("impact", "stick") if len(impacts) else _TURNS
-    seq, full = win.select(*kinds), ev.select(*kinds)
-    if len(seq) == 0:
+    if n_seq == 0:
         return result_of("other", "no impacts and no turning points of the bell in the window "
                                   "(is record_turns off, or does the bell rotate?)")
-    if kinds == _TURNS:
-        # Without impacts on the attractor, the transient lasts at least to the last impact.
-        full = full.window(ev.select("impact", "stick").t[-1:].max(initial=0.0), t1)
-    course = (lambda log: np.zeros(len(log), bool)) if kinds == _TURNS else _falling
-    scale = _scale(seq, bell_amp)
-    n, err, note = _find_period(seq, course(seq), judge, opts, scale, t0, t1)
     if not n:
+        note = _no_period_note(n_seq, tested, err, tol, opts.max_impacts_per_period)
         if n_sticks:
             return result_of("sticking", f"{n_sticks} stick(s) in the window; sticks not "
                                          f"periodic ({note})", err=err)
         return result_of("other", note, err=err)
-    found = dict(err=err, period=float(seq.t[-1] - seq.t[-1 - n]),
-                 t_tr=_transient(full, course(full), n, scale, opts.transient_tol))
-    if kinds == _TURNS:
+    found = dict(err=err, period=period, t_tr=t_tr)
+    if not n_imp:
         return result_of("no_impact", "no impacts in the window; the bell's turning points are "
                                       "periodic", **found)
-    # The impacts of the last period (for sticking: those after the stick one period back).
-    last = (impacts.window(seq.t[-1 - n] + 1e-12, seq.t[-1]) if n_sticks
-            else impacts.window(seq.t[-n], seq.t[-1]))
-    falling = tuple(bool(f) for f in _falling(last))
-    found.update(n=len(last), sides=tuple(int(s) for s in last.side),
+    falling = tuple(bool(f) for f in xb[last, 3] * xa[last, 3] < 0)
+    found.update(n=len(last), sides=tuple(int(s) for s in side[last]),
                  courses=tuple("falling" if f else "flying" for f in falling))
     if n_sticks:
         return result_of("sticking", f"{n_sticks} stick(s) in the window; sticks periodic, "

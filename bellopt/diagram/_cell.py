@@ -44,9 +44,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
-from ..classify import ClassifierOptions, classify, transient_time
+from ..classify import ClassifierOptions, _analyse, classify
 from ..params import Bell
-from ..sim.events import EVENT_KINDS, EventLog
+from ..sim.events import EVENT_KINDS
 from ..sim.schedules import Schedule
 from ..sim.simulator import SimulationOptions, Simulator
 
@@ -272,20 +272,22 @@ def _run(spec: CellSpec, bell, lr, torque):
     return sim.result(), False
 
 
+# Kind codes of the log _section_transient analyses: impacts and sticks as they are, the
+# motor zone's crossings and reversals as turning points of the bell, the rest ignored.
+_AS_SECTION = np.full(len(EVENT_KINDS), -1, dtype=np.int64)
+for _k in _IMPACTS:
+    _AS_SECTION[_k] = _k
+_AS_SECTION[_SECTION[:3]] = EVENT_KINDS.index("bell_turn")
+
+
 def _section_transient(res, spec: CellSpec) -> float:
     """Transient time of a motion without impacts, measured on the motor zone's
     crossings and reversals (always logged) instead of the bell's turning points
     (logged only in the analysed windows): the classifier's
-    :func:`~bellopt.classify.transient_time` applied to those events."""
-    ev = res.events
-    sec = ev.select(*(EVENT_KINDS[k] for k in _SECTION[:3]))  # always logged
-    imp = ev.select("impact", "stick")
-    kind = np.concatenate([imp.kind, np.full(len(sec), EVENT_KINDS.index("bell_turn"))])
-    log = EventLog.concatenate([imp, sec])
-    order = np.argsort(log.t, kind="stable")
-    log = EventLog(log.t[order], kind[order], log.side[order], log.x_before[order],
-                   log.x_after[order], log.energy_dissipated[order])
-    return transient_time(_Window(log, res.t), options=spec.classifier)
+    :func:`~bellopt.classify.transient_time` applied to the impacts and those
+    events, the latter counted as turning points (the rest of the log ignored)."""
+    return _analyse(res, "settled", spec.classifier, kind=_AS_SECTION[res.events.kind]
+                    ).transient_time
 
 
 def _indicators(res, window: float) -> dict:

@@ -123,6 +123,9 @@ class EventLog:
     def window(self, t0: float, t1: float = np.inf) -> EventLog:
         """The rows with ``t0 <= t <= t1``.
 
+        Found by bisection (the log is in time order), so the result's arrays
+        are views of this log's, not copies.
+
         Parameters
         ----------
         t0, t1 : float
@@ -132,9 +135,11 @@ class EventLog:
         -------
         EventLog
         """
-        mask = (self.t >= t0) & (self.t <= t1)
-        return EventLog(self.t[mask], self.kind[mask], self.side[mask], self.x_before[mask],
-                        self.x_after[mask], self.energy_dissipated[mask])
+        i0 = int(np.searchsorted(self.t, t0, side="left"))
+        i1 = int(np.searchsorted(self.t, t1, side="right"))
+        i1 = max(i0, i1)
+        return EventLog(self.t[i0:i1], self.kind[i0:i1], self.side[i0:i1], self.x_before[i0:i1],
+                        self.x_after[i0:i1], self.energy_dissipated[i0:i1])
 
     def count(self, kind: str) -> int:
         """Number of events of one kind.

@@ -241,7 +241,10 @@ class Simulator:
         self._work = K.new_work()
         K.init_discrete(self._state, self._model, self._opt)
         self._code = K.DONE
-        self._chunks: list[EventLog] = []
+        # The event log: rows [0, _n) of a buffer that grows by doubling; the kernel
+        # writes each stretch straight into the free rows (no chunks to merge).
+        self._buf = K.new_log(0)
+        self._n = 0
         self._events: EventLog | None = None
         self.wall_time = 0.0
 
@@ -262,11 +265,29 @@ class Simulator:
 
     @property
     def events(self) -> EventLog:
-        """All events so far."""
+        """All events so far.
+
+        Its arrays are views of the run's log: rows already logged never change
+        (a longer run writes after them, or into a new, larger buffer).
+        """
         if self._events is None:
-            self._events = EventLog.concatenate(self._chunks)
-            self._chunks = [self._events]
+            self._events = self._rows(0, self._n)
         return self._events
+
+    def _rows(self, i0: int, i1: int) -> EventLog:
+        b = self._buf
+        return EventLog(b.t[i0:i1], b.kind[i0:i1], b.side[i0:i1], b.xb[i0:i1], b.xa[i0:i1],
+                        b.ed[i0:i1])
+
+    def _room(self, cap: int):
+        """The next ``cap`` free rows of the log buffer (grown if needed), as a kernel log."""
+        n, b = self._n, self._buf
+        if n + cap > len(b.t):
+            new = K.new_log(max(2 * len(b.t), n + cap))
+            for old, a in zip(b, new):
+                a[:n] = old[:n]
+            self._buf = b = new
+        return K.Log(*(a[n:n + cap] for a in b))
 
     def set_recording(self, *, turns: bool, zero_passages: bool) -> None:
         """Log the turning points / ``phi2 = 0`` passages from now on (or stop logging them).
@@ -313,7 +334,8 @@ class Simulator:
         # The kernel mutates the state's and the samples' arrays in place: copy them.
         other._state = K.State(*(a.copy() for a in self._state))
         other._samples = K.Samples(self._samples.t, self._samples.x.copy())
-        other._chunks = list(self._chunks)
+        # The log's rows so far are shared read-only; its free rows must not be.
+        other._buf = K.Log(*(a[:self._n].copy() for a in self._buf))
         other._work = K.new_work()  # scratch: separate, so that copies may run side by side
         return other
 
@@ -325,8 +347,8 @@ class Simulator:
     def events_since(self, t0: float) -> EventLog:
         """Events with ``t >= t0``.
 
-        Unlike :attr:`events` it does not merge the whole log, so looking at a
-        recent window while the run goes on stays cheap.
+        Views of the run's log found by bisection (the log is in time order),
+        so looking at a recent window while the run goes on costs no copy.
 
         Parameters
         ----------
@@ -337,13 +359,8 @@ class Simulator:
         -------
         EventLog
         """
-        parts = []
-        for chunk in reversed(self._chunks):
-            if len(chunk):
-                parts.append(chunk)
-                if chunk.t[0] < t0:
-                    break
-        return EventLog.concatenate(parts[::-1]).window(t0)
+        n = self._n
+        return self._rows(int(np.searchsorted(self._buf.t[:n], t0, side="left")), n)
 
     def advance(self, t_end: float) -> str:
         """Integrate on to ``t_end``.
@@ -369,12 +386,10 @@ class Simulator:
         cap = int(min(2_000_000, 256 + 12 * max(0.0, t_end - self.t)))
         start = time.perf_counter()
         while self.t < t_end:
-            log = K.new_log(cap)
-            code, n_log = K.run(self._state, self._model, self._opt, log, self._samples, t_end,
-                                self._work)
+            code, n_log = K.run(self._state, self._model, self._opt, self._room(cap),
+                                self._samples, t_end, self._work)
             if n_log:
-                self._chunks.append(EventLog(log.t[:n_log], log.kind[:n_log], log.side[:n_log],
-                                             log.xb[:n_log], log.xa[:n_log], log.ed[:n_log]))
+                self._n += n_log
                 self._events = None
             self._code = code
             if code != K.LOG_FULL:
