@@ -126,21 +126,31 @@ def _find_period(t, side, xb, xa, s, course, settled, scale, t0, t1, tol, max_n)
 
 
 @njit(cache=True)
-def transient(t, side, xb, xa, f, course, n, lim):
-    """Time of the earliest of the events ``f`` from which every later one matches the
-    same-phase event of the last period (side, course, state within ``lim``); NaN if
-    the last one does not."""
-    N = f.shape[0]
-    first = 0
-    for i in range(N - 1, -1, -1):
-        j, r = f[i], f[i + n * ((N - 1 - i) // n)]
+def transient(t, kind, side, xb, xa, lo, hi, a, b, course, n, lim):
+    """Time of the earliest of the events of kind ``a`` or ``b`` in rows ``lo <= i < hi``
+    from which every later one matches the same-phase event of the last period (side,
+    course, state within ``lim``); NaN if the last one does not.
+
+    Scans back from the end, so it reads only the tail that matches (plus one event):
+    the ``q``-th event from the end has the phase of the ``(q mod n)``-th.
+    """
+    ref = np.empty(n, np.int64)
+    q = 0
+    earliest = -1
+    for j in range(hi - 1, lo - 1, -1):
+        if kind[j] != a and kind[j] != b:
+            continue
+        if q < n:
+            ref[q] = j
+        r = ref[q % n]
         ok = side[j] == side[r] and state_distance(xb, j, r) <= lim
         if ok and course:
             ok = _falling(xb, xa, j) == _falling(xb, xa, r)
         if not ok:
-            first = i + 1
             break
-    return t[f[first]] if first < N else math.nan
+        earliest = j
+        q += 1
+    return t[earliest] if earliest >= 0 else math.nan
 
 
 @njit(cache=True)
@@ -216,17 +226,15 @@ def analyse(t, kind, side, xb, xa, ed, t0, t1, settled, tol, max_n, transient_to
     N = s.shape[0]
     if n == 0:
         return amp1, amp2, e_max, n_imp, n_stick, N, 0, err, tested, math.nan, math.nan, none
-    if course:
-        f = _pick(kind, 0, t.shape[0], a, b)
-    else:  # without impacts on the attractor, the transient lasts at least to the last impact
+    j0, j1 = 0, t.shape[0]
+    if not course:  # no impacts on the attractor: the transient lasts at least to the last one
         t_imp = 0.0
         for i in range(t.shape[0] - 1, -1, -1):
             if kind[i] == k_imp or kind[i] == k_stick:
                 t_imp = max(t[i], 0.0)
                 break
-        f = _pick(kind, np.searchsorted(t, t_imp, side="left"),
-                  np.searchsorted(t, t1, side="right"), a, b)
-    t_tr = transient(t, side, xb, xa, f, course, n, transient_tol * scale)
+        j0, j1 = np.searchsorted(t, t_imp, side="left"), i1
+    t_tr = transient(t, kind, side, xb, xa, j0, j1, a, b, course, n, transient_tol * scale)
     period = t[s[N - 1]] - t[s[N - 1 - n]]
     if not course:
         return amp1, amp2, e_max, n_imp, n_stick, N, n, err, tested, period, t_tr, none

@@ -36,6 +36,7 @@ nothing else: recorded passages do not alter the steps).
 """
 from __future__ import annotations
 
+import functools
 import math
 import time
 import traceback
@@ -224,8 +225,15 @@ def _settled(sim: Simulator, spec: CellSpec) -> bool:
     return found and c.periodicity_error <= spec.early_stop.tol
 
 
-def _cell_parameters(spec: CellSpec, i: int):
-    vals = spec.grid.cell(i)
+@functools.lru_cache(maxsize=16)
+def _quiet(opts: SimulationOptions) -> SimulationOptions:
+    """``opts`` logging neither turning points nor passages (made once per options:
+    a cell's own copy costs a tenth of the Python time of a perceived cell)."""
+    return replace(opts, record_turns=False, record_zero_passages=False)
+
+
+def _cell_parameters(spec: CellSpec, values: dict):
+    vals = dict(values)
     lr, torque = vals.pop("lr"), vals.pop("torque")
     bell = spec.bell.replace(**vals) if vals else spec.bell
     return bell, lr, torque
@@ -241,8 +249,7 @@ def _run(spec: CellSpec, bell, lr, torque):
     """
     opts = spec.simulation
     record = dict(turns=opts.record_turns, zero_passages=opts.record_zero_passages)
-    sim = Simulator(bell, lr=lr, torque=torque, schedule=spec.schedule,
-                    options=replace(opts, record_turns=False, record_zero_passages=False))
+    sim = Simulator(bell, lr=lr, torque=torque, schedule=spec.schedule, options=_quiet(opts))
     W, at = spec.window, spec.at
     rec_from = None  # time from which the run is being recorded
     es = spec.early_stop
@@ -311,9 +318,10 @@ def run_cell(spec: CellSpec, i: int) -> dict:
         exception becomes ``status = "error"``, ``scheme = "failed"``.
     """
     row = {"cell": int(i)}
-    row.update(spec.grid.cell(i))
+    values = spec.grid.cell(i)
+    row.update(values)
     try:
-        bell, lr, torque = _cell_parameters(spec, i)
+        bell, lr, torque = _cell_parameters(spec, values)
         res, stopped = _run(spec, bell, lr, torque)
         c = classify(res, judge=spec.judge, options=spec.classifier)
         t_tr = c.transient_time

@@ -99,10 +99,15 @@ def _progress(total: int, initial: int, enabled):
 
 
 def _warm_up():
-    """Load the compiled kernel before forking, so workers inherit it."""
+    """Load the compiled kernel and classifier before forking, so workers inherit them
+    (loading them from numba's cache costs each process about 15 ms)."""
+    from ..classify import classify
     from ..sim.simulator import simulate
+    from ._cell import _maybe_periodic
 
-    simulate(t_end=0.01)
+    res = simulate(t_end=0.01)
+    classify(res)
+    _maybe_periodic(res.events, 1e-5, 1)
 
 
 def _local_executor(workers: int):

@@ -8,6 +8,7 @@ output into a :class:`SimulationResult`.
 from __future__ import annotations
 
 import copy
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -241,7 +242,7 @@ class Simulator:
         self._work = K.new_work()
         K.init_discrete(self._state, self._model, self._opt)
         self._code = K.DONE
-        # The event log: rows [0, _n) of a buffer that grows by doubling; the kernel
+        # The event log: rows [0, _n) of a buffer that grows fourfold; the kernel
         # writes each stretch straight into the free rows (no chunks to merge).
         self._buf = K.new_log(0)
         self._n = 0
@@ -282,12 +283,13 @@ class Simulator:
     def _room(self, cap: int):
         """The next ``cap`` free rows of the log buffer (grown if needed), as a kernel log."""
         n, b = self._n, self._buf
-        if n + cap > len(b.t):
-            new = K.new_log(max(2 * len(b.t), n + cap))
+        m = n + cap
+        if m > len(b.t):
+            new = K.new_log(max(4 * len(b.t), m))
             for old, a in zip(b, new):
                 a[:n] = old[:n]
             self._buf = b = new
-        return K.Log(*(a[n:n + cap] for a in b))
+        return K.Log(b.t[n:m], b.kind[n:m], b.side[n:m], b.xb[n:m], b.xa[n:m], b.ed[n:m])
 
     def set_recording(self, *, turns: bool, zero_passages: bool) -> None:
         """Log the turning points / ``phi2 = 0`` passages from now on (or stop logging them).
@@ -360,7 +362,7 @@ class Simulator:
         EventLog
         """
         n = self._n
-        return self._rows(int(np.searchsorted(self._buf.t[:n], t0, side="left")), n)
+        return self._rows(int(self._buf.t[:n].searchsorted(t0)), n)
 
     def advance(self, t_end: float) -> str:
         """Integrate on to ``t_end``.
@@ -379,13 +381,14 @@ class Simulator:
             t_end = float(t_end)
         except (TypeError, ValueError):
             raise ParameterError(f"t_end must be a number of seconds, got {t_end!r}") from None
-        if not (np.isfinite(t_end) and t_end >= 0):
+        if not (math.isfinite(t_end) and t_end >= 0):
             raise ParameterError(f"t_end must be a non-negative number of seconds, got {t_end!r}")
         if self._code != K.DONE:
             return self.status
-        cap = int(min(2_000_000, 256 + 12 * max(0.0, t_end - self.t)))
+        clock = self._state.clock
+        cap = int(min(2_000_000, 256 + 12 * max(0.0, t_end - float(clock[0]))))
         start = time.perf_counter()
-        while self.t < t_end:
+        while clock[0] < t_end:
             code, n_log = K.run(self._state, self._model, self._opt, self._room(cap),
                                 self._samples, t_end, self._work)
             if n_log:
