@@ -280,6 +280,13 @@ class Simulator:
         return EventLog(b.t[i0:i1], b.kind[i0:i1], b.side[i0:i1], b.xb[i0:i1], b.xa[i0:i1],
                         b.ed[i0:i1])
 
+    def _compact(self) -> None:
+        """Copy the log into a buffer of its own size (frees the unused rows)."""
+        n = self._n
+        if len(self._buf.t) > n:
+            self._buf = K.Log(*(a[:n].copy() for a in self._buf))
+            self._events = None
+
     def _room(self, cap: int):
         """The next ``cap`` free rows of the log buffer (grown if needed), as a kernel log."""
         n, b = self._n, self._buf
@@ -463,4 +470,5 @@ def simulate(bell: Bell | None = None, *, lr: float = 0.0, torque: float = REFER
     sim = Simulator(bell, lr=lr, torque=torque, schedule=schedule, x0=x0, sample_t=samp_t,
                     options=options)
     sim.advance(t_end)
+    sim._compact()  # a result kept for long holds only its rows, not the log's free room
     return sim.result()
