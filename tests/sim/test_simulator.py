@@ -28,10 +28,52 @@ def test_staged_advance_equals_one_call():
 
 
 def test_long_run_grows_the_log_without_loss():
-    # The log is allocated in chunks; a 2400 s run refills it several times.
+    # The kernel is given room for about 12 events a second; a 2400 s run with every
+    # passage logged fills it several times over and the run goes on.
     res = simulate(t_end=2400.0)
     assert res.ok and len(res.events) > 10_000
     assert np.all(np.diff(res.events.t) >= 0)
+    assert len(res.events.t.base if res.events.t.base is not None else res.events.t) \
+        == len(res.events)  # simulate() keeps only the log's rows
+
+
+def _copy(log):
+    return [np.array(a) for a in (log.t, log.kind, log.side, log.x_before, log.x_after,
+                                  log.energy_dissipated)]
+
+
+def _equal(a, b):
+    return all(np.array_equal(u, v) for u, v in zip(_copy(a), _copy(b)))
+
+
+def test_log_views_stay_valid_and_windows_match_masks():
+    """Windows of the log are views found by bisection: the same rows as a mask gives,
+    and rows once logged never change while the run (or a fork of it) goes on."""
+    sim = Simulator(lr=0.1, torque=300.0)
+    seen = []
+    for t in np.arange(5.0, 400.0, 7.3):  # many short stretches: the buffer grows
+        sim.advance(t)
+        ev = sim.events
+        seen.append((sim.events_since(t - 20.0), _copy(sim.events_since(t - 20.0))))
+        mask = ev.t >= t - 20.0
+        assert np.array_equal(sim.events_since(t - 20.0).t, ev.t[mask])
+        w = ev.window(t - 30.0, ev.t[-1] if len(ev) else t)
+        assert np.array_equal(w.x_before, ev.x_before[(ev.t >= t - 30.0)
+                                                     & (ev.t <= (ev.t[-1] if len(ev) else t))])
+    n = len(sim.events)
+    same, other = sim.fork(), sim.fork()
+    other.set_recording(turns=False, zero_passages=False)  # logs fewer rows than sim
+    same.advance(500.0)
+    other.advance(500.0)
+    rows = _copy(other.events)
+    assert len(sim.events) == n and len(same.events) > len(other.events) > n
+    sim.advance(500.0)
+    assert _equal(sim.events, same.events)  # the same run, in two logs
+    assert all(np.array_equal(a, b) for a, b in zip(_copy(other.events), rows))
+    for view, rows in seen:
+        assert all(np.array_equal(a, b) for a, b in zip(_copy(view), rows))
+    ev = sim.events
+    assert len(ev.window(100.0, 50.0)) == 0 and len(ev.window(ev.t[3], ev.t[3])) >= 1
 
 
 def test_every_event_sits_on_its_guard():
