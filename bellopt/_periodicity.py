@@ -203,9 +203,14 @@ def analyse(t, kind, side, xb, xa, ed, t0, t1, settled, tol, max_n, transient_to
     Returns ``(bell_amplitude, clapper_amplitude, max_energy_dissipated, n_impacts,
     n_sticks, n_reference, n, error, n_tested, period, transient_time, last)``: the
     counts of impacts (sticks included), sticks and reference events in the window
-    ``t0 <= t <= t1``; the period search's ``n`` (0: none), error and the largest
-    ``n`` tested; and the indices of the impacts of the last period.
+    ``t0 <= t <= t1`` (``n_reference = -1``: the log is not in time order, nothing
+    else computed); the period search's ``n`` (0: none), error and the largest ``n``
+    tested; and the indices of the impacts of the last period.
     """
+    none = np.empty(0, np.int64)
+    for i in range(1, t.shape[0]):
+        if t[i] < t[i - 1]:  # not in time order: the bisections below would be wrong
+            return 0.0, 0.0, 0.0, 0, 0, -1, 0, math.nan, 0, math.nan, math.nan, none
     i0 = np.searchsorted(t, t0, side="left")
     i1 = np.searchsorted(t, t1, side="right")
     amp1, amp2, e_max, n_imp, n_stick = _window_stats(kind, xb, ed, i0, i1, k_imp, k_stick)
@@ -217,7 +222,6 @@ def analyse(t, kind, side, xb, xa, ed, t0, t1, settled, tol, max_n, transient_to
     else:
         a, b = k_turn, k_reverse
     s = _pick(kind, i0, i1, a, b)
-    none = np.empty(0, np.int64)
     if s.shape[0] == 0:
         return amp1, amp2, e_max, n_imp, n_stick, 0, 0, math.nan, 0, math.nan, math.nan, none
     scale = _scale(xb, s, amp1)

@@ -274,6 +274,8 @@ def _analyse(result, judge: str, opts: ClassifierOptions, kind=None):
     (bell_amp, clap_amp, e_max, n_imp, n_sticks, n_seq, n, err, tested, period, t_tr,
      last) = analyse(t, kinds, side, xb, xa, ed, t0, t1, judge == "settled", float(tol),
                      int(opts.max_impacts_per_period), float(opts.transient_tol), *_CODES)
+    if n_seq < 0:
+        raise ValueError("the event log is not in time order (its times decrease somewhere)")
     base = dict(judge=judge, bell_amplitude=bell_amp, clapper_amplitude=clap_amp,
                 max_energy_dissipated=e_max, window=(t0, t1))
 
@@ -333,7 +335,8 @@ def classify(result, *, judge: str = "settled",
     Raises
     ------
     ValueError
-        If ``judge`` is not one of :data:`JUDGES`.
+        If ``judge`` is not one of :data:`JUDGES`, or the run's event log is
+        not in time order.
 
     Notes
     -----

@@ -227,3 +227,13 @@ def test_section_transient_matches_numpy():
     ref, _ = _reference(log, res.t, "settled", opts)
     got = _section_transient(res, SimpleNamespace(classifier=opts))
     assert math.isfinite(got) and _same(got, ref["transient_time"])
+
+
+def test_a_log_out_of_time_order_is_refused(runs):
+    ev = runs[2].events
+    swap = np.arange(len(ev))
+    swap[[10, 11]] = [11, 10]
+    log = EventLog(ev.t[swap], ev.kind[swap], ev.side[swap], ev.x_before[swap],
+                   ev.x_after[swap], ev.energy_dissipated[swap])
+    with pytest.raises(ValueError, match="not in time order"):
+        classify(SimpleNamespace(events=log, t=runs[2].t, status="ok", message=""))
