@@ -228,7 +228,7 @@ def _settled(sim: Simulator, spec: CellSpec) -> bool:
 @functools.lru_cache(maxsize=16)
 def _quiet(opts: SimulationOptions) -> SimulationOptions:
     """``opts`` logging neither turning points nor passages (made once per options:
-    a cell's own copy costs a tenth of the Python time of a perceived cell)."""
+    ``replace`` and its checks cost about 10 us, a tenth of a perceived cell's Python)."""
     return replace(opts, record_turns=False, record_zero_passages=False)
 
 

@@ -100,7 +100,7 @@ def _progress(total: int, initial: int, enabled):
 
 def _warm_up():
     """Load the compiled kernel and classifier before forking, so workers inherit them
-    (loading them from numba's cache costs each process about 15 ms)."""
+    (loading them from numba's cache costs each process about 10 ms)."""
     from ..classify import classify
     from ..sim.simulator import simulate
     from ._cell import _maybe_periodic
