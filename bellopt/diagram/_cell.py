@@ -36,6 +36,7 @@ nothing else: recorded passages do not alter the steps).
 """
 from __future__ import annotations
 
+import functools
 import math
 import time
 import traceback
@@ -44,9 +45,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
-from ..classify import ClassifierOptions, classify, transient_time
+from ..classify import ClassifierOptions, _analyse, classify
 from ..params import Bell
-from ..sim.events import EVENT_KINDS, EventLog
+from ..sim.events import EVENT_KINDS
 from ..sim.schedules import Schedule
 from ..sim.simulator import SimulationOptions, Simulator
 
@@ -224,8 +225,15 @@ def _settled(sim: Simulator, spec: CellSpec) -> bool:
     return found and c.periodicity_error <= spec.early_stop.tol
 
 
-def _cell_parameters(spec: CellSpec, i: int):
-    vals = spec.grid.cell(i)
+@functools.lru_cache(maxsize=16)
+def _quiet(opts: SimulationOptions) -> SimulationOptions:
+    """``opts`` logging neither turning points nor passages (made once per options:
+    ``replace`` and its checks cost about 10 us, a tenth of a perceived cell's Python)."""
+    return replace(opts, record_turns=False, record_zero_passages=False)
+
+
+def _cell_parameters(spec: CellSpec, values: dict):
+    vals = dict(values)
     lr, torque = vals.pop("lr"), vals.pop("torque")
     bell = spec.bell.replace(**vals) if vals else spec.bell
     return bell, lr, torque
@@ -241,8 +249,7 @@ def _run(spec: CellSpec, bell, lr, torque):
     """
     opts = spec.simulation
     record = dict(turns=opts.record_turns, zero_passages=opts.record_zero_passages)
-    sim = Simulator(bell, lr=lr, torque=torque, schedule=spec.schedule,
-                    options=replace(opts, record_turns=False, record_zero_passages=False))
+    sim = Simulator(bell, lr=lr, torque=torque, schedule=spec.schedule, options=_quiet(opts))
     W, at = spec.window, spec.at
     rec_from = None  # time from which the run is being recorded
     es = spec.early_stop
@@ -272,20 +279,22 @@ def _run(spec: CellSpec, bell, lr, torque):
     return sim.result(), False
 
 
+# Kind codes of the log _section_transient analyses: impacts and sticks as they are, the
+# motor zone's crossings and reversals as turning points of the bell, the rest ignored.
+_AS_SECTION = np.full(len(EVENT_KINDS), -1, dtype=np.int64)
+for _k in _IMPACTS:
+    _AS_SECTION[_k] = _k
+_AS_SECTION[_SECTION[:3]] = EVENT_KINDS.index("bell_turn")
+
+
 def _section_transient(res, spec: CellSpec) -> float:
     """Transient time of a motion without impacts, measured on the motor zone's
     crossings and reversals (always logged) instead of the bell's turning points
     (logged only in the analysed windows): the classifier's
-    :func:`~bellopt.classify.transient_time` applied to those events."""
-    ev = res.events
-    sec = ev.select(*(EVENT_KINDS[k] for k in _SECTION[:3]))  # always logged
-    imp = ev.select("impact", "stick")
-    kind = np.concatenate([imp.kind, np.full(len(sec), EVENT_KINDS.index("bell_turn"))])
-    log = EventLog.concatenate([imp, sec])
-    order = np.argsort(log.t, kind="stable")
-    log = EventLog(log.t[order], kind[order], log.side[order], log.x_before[order],
-                   log.x_after[order], log.energy_dissipated[order])
-    return transient_time(_Window(log, res.t), options=spec.classifier)
+    :func:`~bellopt.classify.transient_time` applied to the impacts and those
+    events, the latter counted as turning points (the rest of the log ignored)."""
+    return _analyse(res, "settled", spec.classifier, kind=_AS_SECTION[res.events.kind]
+                    ).transient_time
 
 
 def _indicators(res, window: float) -> dict:
@@ -309,9 +318,10 @@ def run_cell(spec: CellSpec, i: int) -> dict:
         exception becomes ``status = "error"``, ``scheme = "failed"``.
     """
     row = {"cell": int(i)}
-    row.update(spec.grid.cell(i))
+    values = spec.grid.cell(i)
+    row.update(values)
     try:
-        bell, lr, torque = _cell_parameters(spec, i)
+        bell, lr, torque = _cell_parameters(spec, values)
         res, stopped = _run(spec, bell, lr, torque)
         c = classify(res, judge=spec.judge, options=spec.classifier)
         t_tr = c.transient_time
