@@ -19,7 +19,6 @@ from numba import njit
 
 from . import _generated as G
 from ._integrator import INACTIVE, amp, dense_component_d, dense_eval
-from ._jit import FASTMATH
 
 # Event kinds (index into bellopt.sim.events.EVENT_KINDS).
 IMPACT, STICK, RELEASE, ZONE_ENTER, ZONE_EXIT, MOTOR_REVERSE, BELL_TURN, CLAPPER_ZERO, \
@@ -32,7 +31,7 @@ N_GUARDS = 7
 ZONE = G.MOTOR_ZONE
 
 
-@njit(cache=True, _nrt=False, fastmath=FASTMATH)
+@njit(cache=True, _nrt=False)
 def lam(x, p, u, sigma):
     """Contact torque of the stuck phase on side ``sigma`` (the release guard)."""
     return G.stuck_rhs(x, p, u, float(sigma))[4]
@@ -91,7 +90,7 @@ def gdot(x, ds, i):
     return 0.0
 
 
-@njit(cache=True, _nrt=False, fastmath=FASTMATH)
+@njit(cache=True, _nrt=False)
 def contact_time(x, f, alpha):
     """Time to the next contact predicted by the quadratic Taylor model of ``r``.
 
@@ -211,7 +210,7 @@ def _guard_at(tau, i, t, h, x, F, p, c, gate, ds, opt, xt):
     return guard(i, xt, p, amp(t + tau, c) * gate, ds, opt)
 
 
-@njit(cache=True, _nrt=False, fastmath=FASTMATH)
+@njit(cache=True, _nrt=False)
 def _minimum(i, t, hh, x, F, p, c, gate, ds, opt, ttol, xt):
     """Time of guard ``i``'s minimum in the step (root of its rate, by bisection) and the value."""
     a, b = 0.0, hh
@@ -227,7 +226,7 @@ def _minimum(i, t, hh, x, F, p, c, gate, ds, opt, ttol, xt):
     return b, _guard_at(b, i, t, hh, x, F, p, c, gate, ds, opt, xt)
 
 
-@njit(cache=True, _nrt=False, fastmath=FASTMATH)
+@njit(cache=True, _nrt=False)
 def _first_positive(i, t, hh, x, F, p, c, gate, ds, opt, xt):
     """Guard ``i`` sat at its zero at the step start (it just fired, or started
     there): a time where it is positive, by halving, and the value; ``(-1, 0)`` if none."""
@@ -240,7 +239,7 @@ def _first_positive(i, t, hh, x, F, p, c, gate, ds, opt, xt):
     return -1.0, 0.0
 
 
-@njit(cache=True, _nrt=False, fastmath=FASTMATH)
+@njit(cache=True, _nrt=False)
 def _newton(i, lo, glo, hi, ghi, hh, x, F, ds, opt, ttol, alpha):
     """Zero of guard ``i`` bracketed by ``[lo, hi]``, by Newton's method on the interpolant
     (the guards' rates come with it), kept inside the bracket, which every evaluation
@@ -287,7 +286,7 @@ def _newton(i, lo, glo, hi, ghi, hh, x, F, ds, opt, ttol, alpha):
     return hi
 
 
-@njit(cache=True, _nrt=False, fastmath=FASTMATH)
+@njit(cache=True, _nrt=False)
 def _illinois(i, lo, glo, hi, ghi, t, hh, x, F, p, c, gate, ds, opt, ttol, xt):
     """Zero of guard ``i`` bracketed by ``[lo, hi]`` (regula falsi with halving of
     the stale end); returns the bracket's upper end, where the guard is negative."""
@@ -377,7 +376,7 @@ def locate(t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt):
     return best, tau_best
 
 
-@njit(cache=True, _nrt=False, fastmath=FASTMATH)
+@njit(cache=True, _nrt=False)
 def locate_passages(limit, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt, which,
                     when):
     """Recorded passages inside ``(0, limit]``, in time order: their guards into
@@ -405,12 +404,12 @@ def locate_passages(limit, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt
     return n
 
 
-@njit(cache=True, _nrt=False, fastmath=FASTMATH)
+@njit(cache=True, _nrt=False)
 def _sgn(v):
     return 1 if v >= 0.0 else -1
 
 
-@njit(cache=True, _nrt=False, fastmath=FASTMATH)
+@njit(cache=True, _nrt=False)
 def transition(best, t, x, xe, p, c, gate, ds, opt):
     """Apply the transition of guard ``best`` at ``(t, x)``: the state after it
     into ``xe``, the discrete state ``ds`` updated. Returns ``(kind, side, ed)``

@@ -45,7 +45,7 @@ def _stuck(x, p, u, sigma):
     return G.stuck_rhs(x, p, u, float(sigma)) if u != 0.0 else G.stuck_rhs_off(x, p, u, float(sigma))
 
 
-@njit(cache=True, _nrt=False, fastmath=FASTMATH)
+@njit(cache=True, _nrt=False)
 def rhs(x, p, u, mode, sigma, out):
     """Write the state's rate into ``out``; return the contact torque (stuck) or INACTIVE.
 
@@ -172,7 +172,7 @@ def accepted_step(t, x, hh, p, c, gate, mode, sigma, rtol, atol, K, xnew, counte
         rejected = True
 
 
-@njit(cache=True, _nrt=False, fastmath=FASTMATH)
+@njit(cache=True, _nrt=False)
 def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
     """Coefficients ``F`` (7, 4) of DOP853's 7th-order interpolant over the step.
 

@@ -44,7 +44,6 @@ from ._hybrid import (
     transition,
 )
 from ._integrator import accepted_step, amp, dense_eval, dense_prepare, rhs, step
-from ._jit import FASTMATH
 
 __all__ = [
     "DONE",
@@ -123,7 +122,7 @@ def _start_rates(t, x, p, c, ds, opt, f, g):
     guards(x, lam_x, ds, opt, p[7], g)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True)
 def init_discrete(st, model, opt):
     """Discrete state at a start from ``st.x`` (free flight).
 
@@ -173,7 +172,7 @@ def set_recording(st, opt, turns, zero):
     return opt._replace(turns=int(turns), zero=int(zero))
 
 
-@njit(cache=True, _nrt=False, fastmath=FASTMATH)
+@njit(cache=True, _nrt=False)
 def _emit_samples(samples, n, F, x, t, hh, t_new, xt):
     """Dense samples with times in ``(t, t_new]`` from the step's interpolant; new count."""
     st, sx = samples.t, samples.x
@@ -206,7 +205,7 @@ def _over_rate(counters, t, max_rate):
     return counters[C_RATE_N] > max_rate
 
 
-@njit(cache=True, _nrt=False, fastmath=FASTMATH)
+@njit(cache=True, _nrt=False)
 def _log_passages(n_pass, which, when, log, n_log, t, hh, x, F, p, c, gate, ds, armed, g1, opt,
                   counters, xt, xe):
     """Log the recorded passages of a step from its interpolant and flip their signs.
@@ -282,7 +281,7 @@ def _apply(best, t, x, xe, p, c, gate, ds, opt, log, n_log, f, g0, armed):
     return n_log + 1
 
 
-@njit(cache=True, _nrt=False, fastmath=FASTMATH)
+@njit(cache=True, _nrt=False)
 def run(st, model, opt, log, samples, t_end, work):
     """Integrate from the state ``st`` to ``t_end`` or until the log is full (``work``: the
     scratch arrays of :func:`new_work`, reused between calls).

@@ -59,3 +59,34 @@ def test_passages_are_logged_in_time_order_on_their_guards():
     zero = res.events.select("clapper_zero")
     assert len(zero) > 50
     assert np.max(np.abs(zero.x_before[:, 1])) < 1e-9
+
+
+_RUN_CELLS = """
+import sys, numpy as np, bellopt
+out = []
+for lr, torque in ((-0.5, 400.0), (0.1, 300.0)):
+    r = bellopt.simulate(lr=lr, torque=torque, t_end=1200.0)
+    out.append(np.c_[r.events.t, r.events.x_after, r.events.energy_dissipated])
+np.savez(sys.argv[1], *out)
+"""
+
+
+def test_compiled_and_cached_kernels_agree(tmp_path):
+    """A process that compiles the kernel and one that loads it from numba's cache give
+    the same events bit for bit (fused multiply-adds must not depend on inlining across
+    compiled functions: bellopt/sim/_jit.py). Both run chaotic-enough cells for 1200 s,
+    where a last-bit difference shows."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    runs = []
+    for name in ("compiled", "cached"):
+        out = tmp_path / f"{name}.npz"
+        subprocess.run([sys.executable, "-c", _RUN_CELLS, str(out)], env=env, check=True,
+                       timeout=600)
+        runs.append(np.load(out))
+    assert len(list((tmp_path / "cache").rglob("*.nbc"))) > 5  # the second run had a cache
+    for key in runs[0].files:
+        assert np.array_equal(runs[0][key], runs[1][key]), key
