@@ -54,8 +54,8 @@ __all__ = ["compute_diagram", "compute_diagram_1d", "compare_diagrams", "read_di
 TABLE_SCHEMES = SCHEMES + ("failed",)
 #: Integration options of the diagrams' cells: looser than a single simulation's
 #: (rtol 1e-10, max step 0.1 s). ``benchmarks/tolerance_study.py`` found these to
-#: change the scheme of 1 of the 6622 settled and 4 of the 6622 perceived default
-#: cells, all irregular ones (chaotic or very long transients), for 20 % less CPU
+#: change the scheme of 2 of the 6622 settled and 2 of the 6622 perceived default
+#: cells, all irregular ones (chaotic or very long transients), for 23-30 % less time
 #: (docs/guide/simulator.md, 'Tolerance study'). ``phi2 = 0`` passages are logged
 #: only for one-parameter diagrams (their indicators).
 DIAGRAM_SIMULATION = SimulationOptions(rtol=1e-8, atol=1e-10, max_step=0.2,
