@@ -19,7 +19,8 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["analyse", "lag_error", "transient", "state_distance"]
+__all__ = ["analyse", "lag_error", "transient", "state_distance", "amplitude_scale",
+           "last_period_distances"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -154,6 +155,22 @@ def transient(t, kind, side, xb, xa, lo, hi, a, b, course, n, lim):
 
 
 @njit(cache=True)
+def last_period_distances(side, xb, xa, s, n, course):
+    """For each event ``s[i]`` (indices, in time order): :func:`state_distance` from the
+    same-phase event of the last period of ``n`` events, inf where its side (or, with
+    ``course``, its course) differs from that event's. Shape ``(len(s),)``."""
+    N = s.shape[0]
+    d = np.empty(N)
+    for i in range(N):
+        j, r = s[i], s[i + n * ((N - 1 - i) // n)]
+        if side[j] != side[r] or (course and _falling(xb, xa, j) != _falling(xb, xa, r)):
+            d[i] = math.inf
+        else:
+            d[i] = state_distance(xb, j, r)
+    return d
+
+
+@njit(cache=True)
 def _window_stats(kind, xb, ed, i0, i1, k_imp, k_stick):
     """Bell and clapper amplitudes, largest energy lost, impact and stick counts."""
     amp1 = amp2 = e_max = 0.0
@@ -180,7 +197,9 @@ def _window_stats(kind, xb, ed, i0, i1, k_imp, k_stick):
 
 
 @njit(cache=True)
-def _scale(xb, s, bell_amp):
+def amplitude_scale(xb, s, bell_amp):
+    """Scale of the relative state tolerances: the largest of ``bell_amp`` and
+    ``|w1|``, ``|w2|`` before the events ``s`` (at least 1e-12), rad or rad/s."""
     w = 0.0
     for q in range(s.shape[0]):
         for c in (2, 3):
@@ -224,7 +243,7 @@ def analyse(t, kind, side, xb, xa, ed, t0, t1, settled, tol, max_n, transient_to
     s = _pick(kind, i0, i1, a, b)
     if s.shape[0] == 0:
         return amp1, amp2, e_max, n_imp, n_stick, 0, 0, math.nan, 0, math.nan, math.nan, none
-    scale = _scale(xb, s, amp1)
+    scale = amplitude_scale(xb, s, amp1)
     n, err, tested = _find_period(t, side, xb, xa, s, course, settled, scale, t0, t1, tol,
                                   max_n)
     N = s.shape[0]

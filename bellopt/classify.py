@@ -167,31 +167,6 @@ class Classification:
         return {k: clean(v) for k, v in asdict(self).items()}
 
 
-def _falling(log: EventLog) -> np.ndarray:
-    """True where ``w2`` changes sign across the event (falling course)."""
-    return log.x_before[:, 3] * log.x_after[:, 3] < 0
-
-
-def _state_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Max-norm distance of states row by row, angles compared modulo 2 pi
-    (so a bell that swings over the top still compares)."""
-    d = a - b
-    d[:, :2] = (d[:, :2] + np.pi) % (2 * np.pi) - np.pi
-    return np.abs(d).max(axis=1)
-
-
-def _scale(log: EventLog, bell_amplitude: float) -> float:
-    """Amplitude scale for relative state tolerances, rad or rad/s."""
-    w = np.abs(log.x_before[:, 2:4]).max() if len(log) else 0.0
-    return max(bell_amplitude, float(w), 1e-12)
-
-
-def _same_phase(n: int, last: int) -> np.ndarray:
-    """For indices ``0..last``: the index of the same phase (mod n) in the last ``n``."""
-    i = np.arange(last + 1)
-    return i + n * ((last - i) // n)
-
-
 def _no_period_note(n_seq: int, tested: int, best: float, tol: float, max_n: int) -> str:
     """Why no ``n`` up to ``max_n`` was accepted (``tested``: the largest ``n`` tried)."""
     note = ""

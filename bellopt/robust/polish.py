@@ -19,12 +19,15 @@ import math
 
 import numpy as np
 
+from .._periodicity import amplitude_scale, last_period_distances
 from ..classify import ClassifierOptions, classify
+from ..sim.events import EVENT_KINDS
 from ..sim.schedules import PiecewiseConstant
 from ..sim.simulator import simulate
 
 __all__ = ["MISS_PENALTY", "SOFTMAX_TEMPERATURE", "smooth_transient", "polish_schedule"]
 
+_IMPACT_KINDS = (EVENT_KINDS.index("impact"), EVENT_KINDS.index("stick"))
 #: Transient charged to a plant that misses the target, s.
 MISS_PENALTY = 2400.0
 #: Temperature of the log-sum-exp that smooths the worst over the plants, s.
@@ -49,27 +52,24 @@ def smooth_transient(run, target: str) -> float:
         interpolated between the last event off it and the next, crosses the
         classifier's transient tolerance.
     """
-    from ..classify import _falling, _same_phase, _scale, _state_distance
-
     c = classify(run)
     if run.status != "ok" or c.scheme != target or not math.isfinite(c.transient_time):
         return MISS_PENALTY
-    full = run.events.select("impact", "stick")
-    n, N = int(c.impacts_per_period), len(full)
+    ev = run.events
+    s = np.flatnonzero(np.isin(ev.kind, _IMPACT_KINDS))  # impacts and sticks
+    n, N = int(c.impacts_per_period), len(s)
     if n < 1 or N < n + 2:
         return float(c.transient_time)
-    win = full.window(*c.window)
-    scale = _scale(win, c.bell_amplitude)
-    r = _same_phase(n, N - 1)
-    f = _falling(full)
-    d = _state_distance(full.x_before, full.x_before[r]) / (ClassifierOptions().transient_tol
-                                                             * scale)
-    d[(full.side != full.side[r]) | (f != f[r])] = math.inf
+    t = ev.t[s]
+    in_window = s[(t >= c.window[0]) & (t <= c.window[1])]
+    scale = amplitude_scale(ev.x_before, in_window, c.bell_amplitude)
+    d = last_period_distances(ev.side, ev.x_before, ev.x_after, s, n, True) / (
+        ClassifierOptions().transient_tol * scale)
     bad = np.flatnonzero(d > 1.0)
     if len(bad) == 0 or bad[-1] + 1 >= N:
         return float(c.transient_time)
     b = bad[-1]
-    t0, t1 = float(full.t[b]), float(full.t[b + 1])
+    t0, t1 = float(t[b]), float(t[b + 1])
     if not math.isfinite(d[b]):
         return t1
     frac = math.log(d[b]) / max(math.log(d[b] / max(d[b + 1], 1e-12)), 1e-12)
