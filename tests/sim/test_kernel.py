@@ -1,4 +1,8 @@
 """The compiled kernel's structure: recorded passages leave the motion unchanged, one motor zone."""
+import os
+import subprocess
+import sys
+
 import numpy as np
 
 import bellopt
@@ -76,10 +80,6 @@ def test_compiled_and_cached_kernels_agree(tmp_path):
     the same events bit for bit (fused multiply-adds must not depend on inlining across
     compiled functions: bellopt/sim/_jit.py). Both run chaotic-enough cells for 1200 s,
     where a last-bit difference shows."""
-    import os
-    import subprocess
-    import sys
-
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     runs = []
     for name in ("compiled", "cached"):
