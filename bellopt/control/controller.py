@@ -23,8 +23,8 @@ import numpy as np
 from ..classify import classify
 from ..params import Bell, ParameterError
 from ..sim.schedules import PiecewiseConstant
-from ..sim.simulator import SimulationOptions, Simulator, simulate
-from .estimator import EstimatorSettings, estimate
+from ..sim.simulator import SimulationOptions, Simulator
+from .estimator import EstimatorSettings, estimate, model_run
 from .landing import improve_plan
 from .staged import nudge_into_zone, run_staged, table
 from .target import OrbitNotFound, TargetOrbit, poincare_orbit, target_orbit
@@ -75,6 +75,17 @@ class ControllerSettings:
     max_pushes : int
         Pushes at most in one launch; also at most twice the nominal plan's
         pushes plus ``max_trim``.
+    trust_cost : float
+        A fit ending above this cost (half the sum of squared residuals) is
+        not acted on: the model does not explain the samples, so its state
+        estimate is not believed either. The push then keeps the plan's
+        amplitude (``T`` once the plan is used up) instead of a correction
+        computed from a wrong state, which could kick a bell that is already
+        on its orbit.
+    trim_band : float
+        Once the plan is used up, trim pushes stay within ``T (1 +- trim_band)``:
+        the bell is then close to its orbit, so a large correction says more
+        about the model's error than about the bell.
     """
 
     tol_land: float = 2e-3
@@ -86,6 +97,8 @@ class ControllerSettings:
     fit_from: int = 2
     budget: float = 0.8
     max_pushes: int = 120
+    trust_cost: float = 50.0
+    trim_band: float = 0.1
 
     def to_dict(self) -> dict:
         """JSON-ready."""
@@ -159,9 +172,7 @@ def _observe(est, torque, rows, meas, alpha):
     """State now: the bell as measured, the clapper from the fitted model run."""
     if meas.t <= 0.0:
         return np.zeros(4)
-    run = simulate(est.bell, lr=est.lr, torque=est.gain * torque, t_end=meas.t,
-                   schedule=table(rows, est.gain), options=_OPTS)
-    xm = run.x
+    xm = model_run(est, torque, rows, meas.t).x
     rel = float(np.clip(xm[1] - xm[0], -alpha + 1e-9, alpha - 1e-9))
     x = np.array([meas.phi1, meas.phi1 + rel, meas.w1, meas.w1 + (xm[3] - xm[2])])
     return nudge_into_zone(x) if meas.w1 != 0.0 else x
@@ -179,6 +190,7 @@ class _Policy:
         self.log = []
         self.deadline = math.inf
         self.last_est = None
+        self.last_fit = None
 
     def __call__(self, k, meas, rows):
         start = time.perf_counter()
@@ -191,13 +203,19 @@ class _Policy:
         if k >= s.fit_from:
             est = estimate(c.bell, lr=c.lr, torque=c.torque, settings=c.estimator, rows=rows,
                            sample_t=meas.sample_t, sample_phi1=meas.sample_phi1,
-                           sample_w1=meas.sample_w1, z0=self.z,
+                           sample_w1=meas.sample_w1, z0=self.z, prev=self.last_fit,
                            restart=time.perf_counter() < start + 0.4 * s.budget,
                            deadline=start + 0.6 * s.budget)
+            if est.info is not None and est.cost <= s.trust_cost:
+                self.last_fit = est
         else:
             est = estimate(c.bell, lr=c.lr, torque=c.torque, settings=c.estimator, rows=rows,
                            sample_t=meas.sample_t[:0], sample_phi1=meas.sample_phi1[:0],
                            sample_w1=meas.sample_w1[:0], z0=self.z)
+        if est.cost > s.trust_cost:
+            amp = self.plan[k] if k < len(self.plan) else c.torque
+            self._record(k, meas, amp, np.nan, len(self.plan) - k, est, start, held=True)
+            return amp
         try:
             orbit = target_orbit(est.bell, lr=est.lr, torque=est.gain * c.torque,
                                  guess=self.orbit.exits, target=c.target,
@@ -211,39 +229,44 @@ class _Policy:
         self._record(k, meas, amp, miss, n_plan, est, start)
         return amp
 
-    def _record(self, k, meas, amp, miss, n_plan, est, start):
+    def _record(self, k, meas, amp, miss, n_plan, est, start, held=False):
         now = time.perf_counter()
         self.log.append({"k": k, "t": meas.t, "commanded": amp, "miss": miss,
                          "plan_length": n_plan, "estimates": dict(est.values),
                          "fit_cost": est.cost, "decision_time": now - start,
-                         "budget_hit": bool(now > self.deadline or est.out_of_time)})
+                         "budget_hit": bool(now > self.deadline or est.out_of_time),
+                         "held": held})
 
-    def _improve(self, est, x0, plan, orbit):
+    def _improve(self, est, x0, plan, orbit, band=None):
         c, s = self.ctl, self.ctl.settings
-        return improve_plan(est, c.torque, x0, plan, orbit, amin=c.amin, amax=c.amax,
+        amin, amax = c.amin, c.amax
+        if band is not None:
+            amin, amax = max(amin, (1 - band) * c.torque), min(amax, (1 + band) * c.torque)
+        return improve_plan(est, c.torque, x0, plan, orbit, amin=amin, amax=amax,
                             reg=s.reg, max_iter=s.max_iter, tol=0.5 * s.tol_land,
                             n_free=s.n_free, deadline=self.deadline)
 
     def _plan(self, k, est, x0, orbit):
         c, s = self.ctl, self.ctl.settings
         rest = self.plan[k:]
+        band = s.trim_band if self.trims else None  # the whole trim phase stays in the band
         if not rest:
             _, miss, _ = improve_plan(est, c.torque, x0, [c.torque], orbit, amin=c.amin,
                                       amax=c.amax, max_iter=0)
             if miss <= s.tol_land or self.trims >= s.max_trim:
                 return None, miss, 0
             self.trims += 1
-            rest = [c.torque]
-        best = self._improve(est, x0, rest, orbit)
+            rest, band = [c.torque], s.trim_band
+        best = self._improve(est, x0, rest, orbit, band)
         extra = 0
         while best[1] > s.tol_land and extra < s.max_extra and time.perf_counter() < self.deadline:
             extra += 1
-            longer = self._improve(est, x0, list(best[0]) + [best[0][-1]], orbit)
+            longer = self._improve(est, x0, list(best[0]) + [best[0][-1]], orbit, band)
             if longer[1] < best[1]:
                 best = longer
         if best[1] <= s.tol_land and 2 <= len(best[0]) <= 4 and best[0][-1] < c.torque \
                 and time.perf_counter() < self.deadline:
-            shorter = self._improve(est, x0, list(best[0][:-1]), orbit)
+            shorter = self._improve(est, x0, list(best[0][:-1]), orbit, band)
             if shorter[1] <= s.tol_land:
                 best = shorter
         a = best[0]

@@ -25,7 +25,7 @@ from ..params import Bell, ParameterError
 from ..sim.simulator import SimulationOptions, simulate
 from .staged import table
 
-__all__ = ["PARAMETERS", "Estimate", "EstimatorSettings", "apply_estimate", "estimate"]
+__all__ = ["PARAMETERS", "Estimate", "EstimatorSettings", "apply_estimate", "estimate", "model_run"]
 
 #: Parameters the estimator may learn; ``lr`` is absolute (m), the others relative.
 PARAMETERS = ("torque_gain", "D_b", "D_c", "k", "B_b", "lr")
@@ -63,6 +63,19 @@ class EstimatorSettings:
         residuals; about the number of parameters at the truth) is redone
         from the nominal bell, which escapes a basin the early, less
         informative fits led into.
+    window : float
+        Moving-horizon fit: once the run is longer than this, s, only the
+        last ``window`` seconds of samples are fitted, from the measured bell
+        state at the window's start and an unknown clapper state there
+        (two more unknowns); what the older samples said about the
+        parameters enters as an arrival cost (the previous fit's information
+        matrix times ``forget``). ``0``: always fit the whole run from rest.
+    forget : float
+        Weight of the arrival cost, in ``(0, 1]`` (below 1 because windows
+        overlap, so the same samples would otherwise count several times).
+    sigma_clapper : tuple of float
+        Spread of the clapper's relative angle (rad) and rate (rad/s) at the
+        window start around the previous fit's prediction.
     """
 
     parameters: tuple = PARAMETERS
@@ -75,6 +88,9 @@ class EstimatorSettings:
     max_nfev: int = 30
     max_nfev_warm: int = 12
     restart_cost: float = 10.0
+    window: float = 8.0
+    forget: float = 0.5
+    sigma_clapper: tuple = (0.05, 0.5)
 
     def __post_init__(self):
         known = set(PARAMETERS) | {f for f in Bell.__dataclass_fields__ if f != "name"}
@@ -84,6 +100,10 @@ class EstimatorSettings:
                                  f"lr and the Bell fields")
         if len(self.prior) != len(self.parameters):
             raise ParameterError("estimator: need one prior spread per parameter")
+        if not (math.isfinite(self.window) and self.window >= 0):
+            raise ParameterError(f"estimator: window must be a time >= 0 s, got {self.window!r}")
+        if not 0 < self.forget <= 1:
+            raise ParameterError(f"estimator: forget must be in (0, 1], got {self.forget!r}")
         for name in ("bound", "sigma_phi", "sigma_w", "sample_rate"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
@@ -95,7 +115,8 @@ class EstimatorSettings:
                 "bound": self.bound, "sigma_phi": self.sigma_phi, "sigma_w": self.sigma_w,
                 "sample_rate": self.sample_rate, "min_samples": self.min_samples,
                 "max_nfev": self.max_nfev, "max_nfev_warm": self.max_nfev_warm,
-                "restart_cost": self.restart_cost}
+                "restart_cost": self.restart_cost, "window": self.window,
+                "forget": self.forget, "sigma_clapper": list(self.sigma_clapper)}
 
     @classmethod
     def from_dict(cls, d: dict) -> EstimatorSettings:
@@ -113,6 +134,8 @@ class EstimatorSettings:
         d = dict(d)
         d["parameters"] = tuple(d["parameters"])
         d["prior"] = tuple(float(v) for v in d["prior"])
+        if "sigma_clapper" in d:
+            d["sigma_clapper"] = tuple(float(v) for v in d["sigma_clapper"])
         return cls(**d)
 
 
@@ -136,6 +159,13 @@ class Estimate:
     n_samples : int
     out_of_time : bool
         The fit stopped at its deadline.
+    t0 : float
+        Start of the fitted model run, s (0: from rest).
+    x0 : ndarray, shape (4,), or None
+        State at ``t0`` (``None``: rest).
+    info : ndarray, shape (n, n), or None
+        Information matrix of the fit on ``z`` (Gauss-Newton, the window's
+        clapper state marginalised out); the next window's arrival cost.
     """
 
     bell: Bell
@@ -146,6 +176,9 @@ class Estimate:
     cost: float = 0.0
     n_samples: int = 0
     out_of_time: bool = False
+    t0: float = 0.0
+    x0: np.ndarray | None = None
+    info: np.ndarray | None = None
 
 
 def apply_estimate(bell: Bell, lr: float, settings: EstimatorSettings, z) -> Estimate:
@@ -179,25 +212,108 @@ def apply_estimate(bell: Bell, lr: float, settings: EstimatorSettings, z) -> Est
                     values=values)
 
 
-def _residual(z, bell, lr, torque, settings, rows, st, sphi, sw):
+def model_run(est: Estimate, torque: float, rows, t_end: float, *, sample_rate=None,
+              sample_from: float = 0.0):
+    """The estimated bell's run from its start state ``(est.t0, est.x0)`` to ``t_end``.
+
+    Parameters
+    ----------
+    est : Estimate
+    torque : float
+        Commanded ``T``, N m (the estimated gain is applied to it and to ``rows``).
+    rows : list of (float, float, float)
+        Commanded time table, s, s, N m (absolute times).
+    t_end : float
+        Absolute time to reach, s.
+    sample_rate : float, optional
+        Samples per second, 1/s.
+    sample_from : float
+        Absolute time of the first sample, s.
+
+    Returns
+    -------
+    SimulationResult
+        Times in it count from ``est.t0``.
+    """
+    t0 = est.t0
+    shifted = [(max(a - t0, 0.0), b - t0, amp) for a, b, amp in rows if b > t0]
+    kw = {} if sample_rate is None else {"sample_rate": sample_rate,
+                                          "sample_from": max(sample_from - t0, 0.0)}
+    return simulate(est.bell, lr=est.lr, torque=est.gain * torque, t_end=t_end - t0,
+                    schedule=table(shifted, est.gain), x0=est.x0, options=_OPTS, **kw)
+
+
+@dataclass(frozen=True)
+class _Window:
+    """A moving-horizon fit's start: measured bell state, clapper guess, arrival cost."""
+
+    t0: float
+    phi1: float
+    w1: float
+    z_arrival: np.ndarray
+    chol_arrival: np.ndarray
+    clapper_guess: np.ndarray
+
+
+def _start(e: Estimate, win, c) -> Estimate:
+    if win is None:
+        return e
+    x0 = np.array([win.phi1, win.phi1 + c[0], win.w1, win.w1 + c[1]])
+    return Estimate(bell=e.bell, lr=e.lr, gain=e.gain, z=e.z, values=e.values, t0=win.t0,
+                    x0=x0)
+
+
+def _residual(p, bell, lr, torque, settings, rows, st, sphi, sw, win=None):
+    npar = len(settings.parameters)
+    n_out = 2 * len(st) + len(p) + (0 if win is None else npar)
+    z = np.asarray(p[:npar])
     try:
         e = apply_estimate(bell, lr, settings, z)
         e.bell.check_lr(e.lr)
     except ParameterError:
-        return np.full(2 * len(st) + len(z), 1e3)
-    run = simulate(e.bell, lr=e.lr, torque=e.gain * torque, t_end=float(st[-1]) + 1e-9,
-                   schedule=table(rows, e.gain), options=_OPTS,
-                   sample_rate=settings.sample_rate, sample_from=float(st[0]))
+        return np.full(n_out, 1e3)
+    e = _start(e, win, p[npar:])
+    run = model_run(e, torque, rows, float(st[-1]) + 1e-9, sample_rate=settings.sample_rate,
+                    sample_from=float(st[0]))
     n = min(len(run.sample_t), len(st))
     if run.status != "ok" or n < len(st):
-        return np.full(2 * len(st) + len(z), 1e3)
-    return np.concatenate([(run.sample_x[:n, 0] - sphi) / settings.sigma_phi,
-                           (run.sample_x[:n, 2] - sw) / settings.sigma_w, np.asarray(z)])
+        return np.full(n_out, 1e3)
+    parts = [(run.sample_x[:n, 0] - sphi) / settings.sigma_phi,
+             (run.sample_x[:n, 2] - sw) / settings.sigma_w, z]
+    if win is not None:
+        parts += [win.chol_arrival.T @ (z - win.z_arrival),
+                  (np.asarray(p[npar:]) - win.clapper_guess) / np.asarray(settings.sigma_clapper)]
+    return np.concatenate(parts)
+
+
+def _information(jac, npar: int) -> np.ndarray:
+    """Gauss-Newton information on the parameters, extra unknowns marginalised out."""
+    h = jac.T @ jac
+    if h.shape[0] == npar:
+        return h
+    hzc, hcc = h[:npar, npar:], h[npar:, npar:]
+    return h[:npar, :npar] - hzc @ np.linalg.solve(hcc, hzc.T)
+
+
+def _window(settings, torque, rows, st, sphi, sw, prev):
+    """The moving-horizon start for this fit, or None for a fit from rest."""
+    if settings.window <= 0 or prev is None or prev.info is None:
+        return None
+    j = int(np.searchsorted(st, st[-1] - settings.window))
+    if j <= 0 or st[j] < prev.t0 or len(st) - j - 1 < settings.min_samples:
+        return None
+    x = model_run(prev, torque, rows, float(st[j])).x
+    try:
+        chol = np.linalg.cholesky(settings.forget * prev.info + 1e-9 * np.eye(len(prev.z)))
+    except np.linalg.LinAlgError:
+        return None
+    return _Window(t0=float(st[j]), phi1=float(sphi[j]), w1=float(sw[j]), z_arrival=prev.z,
+                   chol_arrival=chol, clapper_guess=np.array([x[1] - x[0], x[3] - x[2]]))
 
 
 def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSettings, rows,
-             sample_t, sample_phi1, sample_w1, z0=None, restart: bool = True,
-             deadline: float = math.inf) -> Estimate:
+             sample_t, sample_phi1, sample_w1, z0=None, prev: Estimate | None = None,
+             restart: bool = True, deadline: float = math.inf) -> Estimate:
     """Fit the bell to the encoder samples seen so far.
 
     Parameters
@@ -217,6 +333,9 @@ def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSetting
         Measured angle (rad) and angular velocity (rad/s).
     z0 : array_like, optional
         Warm start (default: nominal, ``z = 0``).
+    prev : Estimate, optional
+        The previous fit: with ``settings.window > 0`` its model run gives the
+        clapper guess at the window start and its information the arrival cost.
     restart : bool
         Allow the refit from nominal (see ``EstimatorSettings.restart_cost``).
     deadline : float
@@ -232,37 +351,83 @@ def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSetting
                                                    settings.bound)
     if len(sample_t) < settings.min_samples:
         return apply_estimate(bell, lr, settings, z0)
-    args = (bell, lr, torque, settings, rows, np.asarray(sample_t), np.asarray(sample_phi1),
-            np.asarray(sample_w1))
-    best = [math.inf, z0]
-    late = [False]
+    data = (np.asarray(sample_t), np.asarray(sample_phi1), np.asarray(sample_w1))
+    fit = _Fit(bell, lr, torque, settings, rows, data, deadline)
+    windowed = prev is not None and prev.t0 > 0.0
+    win = _window(settings, torque, rows, *data, prev) if windowed else None
+    if win is None:
+        fit.from_rest(z0, restart)
+        if fit.cost > settings.restart_cost and not fit.late:
+            # The run from rest no longer explains the samples (a stick or
+            # an impact the model puts on the other side): fit a window.
+            win = _window(settings, torque, rows, *data, prev)
+    if win is not None:
+        fit.window(win, prev.z, restart)
+    p = fit.p if fit.p is not None else z0
+    e = _start(apply_estimate(bell, lr, settings, p[:npar]), fit.win, p[npar:])
+    return Estimate(bell=e.bell, lr=e.lr, gain=e.gain, z=e.z, values=e.values,
+                    cost=float(fit.cost), n_samples=len(sample_t), out_of_time=fit.late,
+                    t0=e.t0, x0=e.x0, info=fit.info)
 
-    def fun(z):
-        if time.perf_counter() > deadline:
-            late[0] = True
-            raise _OutOfTime
-        r = _residual(z, *args)
-        cost = 0.5 * float(r @ r)
-        if cost < best[0]:
-            best[:] = [cost, np.array(z, float)]
-        return r
 
-    def fit(start, nfev):
+class _Fit:
+    """One decision's least-squares fits; keeps the best point evaluated."""
+
+    def __init__(self, bell, lr, torque, settings, rows, data, deadline):
+        self.fixed = (bell, lr, torque, settings, rows)
+        self.data, self.deadline, self.s = data, deadline, settings
+        self.cost, self.p, self.info, self.late, self.win = math.inf, None, None, False, None
+
+    def _run(self, start, lo, hi, win, nfev):
+        """Least squares from ``start``; the result replaces the current one if better."""
+        j = 0 if win is None else int(np.searchsorted(self.data[0], win.t0)) + 1
+        args = (*self.fixed, *(d[j:] for d in self.data), win)
+        best = [math.inf, None]
+
+        def fun(p):
+            if time.perf_counter() > self.deadline:
+                self.late = True
+                raise _OutOfTime
+            r = _residual(p, *args)
+            cost = 0.5 * float(r @ r)
+            if cost < best[0]:
+                best[:] = [cost, np.array(p, float)]
+            return r
+
+        info = None
         try:
-            least_squares(fun, start, method="trf", diff_step=1e-6,
-                          bounds=(-settings.bound, settings.bound), max_nfev=nfev,
-                          x_scale="jac", xtol=1e-10, ftol=1e-10)
+            r = least_squares(fun, np.clip(start, lo, hi), method="trf", diff_step=1e-6,
+                              bounds=(lo, hi), max_nfev=nfev, x_scale="jac", xtol=1e-10,
+                              ftol=1e-10)
+            info = _information(r.jac, len(self.s.parameters))
         except _OutOfTime:
             pass
+        # A window's cost and a run from rest's are over different samples:
+        # a window always replaces a run from rest.
+        if best[1] is not None and (best[0] < self.cost or (win is not None) != (self.win is not None)):
+            self.cost, self.p, self.info, self.win = best[0], best[1], info, win
 
-    warm = bool(np.any(z0 != 0))
-    fit(z0, settings.max_nfev_warm if warm else settings.max_nfev)
-    if restart and warm and best[0] > settings.restart_cost:
-        fit(np.zeros(npar), settings.max_nfev)
-    cost, z = best
-    e = apply_estimate(bell, lr, settings, z)
-    return Estimate(bell=e.bell, lr=e.lr, gain=e.gain, z=e.z, values=e.values,
-                    cost=float(cost), n_samples=len(sample_t), out_of_time=late[0])
+    def from_rest(self, z0, restart):
+        s = self.s
+        lo, hi = np.full(len(z0), -s.bound), np.full(len(z0), s.bound)
+        warm = bool(np.any(z0 != 0))
+        self._run(z0, lo, hi, None, s.max_nfev_warm if warm else s.max_nfev)
+        if restart and warm and self.cost > s.restart_cost and not self.late:
+            self._run(np.zeros(len(z0)), lo, hi, None, s.max_nfev)
+
+    def window(self, win, z_prev, restart):
+        s = self.s
+        a = self.fixed[0].alpha - 1e-9
+        lo = np.r_[np.full(len(z_prev), -s.bound), -a, -20.0]
+        hi = np.r_[np.full(len(z_prev), s.bound), a, 20.0]
+        self._run(np.r_[z_prev, win.clapper_guess], lo, hi, win, s.max_nfev)
+        # A clapper guess on the wrong side of an impact or a stick ends in a
+        # local minimum: retry from guesses moved by the prior spread.
+        sc = np.asarray(s.sigma_clapper)
+        for d in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            if not restart or self.cost <= s.restart_cost or self.late:
+                break
+            self._run(np.r_[z_prev, win.clapper_guess + sc * d], lo, hi, win, s.max_nfev)
 
 
 class _OutOfTime(Exception):

@@ -71,6 +71,54 @@ def test_estimator_recovers_known_offsets():
     assert e.values["k"] == pytest.approx(true.k, rel=0.05)
 
 
+def test_moving_horizon_fit_finds_the_clapper_where_the_run_from_rest_fails():
+    # A double-kiss plant on which the fit of the whole run from rest stalls
+    # after about 30 s (a stick the model places on the other side).
+    rep, sched = _problem("double_kiss")
+    nom = heart_of_lodz()
+    true = nom.replace(D_b=nom.D_b * 0.91, k=nom.k * 1.04, B_b=nom.B_b * 1.017)
+    gain, lr = 1.03, rep["lr"] + 0.006
+    run = simulate(true, lr=lr, torque=gain * rep["torque"], t_end=40.0,
+                   schedule=table(sched.rows, gain), sample_rate=10.0)
+    st, sx = run.sample_t, run.sample_x
+    kw = dict(lr=rep["lr"], torque=rep["torque"], rows=list(sched.rows))
+    early = st <= 20.0
+    prev = estimate(nom, settings=EstimatorSettings(), sample_t=st[early],
+                    sample_phi1=sx[early, 0], sample_w1=sx[early, 2], **kw)
+    assert prev.t0 == 0.0 and prev.info is not None
+    data = dict(sample_t=st, sample_phi1=sx[:, 0], sample_w1=sx[:, 2], z0=prev.z, **kw)
+    from_rest = estimate(nom, settings=EstimatorSettings(window=0.0), **data)
+    e = estimate(nom, settings=EstimatorSettings(), prev=prev, **data)
+    assert from_rest.t0 == 0.0 and from_rest.cost > EstimatorSettings().restart_cost
+    assert e.t0 == pytest.approx(40.0 - EstimatorSettings().window)
+    assert e.cost < EstimatorSettings().restart_cost < from_rest.cost
+    x = simulate(true, lr=lr, torque=gain * rep["torque"], t_end=e.t0,
+                 schedule=table(sched.rows, gain)).x
+    assert e.x0[0] == x[0] and e.x0[2] == x[2]  # the bell as the encoder measured it
+    assert e.x0[1] - e.x0[0] == pytest.approx(x[1] - x[0], abs=5e-3)
+    assert e.x0[3] - e.x0[2] == pytest.approx(x[3] - x[2], abs=5e-3)
+    assert e.gain == pytest.approx(gain, abs=0.01) and e.lr == pytest.approx(lr, abs=1e-3)
+
+
+def test_trim_pushes_stay_in_the_band_and_bad_fits_are_not_acted_on(double_kiss):
+    ctl, _, _ = double_kiss
+    plant = _plant(ctl, gain=1.03, D_b=0.91, k=1.04, B_b=1.017, dlr=0.006)
+    res = ctl.run(plant, t_end=300.0)
+    assert res.status == "ok", res.message
+    band = ctl.settings.trim_band * ctl.torque
+    n_plan = len(ctl.plan)
+    # on this plant every push after the nominal plan's is a trim (none extends the plan)
+    for p in res.pushes[n_plan:]:
+        if p["commanded"] is not None:
+            assert abs(p["commanded"] - ctl.torque) <= band + 1e-9, p
+    for p in res.pushes:
+        if p["commanded"] is None:
+            continue
+        # a fit the model cannot explain is never acted on: no landing is computed from it
+        held = p["fit_cost"] > ctl.settings.trust_cost
+        assert p["held"] == held and np.isnan(p["miss"]) == held, p
+
+
 def test_closed_loop_equals_open_loop_replay_of_the_realised_schedule(double_kiss):
     ctl, _, _ = double_kiss
     plant = _plant(ctl, gain=0.96, D_b=0.85, B_b=1.01)
