@@ -9,7 +9,11 @@ replayed on the same plants. Prints a Markdown table and writes
 machine (other jobs running): compare them with the open-loop replay time
 printed next to them, measured in the same process.
 
-    python benchmarks/bench_closed_loop.py [--plants N] [--seed S] [--jobs J] [PROBLEM ...]
+    python benchmarks/bench_closed_loop.py [--plants N] [--seed S] [--jobs J]
+        [--microphone SIGMA] [--out FILE] [PROBLEM ...]
+
+``--microphone 0.003``: the controller also hears the clapper's strikes (impact
+times with 3 ms noise); default: the angle encoder only.
 """
 from __future__ import annotations
 
@@ -27,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bellopt.classify import classify
-from bellopt.control import controller_from_schedule
+from bellopt.control import EstimatorSettings, controller_from_schedule
 from bellopt.control.staged import table
 from bellopt.params import heart_of_lodz
 from bellopt.robust import UncertaintySet, nominal_plant, sample_plants
@@ -39,12 +43,13 @@ PROBLEMS = {"falling_2_reference": "launch_falling_2_reference",
             "falling_1": "launch_falling_1"}
 
 
-def _controller(name):
+def _controller(name, microphone=0.0):
     rep = json.loads((ROOT / "results/launch" / name / "report.json").read_text())
     sched = PiecewiseConstant.from_csv(ROOT / "results/launch" / name / "schedule.csv")
     ctl = controller_from_schedule(heart_of_lodz(), lr=rep["lr"], torque=rep["torque"],
                                    target=rep["target"], schedule=sched,
-                                   amin=rep["settings"]["amin"], amax=rep["settings"]["amax"])
+                                   amin=rep["settings"]["amin"], amax=rep["settings"]["amax"],
+                                   estimator=EstimatorSettings(sigma_impact=microphone))
     return ctl, sched, rep
 
 
@@ -65,8 +70,8 @@ def _plants(ctl, n: int, seed: int) -> list:
 
 
 def _one(args):
-    name, i, n_plants, seed = args
-    ctl, sched, _ = _controller(name)
+    name, i, n_plants, seed, microphone = args
+    ctl, sched, _ = _controller(name, microphone)
     plant = _plants(ctl, n_plants, seed)[i]
     res = ctl.run(plant)
     ol, ol_scheme, ol_wall = _open_loop(plant, sched, ctl.torque, ctl.target)
@@ -107,23 +112,29 @@ def main(argv=None):
                     help="plants sampled from the default uncertainty set (plus the nominal one)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--microphone", type=float, default=0.0, metavar="SIGMA",
+                    help="the controller also hears impact times with this noise, s "
+                         "(default 0: angle encoder only)")
     ap.add_argument("--out", type=Path, default=ROOT / "results/closed_loop/bench.json")
     a = ap.parse_args(argv)
-    tasks = [(p, i, a.plants, a.seed) for p in a.problems for i in range(1 + a.plants)]
+    tasks = [(p, i, a.plants, a.seed, a.microphone) for p in a.problems
+             for i in range(1 + a.plants)]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(a.jobs) as ex:
         rows = list(ex.map(_one, tasks))
     summary = []
     print("| problem | open-loop optimum (nominal) | closed loop nominal | median | p95 | worst "
-          "| worst / optimum | on target | open-loop worst | decision median / max, s "
-          "| wall per run max, s | bounds |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| worst / optimum | worst on the reached plants / optimum | on target "
+          "| open-loop worst | decision median / max, s | wall per run max, s | bounds |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for p in a.problems:
         rs = [r for r in rows if r["problem"] == p]
         opt = json.loads((ROOT / "results/launch" / p / "report.json").read_text())["transient_time"]
         cl, olw = _stats([r["transient"] for r in rs]), _stats([r["open_loop"] for r in rs])
         nom = rs[0]["transient"]
+        reached = [r["transient"] for r in rs if r["status"] == "ok"]
         s = {"problem": p, "optimum": opt, "nominal": nom, **cl,
+             "worst_reached": max(reached), "ratio_reached": max(reached) / opt,
              "ratio_worst": cl["worst"] / opt, "ratio_nominal": nom / opt,
              "on_target": sum(r["status"] == "ok" for r in rs), "n": len(rs),
              "open_loop_worst": olw["worst"], "open_loop_failed": olw["n_failed"],
@@ -136,7 +147,8 @@ def main(argv=None):
              "decisions": sum(r["pushes"] + 1 for r in rs)}
         summary.append(s)
         print(f"| {p} | {opt:.1f} | {nom:.1f} | {s['median']:.1f} | {s['p95']:.1f} | "
-              f"{s['worst']:.1f} | {s['ratio_worst']:.2f} | {s['on_target']}/{s['n']} | "
+              f"{s['worst']:.1f} | {s['ratio_worst']:.2f} | {s['ratio_reached']:.2f} | "
+              f"{s['on_target']}/{s['n']} | "
               f"{olw['worst']:.1f}"
               f"{' (' + str(olw['n_failed']) + ' off target)' if olw['n_failed'] else ''} | "
               f"{s['decision_median']:.3f} / {s['decision_max']:.3f} | {s['wall_max']:.1f} | "

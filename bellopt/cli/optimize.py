@@ -96,6 +96,9 @@ def register(sub) -> None:
     p.add_argument("--closed-loop", action="store_true",
                    help="also write DIR/controller.json: a closed-loop controller that starts "
                         "from this launch and learns the bell (run it with 'bellopt launch')")
+    p.add_argument("--microphone", type=_number, default=None, metavar="SIGMA",
+                   help="with --closed-loop: the controller also hears the clapper's strikes, "
+                        "with timing noise SIGMA s (e.g. 0.003); default: angle encoder only")
     p.set_defaults(func=cmd_optimize)
 
     p = sub.add_parser("compare-launch", help="compare constant, quadratic, energy-pumping and "
@@ -201,6 +204,9 @@ def cmd_optimize(args) -> int:
     bell = _bell(args)
     if args.robust and args.free_lr:
         raise UsageError("--robust and --free-lr cannot be combined")
+    if args.microphone is not None and not (args.closed_loop and args.microphone > 0):
+        raise UsageError("--microphone needs --closed-loop and a timing noise > 0 s, got "
+                         f"{args.microphone:g}")
     out = _outdir(args.out)
     kw = dict(lr=args.lr, torque=args.torque, target=args.target, amax=args.amax,
               amin=args.amin, braking=args.braking, time_limit=args.time_limit,
@@ -217,11 +223,13 @@ def cmd_optimize(args) -> int:
     if args.closed_loop:
         (out / "controller.json").unlink(missing_ok=True)
         if res.schedule is not None:
-            from ..control import controller_from_schedule, save_controller
+            from ..control import EstimatorSettings, controller_from_schedule, save_controller
 
+            est = EstimatorSettings(sigma_impact=args.microphone or 0.0)
             save_controller(controller_from_schedule(
                 bell, lr=res.lr, torque=res.torque, target=res.target, schedule=res.schedule,
-                amin=res.settings.amin, amax=res.settings.amax), out / "controller.json")
+                amin=res.settings.amin, amax=res.settings.amax, estimator=est),
+                out / "controller.json")
             wrote_ctl = True
     if args.json:
         _print_json(res.to_dict())

@@ -204,6 +204,7 @@ class _Policy:
             est = estimate(c.bell, lr=c.lr, torque=c.torque, settings=c.estimator, rows=rows,
                            sample_t=meas.sample_t, sample_phi1=meas.sample_phi1,
                            sample_w1=meas.sample_w1, z0=self.z, prev=self.last_fit,
+                           impact_t=meas.impact_t,
                            restart=time.perf_counter() < start + 0.4 * s.budget,
                            deadline=start + 0.6 * s.budget)
             if est.info is not None and est.cost <= s.trust_cost:
@@ -368,7 +369,9 @@ class ClosedLoopLaunch:
         sim = Simulator(plant.bell, lr=plant.lr, torque=g * self.torque,
                         sample_t=np.arange(int(t_sample_end * rate) + 1) / rate)
         policy = _Policy(self)
-        run = run_staged(sim, policy, gain=g, max_pushes=self.settings.max_pushes)
+        hear = self.estimator.audible_speed if self.estimator.sigma_impact > 0 else None
+        run = run_staged(sim, policy, gain=g, max_pushes=self.settings.max_pushes,
+                         audible_speed=hear)
         return sim, run, policy
 
     def realise(self, plant, torque) -> PiecewiseConstant:

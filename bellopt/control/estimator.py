@@ -23,7 +23,7 @@ from scipy.optimize import least_squares
 
 from ..params import Bell, ParameterError
 from ..sim.simulator import SimulationOptions, simulate
-from .staged import table
+from .staged import audible, table
 
 __all__ = ["PARAMETERS", "Estimate", "EstimatorSettings", "apply_estimate", "estimate", "model_run"]
 
@@ -73,6 +73,16 @@ class EstimatorSettings:
     forget : float
         Weight of the arrival cost, in ``(0, 1]`` (below 1 because windows
         overlap, so the same samples would otherwise count several times).
+    sigma_impact : float
+        Timing noise of a microphone that hears the clapper strike, s; with
+        ``0`` (default) the estimator uses the encoder only. Otherwise every
+        heard impact in the fitted span adds a residual: the time to the
+        model's nearest heard impact over ``sigma_impact``, capped at
+        ``max_impact_shift``.
+    audible_speed : float
+        An impact is heard when its closing speed ``|w2 - w1|`` is at least this, rad/s.
+    max_impact_shift : float
+        Cap of an impact's time residual, s (an impact the model lacks).
     sigma_clapper : tuple of float
         Spread of the clapper's relative angle (rad) and rate (rad/s) at the
         window start around the previous fit's prediction.
@@ -91,6 +101,9 @@ class EstimatorSettings:
     window: float = 8.0
     forget: float = 0.5
     sigma_clapper: tuple = (0.05, 0.5)
+    sigma_impact: float = 0.0
+    audible_speed: float = 0.05
+    max_impact_shift: float = 0.3
 
     def __post_init__(self):
         known = set(PARAMETERS) | {f for f in Bell.__dataclass_fields__ if f != "name"}
@@ -102,6 +115,9 @@ class EstimatorSettings:
             raise ParameterError("estimator: need one prior spread per parameter")
         if not (math.isfinite(self.window) and self.window >= 0):
             raise ParameterError(f"estimator: window must be a time >= 0 s, got {self.window!r}")
+        if not (math.isfinite(self.sigma_impact) and self.sigma_impact >= 0):
+            raise ParameterError("estimator: sigma_impact must be a time >= 0 s (0: no "
+                                 f"microphone), got {self.sigma_impact!r}")
         if not 0 < self.forget <= 1:
             raise ParameterError(f"estimator: forget must be in (0, 1], got {self.forget!r}")
         for name in ("bound", "sigma_phi", "sigma_w", "sample_rate"):
@@ -116,7 +132,9 @@ class EstimatorSettings:
                 "sample_rate": self.sample_rate, "min_samples": self.min_samples,
                 "max_nfev": self.max_nfev, "max_nfev_warm": self.max_nfev_warm,
                 "restart_cost": self.restart_cost, "window": self.window,
-                "forget": self.forget, "sigma_clapper": list(self.sigma_clapper)}
+                "forget": self.forget, "sigma_clapper": list(self.sigma_clapper),
+                "sigma_impact": self.sigma_impact, "audible_speed": self.audible_speed,
+                "max_impact_shift": self.max_impact_shift}
 
     @classmethod
     def from_dict(cls, d: dict) -> EstimatorSettings:
@@ -263,9 +281,23 @@ def _start(e: Estimate, win, c) -> Estimate:
                     x0=x0)
 
 
-def _residual(p, bell, lr, torque, settings, rows, st, sphi, sw, win=None):
+def _impact_residual(run, t0, heard, settings):
+    """Signed time from each heard impact to the model's nearest heard one, in noise units."""
+    cap = settings.max_impact_shift
+    model = audible(run.impacts, settings.audible_speed) + t0
+    if not len(model):
+        return np.full(len(heard), cap / settings.sigma_impact)
+    if len(model) == 1:
+        return np.clip(model[0] - heard, -cap, cap) / settings.sigma_impact
+    i = np.clip(np.searchsorted(model, heard), 1, len(model) - 1)
+    d = np.where(np.abs(model[i - 1] - heard) <= np.abs(model[i] - heard), model[i - 1] - heard,
+                 model[i] - heard)
+    return np.clip(d, -cap, cap) / settings.sigma_impact
+
+
+def _residual(p, bell, lr, torque, settings, rows, st, sphi, sw, win=None, heard=()):
     npar = len(settings.parameters)
-    n_out = 2 * len(st) + len(p) + (0 if win is None else npar)
+    n_out = 2 * len(st) + len(p) + (0 if win is None else npar) + len(heard)
     z = np.asarray(p[:npar])
     try:
         e = apply_estimate(bell, lr, settings, z)
@@ -280,6 +312,8 @@ def _residual(p, bell, lr, torque, settings, rows, st, sphi, sw, win=None):
         return np.full(n_out, 1e3)
     parts = [(run.sample_x[:n, 0] - sphi) / settings.sigma_phi,
              (run.sample_x[:n, 2] - sw) / settings.sigma_w, z]
+    if len(heard):
+        parts.append(_impact_residual(run, e.t0, heard, settings))
     if win is not None:
         parts += [win.chol_arrival.T @ (z - win.z_arrival),
                   (np.asarray(p[npar:]) - win.clapper_guess) / np.asarray(settings.sigma_clapper)]
@@ -313,7 +347,7 @@ def _window(settings, torque, rows, st, sphi, sw, prev):
 
 def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSettings, rows,
              sample_t, sample_phi1, sample_w1, z0=None, prev: Estimate | None = None,
-             restart: bool = True, deadline: float = math.inf) -> Estimate:
+             impact_t=None, restart: bool = True, deadline: float = math.inf) -> Estimate:
     """Fit the bell to the encoder samples seen so far.
 
     Parameters
@@ -333,6 +367,8 @@ def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSetting
         Measured angle (rad) and angular velocity (rad/s).
     z0 : array_like, optional
         Warm start (default: nominal, ``z = 0``).
+    impact_t : ndarray, shape (m,), optional
+        Times of the heard impacts (used when ``settings.sigma_impact > 0``), s.
     prev : Estimate, optional
         The previous fit: with ``settings.window > 0`` its model run gives the
         clapper guess at the window start and its information the arrival cost.
@@ -352,7 +388,9 @@ def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSetting
     if len(sample_t) < settings.min_samples:
         return apply_estimate(bell, lr, settings, z0)
     data = (np.asarray(sample_t), np.asarray(sample_phi1), np.asarray(sample_w1))
-    fit = _Fit(bell, lr, torque, settings, rows, data, deadline)
+    heard = np.zeros(0) if impact_t is None or settings.sigma_impact <= 0 else \
+        np.asarray(impact_t, float)
+    fit = _Fit(bell, lr, torque, settings, rows, data, deadline, heard[heard <= data[0][-1]])
     windowed = prev is not None and prev.t0 > 0.0
     win = _window(settings, torque, rows, *data, prev) if windowed else None
     if win is None:
@@ -373,15 +411,17 @@ def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSetting
 class _Fit:
     """One decision's least-squares fits; keeps the best point evaluated."""
 
-    def __init__(self, bell, lr, torque, settings, rows, data, deadline):
+    def __init__(self, bell, lr, torque, settings, rows, data, deadline, heard):
         self.fixed = (bell, lr, torque, settings, rows)
+        self.heard = heard
         self.data, self.deadline, self.s = data, deadline, settings
         self.cost, self.p, self.info, self.late, self.win = math.inf, None, None, False, None
 
     def _run(self, start, lo, hi, win, nfev):
         """Least squares from ``start``; the result replaces the current one if better."""
         j = 0 if win is None else int(np.searchsorted(self.data[0], win.t0)) + 1
-        args = (*self.fixed, *(d[j:] for d in self.data), win)
+        heard = self.heard if win is None else self.heard[self.heard > win.t0]
+        args = (*self.fixed, *(d[j:] for d in self.data), win, heard)
         best = [math.inf, None]
 
         def fun(p):

@@ -11,7 +11,7 @@ at the row boundary while a forked probe looks ahead to the push start.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -19,8 +19,8 @@ from ..sim.events import EVENT_KINDS, EventLog
 from ..sim.model import MOTOR_ZONE
 from ..sim.schedules import PiecewiseConstant
 
-__all__ = ["ENCODER_KINDS", "PUSH_STARTS", "Measurements", "StagedRun", "nudge_into_zone", "run_staged",
-           "table"]
+__all__ = ["ENCODER_KINDS", "PUSH_STARTS", "Measurements", "StagedRun", "audible", "nudge_into_zone",
+           "run_staged", "table"]
 
 #: Events that start a push.
 PUSH_STARTS = ("zone_enter", "motor_reverse")
@@ -75,6 +75,10 @@ class Measurements:
         Encoder sample times up to ``t``, s.
     sample_phi1, sample_w1 : ndarray, shape (n,)
         Bell angle (rad) and angular velocity (rad/s) at ``sample_t``.
+    impact_t : ndarray, shape (m,)
+        Times of the impacts heard so far (closing speed at least the
+        ``audible`` speed given to :func:`run_staged`), s: what a microphone
+        gives. Empty when ``audible`` is None.
     """
 
     t: float
@@ -84,13 +88,34 @@ class Measurements:
     sample_t: np.ndarray
     sample_phi1: np.ndarray
     sample_w1: np.ndarray
+    impact_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
-def _measure(t_dec, seen, probe, x_start) -> Measurements:
+def audible(impacts: EventLog, v_min: float) -> np.ndarray:
+    """Times of the impacts a microphone hears: closing speed at least ``v_min``.
+
+    Parameters
+    ----------
+    impacts : EventLog
+        Impacts and sticks.
+    v_min : float
+        Smallest relative angular velocity ``|w2 - w1|`` heard, rad/s.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        s.
+    """
+    xb = impacts.x_before
+    return impacts.t[np.abs(xb[:, 3] - xb[:, 2]) >= v_min] if len(impacts) else np.zeros(0)
+
+
+def _measure(t_dec, seen, probe, x_start, heard) -> Measurements:
     st, sx = probe.samples()
     n = int(np.searchsorted(st, t_dec + _EPS, side="right"))
     return Measurements(t=float(t_dec), phi1=float(x_start[0]), w1=float(x_start[2]), events=seen,
-                        sample_t=st[:n], sample_phi1=sx[:n, 0], sample_w1=sx[:n, 2])
+                        sample_t=st[:n], sample_phi1=sx[:n, 0], sample_w1=sx[:n, 2],
+                        impact_t=np.asarray(heard, float))
 
 
 @dataclass
@@ -142,7 +167,7 @@ def _next_start(sim, t_dec: float, max_wait: float):
 
 
 def run_staged(sim, decide, *, gain: float = 1.0, max_pushes: int = 200,
-               max_wait: float = 20.0) -> StagedRun:
+               max_wait: float = 20.0, audible_speed: float | None = None) -> StagedRun:
     """Run ``sim`` push by push, asking ``decide`` for each push's amplitude.
 
     Parameters
@@ -159,6 +184,9 @@ def run_staged(sim, decide, *, gain: float = 1.0, max_pushes: int = 200,
     max_pushes : int
     max_wait : float
         Longest wait for the next push start, s.
+    audible_speed : float, optional
+        Give the decisions the times of the impacts with at least this closing
+        speed, rad/s (a microphone); None: the encoder only.
 
     Returns
     -------
@@ -168,7 +196,8 @@ def run_staged(sim, decide, *, gain: float = 1.0, max_pushes: int = 200,
     t_b = t_dec = 0.0
     status = "max_pushes"
     seen = EventLog.concatenate([])
-    meas = _measure(0.0, seen, sim, sim.x)
+    heard = []
+    meas = _measure(0.0, seen, sim, sim.x, heard)
     for k in range(max_pushes):
         amp = decide(k, meas, rows)
         if amp is None:
@@ -186,10 +215,12 @@ def run_staged(sim, decide, *, gain: float = 1.0, max_pushes: int = 200,
         sim.set_schedule(table(rows, gain))
         new = probe.events_since(t_dec + _EPS).window(-np.inf, t_dec2 + _EPS)
         parts.append(new.select(*ENCODER_KINDS))
+        if audible_speed is not None:
+            heard.extend(audible(new.select("impact", "stick"), audible_speed))
         seen = EventLog.concatenate(parts)
         parts = [seen]
         start = seen.select(*PUSH_STARTS)
-        meas = _measure(t_dec2, seen, probe, start.x_before[-1])
+        meas = _measure(t_dec2, seen, probe, start.x_before[-1], heard)
         sim.advance(t_b2)
         t_b, t_dec = t_b2, t_dec2
         decisions.append(t_dec)

@@ -1,6 +1,7 @@
 """Closed-loop launch controller: estimator, closed loop vs replay, end to end, CLI."""
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import inspect
 import json
@@ -21,11 +22,11 @@ from bellopt.control import (
     load_controller,
     save_controller,
 )
-from bellopt.control.staged import table
+from bellopt.control.staged import audible, run_staged, table
 from bellopt.params import heart_of_lodz, save_bell
 from bellopt.robust import Plant
 from bellopt.sim.schedules import PiecewiseConstant
-from bellopt.sim.simulator import simulate
+from bellopt.sim.simulator import Simulator, simulate
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -180,6 +181,38 @@ def test_cli_launch_output_replays_identically(double_kiss, tmp_path, capsys):
     assert len(replay) == len(again) > 50
     np.testing.assert_allclose([i["t"] for i in replay], again.t, rtol=0, atol=1e-9)
     np.testing.assert_allclose([i["w1_before"] for i in replay], again.x_before[:, 2], atol=1e-9)
+
+
+def test_a_controller_with_a_microphone_hears_the_strikes_and_replays_identically(double_kiss):
+    ctl, _, _ = double_kiss
+    ctl = dataclasses.replace(ctl, estimator=EstimatorSettings(sigma_impact=0.003))
+    plant = _plant(ctl, gain=1.03, D_b=0.91, k=1.04, B_b=1.017, dlr=0.006)
+    sim = Simulator(plant.bell, lr=plant.lr, torque=1.03 * ctl.torque,
+                    sample_t=np.arange(1501) / 10.0)
+    seen = []
+
+    def decide(k, meas, rows):
+        seen.append(meas)
+        return None if k >= 6 else ctl.plan[k]
+
+    run_staged(sim, decide, gain=1.03, audible_speed=ctl.estimator.audible_speed)
+    full = simulate(plant.bell, lr=plant.lr, torque=1.03 * ctl.torque, t_end=seen[-1].t,
+                    schedule=sim.schedule)
+    heard = audible(full.impacts, ctl.estimator.audible_speed)
+    assert len(heard) > 3 and len(heard) < len(full.impacts) + 1
+    np.testing.assert_allclose(seen[-1].impact_t, heard[heard <= seen[-1].t], atol=1e-9)
+    res = ctl.run(plant, t_end=150.0)
+    assert res.status == "ok", res.message
+    rep = simulate(plant.bell, lr=plant.lr, torque=1.03 * ctl.torque, t_end=150.0,
+                   schedule=res.schedule)
+    np.testing.assert_allclose(res.run.impacts.t, rep.impacts.t, rtol=0, atol=1e-9)
+
+
+def test_optimize_refuses_a_microphone_without_closed_loop(tmp_path, capsys):
+    code = main(["optimize", "--lr", "0", "--torque", "229.6", "--microphone", "0.003",
+                 "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2 and "--microphone" in err and len(err.strip().splitlines()) == 1
 
 
 def test_a_controller_for_another_bell_or_torque_says_so(double_kiss, tmp_path, capsys):
