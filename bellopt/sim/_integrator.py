@@ -177,26 +177,59 @@ def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
     """Coefficients ``F`` (7, 4) of DOP853's 7th-order interpolant over the step.
 
     ``K[0..12]`` must hold the step's stages and f at its end; fills K[13..15].
+    As in :func:`step`, the four components are summed side by side and the extra
+    stages' states are tuples, and the right-hand sides are inlined (each component's
+    sums in the same order as one at a time, so the values are the same bit for bit).
+    ``xs`` is not used (kept for the signature).
     """
+    x0, x1, x2, x3 = x[0], x[1], x[2], x[3]
     for s in range(3):
-        for j in range(4):
-            acc = 0.0
-            for q in range(_AX_IDX.shape[1]):
-                m = _AX_IDX[s, q]
-                acc += _A_EXTRA[s, m] * K[m, j]
-            xs[j] = x[j] + h * acc
-        rhs(xs, p, amp(t + _C_EXTRA[s] * h, c) * gate, mode, sigma, K[13 + s])
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        a3 = 0.0
+        for q in range(_AX_IDX.shape[1]):
+            m = _AX_IDX[s, q]
+            a = _A_EXTRA[s, m]
+            a0 += a * K[m, 0]
+            a1 += a * K[m, 1]
+            a2 += a * K[m, 2]
+            a3 += a * K[m, 3]
+        y = (x0 + h * a0, x1 + h * a1, x2 + h * a2, x3 + h * a3)
+        u = amp(t + _C_EXTRA[s] * h, c) * gate
+        if mode == 0:
+            d = _free(y, p, u)
+            K[13 + s, 0] = d[0]
+            K[13 + s, 1] = d[1]
+            K[13 + s, 2] = d[2]
+            K[13 + s, 3] = d[3]
+        else:
+            e = _stuck(y, p, u, sigma)
+            K[13 + s, 0] = e[0]
+            K[13 + s, 1] = e[1]
+            K[13 + s, 2] = e[2]
+            K[13 + s, 3] = e[3]
     for j in range(4):
         dy = xnew[j] - x[j]
         F[0, j] = dy
         F[1, j] = h * K[0, j] - dy
         F[2, j] = 2.0 * dy - h * (K[12, j] + K[0, j])
-        for r in range(4):
-            acc = 0.0
-            for q in range(_D_IDX.shape[0]):
-                m = _D_IDX[q]
-                acc += _D[r, m] * K[m, j]
-            F[3 + r, j] = h * acc
+    for r in range(4):
+        b0 = 0.0
+        b1 = 0.0
+        b2 = 0.0
+        b3 = 0.0
+        for q in range(_D_IDX.shape[0]):
+            m = _D_IDX[q]
+            d = _D[r, m]
+            b0 += d * K[m, 0]
+            b1 += d * K[m, 1]
+            b2 += d * K[m, 2]
+            b3 += d * K[m, 3]
+        F[3 + r, 0] = h * b0
+        F[3 + r, 1] = h * b1
+        F[3 + r, 2] = h * b2
+        F[3 + r, 3] = h * b3
 
 
 @njit(cache=True, inline='always')
