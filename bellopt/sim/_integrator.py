@@ -172,7 +172,7 @@ def accepted_step(t, x, hh, p, c, gate, mode, sigma, rtol, atol, K, xnew, counte
         rejected = True
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, fastmath=FASTMATH)
 def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
     """Coefficients ``F`` (7, 4) of DOP853's 7th-order interpolant over the step.
 
