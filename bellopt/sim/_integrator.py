@@ -2,7 +2,8 @@
 
 Private part of the kernel (:mod:`bellopt.sim._kernel` drives it). The error
 control is scipy's (``scipy.integrate._ivp.rk``): the 5th/3rd-order blended
-estimate, safety 0.9, factors in [0.2, 10], no growth right after a rejection.
+estimate, safety 0.9, factors in [0.2, 10], no growth right after a rejection
+(the factor ``err ** (-1/8)`` is computed to 1e-5, :func:`_step_factor`).
 The right-hand side of each phase comes from :mod:`bellopt.sim._generated`.
 
 Shapes: ``x`` (4,), ``K`` (16, 4) stage derivatives (rows 0..11 the stages,
@@ -10,10 +11,11 @@ Shapes: ``x`` (4,), ``K`` (16, 4) stage derivatives (rows 0..11 the stages,
 (7, 4) coefficients of the 7th-order interpolant. ``c`` holds the motor
 amplitude's quadratic piece, ``gate`` the motor's sign times on/off.
 """
-import math
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 from . import _generated as G
 from ._dop853 import _A_EXTRA, _AX_IDX, _B, _C, _C_EXTRA, _D, _D_IDX, _E3, _E5, _NZ_IDX, _NZ_PTR, _NZ_VAL
@@ -120,8 +122,9 @@ def step(t, x, h, p, c, gate, mode, sigma, K, xnew):
 
 
 @njit(cache=True, inline='always')
-def error_norm(K, h, x, xnew, rtol, atol):
-    """scipy's DOP853 error norm of the step (accept when < 1)."""
+def error_parts(K, h, x, xnew, rtol, atol):
+    """scipy's DOP853 error norm of the step as ``(a, d)``: the norm is ``a / sqrt(d)``
+    (accept when ``a * a < d``), ``a = 0`` when it is zero."""
     e5 = 0.0
     e3 = 0.0
     for j in range(4):
@@ -134,15 +137,55 @@ def error_norm(K, h, x, xnew, rtol, atol):
             a3 += _E3[m] * K[m, j]
         e5 += (a5 / sc) ** 2
         e3 += (a3 / sc) ** 2
-    if e5 == 0.0 and e3 == 0.0:
-        return 0.0
-    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * 4.0)
+    return abs(h) * e5, (e5 + 0.01 * e3) * 4.0
+
+
+@intrinsic
+def _bits(typingctx, v):
+    """The IEEE bits of a float64, as an int64."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def _from_bits(typingctx, b):
+    """The float64 whose IEEE bits are ``b`` (int64)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+    return types.float64(types.int64), codegen
+
+
+_ONE_BITS = 1023 << 52
+_MANTISSA = (1 << 52) - 1
+#: 2 ** (-r / 16), r = 0..15.
+_POW2_16 = 2.0 ** (-np.arange(16) / 16.0)
+#: m ** (-1/16) on [1, 2] as a quartic in m - 1 (Chebyshev fit, within 1e-5).
+_R16 = (0.9999901463414388, -0.062181377196378784, 0.03069585026753356,
+        -0.014644820234700002, 0.0037506469496263045)
 
 
 @njit(cache=True, inline='always')
-def _root8(e):
-    """``e ** (1/8)`` by three square roots (the step control's exponent; a fraction of pow's cost)."""
-    return math.sqrt(math.sqrt(math.sqrt(e)))
+def _step_factor(a, d):
+    """The controller's factor ``0.9 err ** (-1/8)`` for the norm ``err = a / sqrt(d)``, to 1e-5.
+
+    ``err ** (-1/8) = q ** (-1/16)``, ``q = a * a / d = m 2^k`` (``m`` in [1, 2)): a
+    quartic in ``m`` and a table of ``2 ** (-r / 16)``. On the path from one step to the
+    next this is one division and a few multiplications where ``err ** (1/8)`` by square
+    roots took a square root, a division, three more square roots and a division.
+    A factor off by 1e-5 changes the next step's size by that much, which moves the
+    solution far less than its error (the local errors go as ``h ** 9``). Returns 0 for
+    an infinite or NaN norm (as ``0.9 / inf``: the smallest factor).
+    """
+    q = a * a / d
+    if not q < 1e300:
+        return 0.0
+    q = max(q, 1e-20)  # err 1e-10: the factor is capped at 10 below that anyway
+    b = _bits(q)
+    k = (b >> 52) - 1023
+    t = _from_bits((b & _MANTISSA) | _ONE_BITS) - 1.0
+    r = _R16[0] + t * (_R16[1] + t * (_R16[2] + t * (_R16[3] + t * _R16[4])))
+    return _SAFETY * r * _POW2_16[k & 15] * _from_bits((1023 - (k >> 4)) << 52)
 
 
 @njit(cache=True, inline='always')
@@ -161,14 +204,14 @@ def accepted_step(t, x, hh, p, c, gate, mode, sigma, rtol, atol, K, xnew, counte
             return 0.0, 0.0, rejected, INACTIVE
         step(t, x, hh, p, c, gate, mode, sigma, K, xnew)
         lam = rhs(xnew, p, amp(t + hh, c) * gate, mode, sigma, K[12])
-        err = error_norm(K, hh, x, xnew, rtol, atol)
-        if err < 1.0:
-            fac = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY / _root8(err))
+        a, d = error_parts(K, hh, x, xnew, rtol, atol)
+        if a == 0.0 or a * a < d:
+            fac = _MAX_FACTOR if a == 0.0 else min(_MAX_FACTOR, _step_factor(a, d))
             if rejected:
                 fac = min(1.0, fac)
             return hh, hh * fac, rejected, lam
         counters[1] += 1
-        hh *= max(_MIN_FACTOR, _SAFETY / _root8(err))
+        hh *= max(_MIN_FACTOR, _step_factor(a, d))
         rejected = True
 
 
@@ -177,10 +220,10 @@ def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
     """Coefficients ``F`` (7, 4) of DOP853's 7th-order interpolant over the step.
 
     ``K[0..12]`` must hold the step's stages and f at its end; fills K[13..15].
-    As in :func:`step`, the four components are summed side by side and the extra
-    stages' states are tuples, and the right-hand sides are inlined (each component's
-    sums in the same order as one at a time, so the values are the same bit for bit).
-    ``xs`` is not used (kept for the signature).
+    As in :func:`step`, the four components are summed side by side, the extra
+    stages' states are tuples and their right-hand sides are inlined (compiled with
+    the step's flags: this function calls no other compiled one, see
+    :mod:`bellopt.sim._jit`). ``xs`` is not used (kept for the signature).
     """
     x0, x1, x2, x3 = x[0], x[1], x[2], x[3]
     for s in range(3):

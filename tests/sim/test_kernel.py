@@ -90,3 +90,18 @@ def test_compiled_and_cached_kernels_agree(tmp_path):
     assert len(list((tmp_path / "cache").rglob("*.nbc"))) > 5  # the second run had a cache
     for key in runs[0].files:
         assert np.array_equal(runs[0][key], runs[1][key]), key
+
+
+def test_step_factor_is_err_to_the_minus_one_eighth():
+    """The controller's factor 0.9 err**(-1/8), from err = a / sqrt(d), to 1e-5 over
+    the norms a run meets; an infinite or NaN norm gives 0 (the smallest factor)."""
+    from numba import njit
+
+    from bellopt.sim._integrator import _step_factor
+
+    factor = njit(lambda a, d: _step_factor(a, d))
+    err = np.concatenate([10.0 ** np.linspace(-10, 6, 4001), [1.0, np.nextafter(1.0, 0.0), 2.0]])
+    for d in (1e-30, 3.7, 1e40):
+        got = np.array([factor(e * np.sqrt(d), d) for e in err])
+        assert np.max(np.abs(got / (0.9 * err ** -0.125) - 1.0)) < 1e-5
+    assert factor(np.inf, 1.0) == 0.0 and factor(np.nan, 1.0) == 0.0
