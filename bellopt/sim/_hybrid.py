@@ -161,15 +161,14 @@ def any_fired(x, xnew, ds, armed, g0, g1):
 
 
 @njit(cache=True, inline='always')
-def _guard_and_rate(tau, i, h, x, F, ds, opt, alpha):
-    """Guard ``i`` (any but the release guard) at ``t + tau`` on the interpolant and its rate
-    there (d/dtau of the same interpolant); ``(INACTIVE, 0)`` where :func:`guard` gives
-    INACTIVE.
+def _guard_and_rate(s, i, x, F, ds, opt, alpha):
+    """Guard ``i`` (any but the release guard) at the fraction ``s`` of the step on the
+    interpolant and its rate there in ``s`` (d/ds of the same interpolant: the rate in
+    time over the step's length); ``(INACTIVE, 0)`` where :func:`guard` gives INACTIVE.
 
     Only the components the guard reads are interpolated (each component is
     interpolated alone, so the values are those of the full interpolant).
     """
-    s = tau / h
     if i == G_IMPACT_P or i == G_IMPACT_M:
         if ds[0] == 1:
             return INACTIVE, 0.0
@@ -177,12 +176,12 @@ def _guard_and_rate(tau, i, h, x, F, ds, opt, alpha):
         y0, d0 = dense_component_d(F, x, s, 0)
         r = y1 - y0
         if i == G_IMPACT_P:
-            return alpha - r, -(d1 - d0) / h
-        return alpha + r, (d1 - d0) / h
+            return alpha - r, -(d1 - d0)
+        return alpha + r, d1 - d0
     if i == G_ZONE:
         y, d = dense_component_d(F, x, s, 0)
         a = abs(y)
-        da = d / h if y >= 0.0 else -d / h
+        da = d if y >= 0.0 else -d
         return ((ZONE - a), -da) if ds[2] == 1 else ((a - ZONE), da)
     if i == G_BELL_DIR:
         if not (ds[2] == 1 or opt.turns != 0):
@@ -197,7 +196,7 @@ def _guard_and_rate(tau, i, h, x, F, ds, opt, alpha):
             return INACTIVE, 0.0
         j, sg = 3, ds[5]
     y, d = dense_component_d(F, x, s, j)
-    return sg * y, sg * d / h
+    return sg * y, sg * d
 
 
 @njit(cache=True, inline='always')
@@ -205,7 +204,7 @@ def _guard_at(tau, i, t, h, x, F, p, c, gate, ds, opt, xt):
     """Value of guard ``i`` at ``t + tau`` on the interpolant (the release guard evaluates
     the contact torque at the interpolated state, the others :func:`_guard_and_rate`)."""
     if i != G_RELEASE:
-        return _guard_and_rate(tau, i, h, x, F, ds, opt, p[7])[0]
+        return _guard_and_rate(tau / h, i, x, F, ds, opt, p[7])[0]
     dense_eval(F, x, tau / h, xt)
     return guard(i, xt, p, amp(t + tau, c) * gate, ds, opt)
 
@@ -245,45 +244,50 @@ def _newton(i, lo, glo, hi, ghi, hh, x, F, ds, opt, ttol, alpha):
     (the guards' rates come with it), kept inside the bracket, which every evaluation
     narrows; once a step is below ``ttol / 2`` two probes close the bracket to ``ttol``.
     Returns the bracket's upper end, where the guard is negative, as :func:`_illinois`.
-    Converges in 3-5 evaluations where regula falsi takes about a dozen."""
-    tau = (lo * ghi - hi * glo) / (ghi - glo)
-    if not (lo < tau < hi):
-        tau = 0.5 * (lo + hi)
+    Converges in 3-5 evaluations where regula falsi takes about a dozen. It works in
+    fractions of the step (the interpolant's variable), which saves two divisions per
+    evaluation on the path from one to the next."""
+    lo = lo / hh
+    hi = hi / hh
+    tol = ttol / hh
+    s = (lo * ghi - hi * glo) / (ghi - glo)
+    if not (lo < s < hi):
+        s = 0.5 * (lo + hi)
     for _ in range(100):
-        if hi - lo <= ttol:
+        if hi - lo <= tol:
             break
-        gv, gd = _guard_and_rate(tau, i, hh, x, F, ds, opt, alpha)
+        gv, gd = _guard_and_rate(s, i, x, F, ds, opt, alpha)
         if gv < 0.0:
-            hi = tau
+            hi = s
         elif gv > 0.0:
-            lo = tau
+            lo = s
         else:
-            hi = tau
+            hi = s
             break
-        if hi - lo <= ttol:
+        if hi - lo <= tol:
             break
-        dt = -gv / gd if gd != 0.0 else math.inf
-        if abs(dt) < 0.5 * ttol:
+        ds_ = -gv / gd if gd != 0.0 else math.inf
+        if abs(ds_) < 0.5 * tol:
             # Converged: probe just around the root so that the bracket closes to ttol.
-            a = max(tau - 0.5 * ttol, lo)
-            b = min(tau + 0.5 * ttol, hi)
-            ga = _guard_and_rate(a, i, hh, x, F, ds, opt, alpha)[0] if a > lo else 1.0
+            a = max(s - 0.5 * tol, lo)
+            b = min(s + 0.5 * tol, hi)
+            ga = _guard_and_rate(a, i, x, F, ds, opt, alpha)[0] if a > lo else 1.0
             if ga < 0.0:
                 hi = a
             elif a > lo:
                 lo = a
             if b < hi:
-                gb = _guard_and_rate(b, i, hh, x, F, ds, opt, alpha)[0]
+                gb = _guard_and_rate(b, i, x, F, ds, opt, alpha)[0]
                 if gb < 0.0:
                     hi = b
                 elif gb > 0.0:
                     lo = b
-            tau = 0.5 * (lo + hi)
+            s = 0.5 * (lo + hi)
             continue
-        tau = tau + dt
-        if not (lo < tau < hi):
-            tau = 0.5 * (lo + hi)
-    return hi
+        s = s + ds_
+        if not (lo < s < hi):
+            s = 0.5 * (lo + hi)
+    return hi * hh
 
 
 @njit(cache=True, _nrt=False)
