@@ -380,7 +380,7 @@ def locate(t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt):
     return best, tau_best
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline='always')
 def locate_passages(limit, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt, which,
                     when):
     """Recorded passages inside ``(0, limit]``, in time order: their guards into
@@ -388,6 +388,8 @@ def locate_passages(limit, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt
 
     They change no dynamics, so the step goes on through them; each guard
     crosses at most once per step (as every guard: a sign change over the step).
+    Inlined into the kernel's run loop, as its passage logging (the cost of a call's
+    arguments).
     """
     n = 0
     for i in range(N_GUARDS):

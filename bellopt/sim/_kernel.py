@@ -205,12 +205,14 @@ def _over_rate(counters, t, max_rate):
     return counters[C_RATE_N] > max_rate
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline='always')
 def _log_passages(n_pass, which, when, log, n_log, t, hh, x, F, p, c, gate, ds, armed, g1, opt,
                   counters, xt, xe):
     """Log the recorded passages of a step from its interpolant and flip their signs.
 
-    Returns ``(n_log, over_rate)``.
+    Returns ``(n_log, over_rate)``. Inlined into :func:`run`: a call hands over every
+    field of every array and named tuple in its arguments (about 150 words here), which
+    cost more than the logging itself.
     """
     over = False
     for k in range(n_pass):
