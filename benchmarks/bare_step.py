@@ -4,8 +4,9 @@ A compiled loop of nothing but adaptive DOP853 steps (12 evaluations of the
 generated right-hand side with the motor off, scipy's error norm and step
 control) from a swinging state, without events, guards, logging or dense
 output. It uses the coefficients and generated equations of the package but
-none of the kernel's code, and the same means of speed as the kernel (stage
-states and parameters as tuples, no reference counting, fused multiply-adds), so it is the fastest
+none of the kernel's code (but for the step control's factor, ``_step_factor``), and
+the same means of speed as the kernel (stage states and parameters as tuples, no
+reference counting, fused multiply-adds), so it is the fastest
 step these equations allow; the kernel's cost per step divided by this one is
 its overhead factor. Batches of ``BATCH`` steps restart from the swinging state,
 so that the angles stay at a ringing bell's amplitudes (a bell decaying to rest
@@ -22,6 +23,7 @@ from numba import njit
 from bellopt import heart_of_lodz
 from bellopt.sim import _generated as G
 from bellopt.sim._dop853 import _B, _E3, _E5, _NZ_IDX, _NZ_PTR, _NZ_VAL
+from bellopt.sim._integrator import _step_factor
 from bellopt.sim._jit import FASTMATH
 
 #: Steps per batch from the swinging start (about 40 s of swing).
@@ -82,9 +84,11 @@ def _bare_run(x, pa, u, h, n, rtol, atol, K):
                     a3 += _E3[m] * K[m, j]
                 e5 += (a5 / sc) ** 2
                 e3 += (a3 / sc) ** 2
-            err = 0.0 if e5 == 0.0 else h * e5 / math.sqrt((e5 + 0.01 * e3) * 4.0)
-            fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 / math.sqrt(math.sqrt(math.sqrt(err)))))
-            if err < 1.0:
+            # The norm is a / sqrt(d); the factor 0.9 norm ** (-1/8) as the kernel computes it.
+            a = h * e5
+            d = (e5 + 0.01 * e3) * 4.0
+            fac = 10.0 if a == 0.0 else min(10.0, max(0.2, _step_factor(a, d)))
+            if a == 0.0 or a * a < d:
                 X = xn
                 for j in range(4):
                     K[0, j] = K[12, j]
