@@ -216,14 +216,14 @@ def accepted_step(t, x, hh, p, c, gate, mode, sigma, rtol, atol, K, xnew, counte
 
 
 @njit(cache=True, _nrt=False, fastmath=FASTMATH)
-def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, xs, F):
+def dense_prepare(t, x, xnew, h, p, c, gate, mode, sigma, K, F):
     """Coefficients ``F`` (7, 4) of DOP853's 7th-order interpolant over the step.
 
     ``K[0..12]`` must hold the step's stages and f at its end; fills K[13..15].
     As in :func:`step`, the four components are summed side by side, the extra
     stages' states are tuples and their right-hand sides are inlined (compiled with
     the step's flags: this function calls no other compiled one, see
-    :mod:`bellopt.sim._jit`). ``xs`` is not used (kept for the signature).
+    :mod:`bellopt.sim._jit`).
     """
     x0, x1, x2, x3 = x[0], x[1], x[2], x[3]
     for s in range(3):

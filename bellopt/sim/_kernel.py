@@ -80,7 +80,7 @@ Model = namedtuple("Model", "p breaks coefs")
 Options = namedtuple("Options", "rtol atol hmax stick_speed max_rate ttol turns zero")
 Log = namedtuple("Log", "t kind side xb xa ed")
 Samples = namedtuple("Samples", "t x")
-Work = namedtuple("Work", "K Kr F xs xnew xt xe g0 g1 which when")
+Work = namedtuple("Work", "K Kr F xnew xt xe g0 g1 which when")
 
 
 def new_state(x, h0):
@@ -93,7 +93,7 @@ def new_work():
     """Scratch arrays of :func:`run`. The compiled code runs without numba's reference
     counting (``_nrt=False``: it allocates nothing, and the atomic counts on every array
     handed to a helper cost a fifth of a run), so its arrays come from here."""
-    return Work(np.empty((16, 4)), np.empty((16, 4)), np.empty((7, 4)), np.empty(4), np.empty(4),
+    return Work(np.empty((16, 4)), np.empty((16, 4)), np.empty((7, 4)), np.empty(4),
                 np.empty(4), np.empty(4), np.empty(N_GUARDS), np.empty(N_GUARDS),
                 np.empty(N_GUARDS, np.int64), np.empty(N_GUARDS))
 
@@ -295,7 +295,7 @@ def run(st, model, opt, log, samples, t_end, work):
     t, h = st.clock[0], st.clock[1]
     cap = log.t.shape[0]
     n_samp = counters[C_SAMPLES]
-    K, Kr, F, xs, xnew, xt, xe = work.K, work.Kr, work.F, work.xs, work.xnew, work.xt, work.xe
+    K, Kr, F, xnew, xt, xe = work.K, work.Kr, work.F, work.xnew, work.xt, work.xe
     g0, g1, which, when = work.g0, work.g1, work.which, work.when
     k_int = 0
     need_f = True
@@ -344,7 +344,7 @@ def run(st, model, opt, log, samples, t_end, work):
         fired = any_fired(x, xnew, ds, armed, g0, g1)
         dense = fired or (n_samp < samples.t.shape[0] and samples.t[n_samp] <= t + hh)
         if dense:
-            dense_prepare(t, x, xnew, hh, p, c, gate, mode, sigma, K, xs, F)
+            dense_prepare(t, x, xnew, hh, p, c, gate, mode, sigma, K, F)
         best, tau, over = NO_EVENT, hh, False
         if fired:
             best, tau = locate(t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, xt)
@@ -360,7 +360,7 @@ def run(st, model, opt, log, samples, t_end, work):
             # The state at the event from a fresh step of that length, not the interpolant.
             _state_at(tau, t, x, p, c, gate, mode, sigma, K, Kr, xnew)
         t_new = t_lim if tau == h_lim else t + tau
-        if dense:
+        if dense and n_samp < samples.t.shape[0]:
             n_samp = _emit_samples(samples, n_samp, F, x, t, hh, t_new, xt)
         for j in range(4):
             x[j] = xnew[j]
