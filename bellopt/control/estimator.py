@@ -30,6 +30,8 @@ __all__ = ["PARAMETERS", "Estimate", "EstimatorSettings", "apply_estimate", "est
 #: Parameters the estimator may learn; ``lr`` is absolute (m), the others relative.
 PARAMETERS = ("torque_gain", "D_b", "D_c", "k", "B_b", "lr")
 _OPTS = SimulationOptions(record_zero_passages=False, record_turns=False)
+#: Finite-difference step of the fit's Jacobian, in the unknowns' units (prior spreads; rad, rad/s).
+_FD_STEP = 1e-6
 
 
 @dataclass(frozen=True)
@@ -423,6 +425,7 @@ class _Fit:
         heard = self.heard if win is None else self.heard[self.heard > win.t0]
         args = (*self.fixed, *(d[j:] for d in self.data), win, heard)
         best = [math.inf, None]
+        last = [None, None]
 
         def fun(p):
             if time.perf_counter() > self.deadline:
@@ -432,11 +435,26 @@ class _Fit:
             cost = 0.5 * float(r @ r)
             if cost < best[0]:
                 best[:] = [cost, np.array(p, float)]
+            last[:] = [np.array(p, float), r]
             return r
+
+        def jac(p):
+            # Forward differences with an absolute step: scipy's ``diff_step``
+            # is relative to |p|, and the offsets sit near 0 (at nominal), where
+            # a relative step vanishes (a start at z = 1e-20 froze the fit).
+            r0 = last[1] if last[0] is not None and np.array_equal(last[0], p) else fun(p)
+            J = np.empty((len(r0), len(p)))
+            for i in range(len(p)):
+                q = np.array(p, float)
+                h = _FD_STEP if q[i] + _FD_STEP <= hi[i] else -_FD_STEP
+                q[i] += h
+                J[:, i] = (fun(q) - r0) / h
+            last[:] = [np.array(p, float), r0]
+            return J
 
         info = None
         try:
-            r = least_squares(fun, np.clip(start, lo, hi), method="trf", diff_step=1e-6,
+            r = least_squares(fun, np.clip(start, lo, hi), jac=jac, method="trf",
                               bounds=(lo, hi), max_nfev=nfev, x_scale="jac", xtol=1e-10,
                               ftol=1e-10)
             info = _information(r.jac, len(self.s.parameters))
