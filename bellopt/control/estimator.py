@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -278,9 +278,7 @@ class _Window:
 def _start(e: Estimate, win, c) -> Estimate:
     if win is None:
         return e
-    x0 = np.array([win.phi1, win.phi1 + c[0], win.w1, win.w1 + c[1]])
-    return Estimate(bell=e.bell, lr=e.lr, gain=e.gain, z=e.z, values=e.values, t0=win.t0,
-                    x0=x0)
+    return replace(e, t0=win.t0, x0=np.array([win.phi1, win.phi1 + c[0], win.w1, win.w1 + c[1]]))
 
 
 def _impact_residual(run, t0, heard, settings):
@@ -289,11 +287,10 @@ def _impact_residual(run, t0, heard, settings):
     model = audible(run.impacts, settings.audible_speed) + t0
     if not len(model):
         return np.full(len(heard), cap / settings.sigma_impact)
-    if len(model) == 1:
-        return np.clip(model[0] - heard, -cap, cap) / settings.sigma_impact
-    i = np.clip(np.searchsorted(model, heard), 1, len(model) - 1)
-    d = np.where(np.abs(model[i - 1] - heard) <= np.abs(model[i] - heard), model[i - 1] - heard,
-                 model[i] - heard)
+    i = np.searchsorted(model, heard)
+    before = model[np.clip(i - 1, 0, len(model) - 1)] - heard
+    after = model[np.clip(i, 0, len(model) - 1)] - heard
+    d = np.where(np.abs(before) <= np.abs(after), before, after)
     return np.clip(d, -cap, cap) / settings.sigma_impact
 
 
@@ -405,9 +402,8 @@ def estimate(bell: Bell, *, lr: float, torque: float, settings: EstimatorSetting
         fit.window(win, prev.z, restart)
     p = fit.p if fit.p is not None else z0
     e = _start(apply_estimate(bell, lr, settings, p[:npar]), fit.win, p[npar:])
-    return Estimate(bell=e.bell, lr=e.lr, gain=e.gain, z=e.z, values=e.values,
-                    cost=float(fit.cost), n_samples=len(sample_t), out_of_time=fit.late,
-                    t0=e.t0, x0=e.x0, info=fit.info)
+    return replace(e, cost=float(fit.cost), n_samples=len(sample_t), out_of_time=fit.late,
+                   info=fit.info)
 
 
 class _Fit:
