@@ -134,7 +134,8 @@ def main(argv=None):
         nom = rs[0]["transient"]
         reached = [r["transient"] for r in rs if r["status"] == "ok"]
         s = {"problem": p, "optimum": opt, "nominal": nom, **cl,
-             "worst_reached": max(reached), "ratio_reached": max(reached) / opt,
+             "worst_reached": max(reached, default=math.inf),
+             "ratio_reached": max(reached, default=math.inf) / opt,
              "ratio_worst": cl["worst"] / opt, "ratio_nominal": nom / opt,
              "on_target": sum(r["status"] == "ok" for r in rs), "n": len(rs),
              "open_loop_worst": olw["worst"], "open_loop_failed": olw["n_failed"],

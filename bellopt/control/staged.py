@@ -77,8 +77,8 @@ class Measurements:
         Bell angle (rad) and angular velocity (rad/s) at ``sample_t``.
     impact_t : ndarray, shape (m,)
         Times of the impacts heard so far (closing speed at least the
-        ``audible`` speed given to :func:`run_staged`), s: what a microphone
-        gives. Empty when ``audible`` is None.
+        ``audible_speed`` given to :func:`run_staged`), s: what a microphone
+        gives. Empty when ``audible_speed`` is None.
     """
 
     t: float
