@@ -25,7 +25,7 @@ the target scheme wins. :func:`best_launch` tries, in this order: constant
 drive (no launch needed), the landing family, pumping alone (``A_max`` up to a
 turning point, then ``T``), and the reference quadratic launch.
 
-Every launch is a :class:`~bellopt.schedules.PiecewiseConstant` whose rows
+Every launch is a :class:`~bellopt.sim.schedules.PiecewiseConstant` whose rows
 change the amplitude only at the bell's turning points, i.e. with the bell
 outside the motor zone, so a replay from rest follows the judged run exactly.
 """
@@ -193,7 +193,7 @@ class LaunchChoice:
     kind : str
         One of :data:`LAUNCH_KINDS`.
     schedule : Schedule
-        The launch (a :class:`~bellopt.schedules.PiecewiseConstant` for
+        The launch (a :class:`~bellopt.sim.schedules.PiecewiseConstant` for
         ``landing`` and ``pumping``).
     launch_time : float
         When the amplitude is ``T`` for good, s (0 for constant drive).

@@ -97,7 +97,7 @@ class RealisedSchedule(Schedule):
     name = "realised"
 
     def pieces(self, torque, lr):
-        """Breakpoints and coefficients (see :meth:`bellopt.schedules.Schedule.pieces`).
+        """Breakpoints and coefficients (see :meth:`bellopt.sim.schedules.Schedule.pieces`).
 
         Parameters
         ----------
