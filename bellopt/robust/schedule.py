@@ -213,7 +213,7 @@ def _judge(cands, sel, torque, target, bell, lr, uset, seed):
     return replace(ev, summaries=summaries, rows=rows)
 
 
-def _polish(sched, ev, sel, bell, lr, torque, target, amin, amax):
+def _polish(sched, ev, sel, bell, lr, torque, target, amin, amax, evaluations):
     """The kept candidate polished on the selection plants it can reach (and the nominal
     one): (name, schedule, info, its evaluation) or None."""
     reached = {r["plant"] for r in ev.rows if r["status"] == "ok"}
@@ -221,7 +221,7 @@ def _polish(sched, ev, sel, bell, lr, torque, target, amin, amax):
     worst = max(s.worst for s in ev.summaries if math.isfinite(s.worst)) if any(
         math.isfinite(s.worst) for s in ev.summaries) else 600.0
     new, info = polish_schedule(sched, plants, bell=bell, lr=lr, torque=torque, target=target,
-                                amin=amin, amax=amax, evaluations=POLISH_EVALUATIONS,
+                                amin=amin, amax=amax, evaluations=evaluations,
                                 t_settle=min(2400.0, max(400.0, 2.0 * worst + 200.0)))
     if new is sched:
         return None
@@ -236,7 +236,9 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
                            time_limit: float = 60.0, passes: int | None = None,
                            robustness: bool = True, uncertainty: UncertaintySet | None = None,
                            plants: int = 64, seed: int = 0, scenarios: int = SCENARIOS,
-                           solve_limit: float = 90.0, nominal=None):
+                           solve_limit: float = 90.0, nominal=None,
+                           selection: int = SELECTION_PLANTS,
+                           polish_evaluations: int = POLISH_EVALUATIONS):
     """One open-loop schedule with the smallest worst-case transient over a scenario set.
 
     Parameters
@@ -268,6 +270,11 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
     nominal : LaunchResult, optional
         The nominal optimum of the same problem, when already computed (e.g. by
         :func:`~bellopt.optimize.compare.compare_launches`'s caller); default: optimised here.
+    selection : int
+        Plants on which the candidates are judged and the polish is done (the set's
+        corners first, then Sobol points seeded ``seed + 1``).
+    polish_evaluations : int
+        Objective evaluations of the final polish.
 
     Returns
     -------
@@ -322,10 +329,11 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
         log.append(info)
         if sched is not None:
             cands[f"robust_{n}_passes"] = sched
-    sel = sample_plants(uset, bell, lr, n=SELECTION_PLANTS, seed=seed + 1)
+    sel = sample_plants(uset, bell, lr, n=selection, seed=seed + 1)
     ev = _judge(cands, sel, torque, target, bell, lr, uset, seed)
     best = min(ev.summaries, key=lambda s: (s.n_missed, s.worst, s.p95, s.nominal))
-    polish = _polish(cands[best.launch], ev, sel, bell, lr, torque, target, amin, amax)
+    polish = _polish(cands[best.launch], ev, sel, bell, lr, torque, target, amin, amax,
+                     polish_evaluations)
     if polish is not None:
         name, sched_p, pinfo, ev_p = polish
         s_p = ev_p.summary(name)
