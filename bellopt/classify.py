@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ._periodicity import analyse
-from .sim.events import EVENT_KINDS, EventLog
+from .sim.events import CONTACT_KINDS, EVENT_KINDS, EventLog
 
 __all__ = ["SCHEMES", "JUDGES", "ClassifierOptions", "Classification", "classify", "transient_time"]
 
@@ -53,7 +53,7 @@ SCHEME_NAMES = {
 _TURNS = ("bell_turn", "motor_reverse")  # both are turning points of the bell (w1 = 0)
 _MIN_REPEATS = 3  # periods the window must show (the compiled core's 3 n + 1 events)
 #: Kind codes the compiled core needs: impact, stick and the two turning points of the bell.
-_CODES = tuple(EVENT_KINDS.index(k) for k in ("impact", "stick") + _TURNS)
+_CODES = tuple(EVENT_KINDS.index(k) for k in CONTACT_KINDS + _TURNS)
 
 
 @dataclass(frozen=True)

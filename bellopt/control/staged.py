@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..sim.events import EVENT_KINDS, EventLog
+from ..sim.events import CONTACT_KINDS, EVENT_KINDS, EventLog
 from ..sim.model import MOTOR_ZONE
 from ..sim.schedules import PiecewiseConstant
 
@@ -216,7 +216,7 @@ def run_staged(sim, decide, *, gain: float = 1.0, max_pushes: int = 200,
         new = probe.events_since(t_dec + _EPS).window(-np.inf, t_dec2 + _EPS)
         parts.append(new.select(*ENCODER_KINDS))
         if audible_speed is not None:
-            heard.extend(audible(new.select("impact", "stick"), audible_speed))
+            heard.extend(audible(new.select(*CONTACT_KINDS), audible_speed))
         seen = EventLog.concatenate(parts)
         parts = [seen]
         start = seen.select(*PUSH_STARTS)

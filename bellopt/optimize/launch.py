@@ -29,6 +29,7 @@ import casadi as ca
 import numpy as np
 
 from ..params import Bell, ParameterError, heart_of_lodz
+from ..sim.events import CONTACT_KINDS
 from ..sim.schedules import PiecewiseConstant, QuadraticLaunch
 from ..sim.simulator import simulate
 from .bounds import launch_time_bound
@@ -164,7 +165,7 @@ def _pick_mirror(orbit, guess, n_pump):
                 if q.end == "zone_exit":
                     seen.append((p.end_side, tuple(nxt)))
                     break
-                if q.end in ("impact", "stick"):
+                if q.end in CONTACT_KINDS:
                     nxt.append(q.end_side)
     mirror = orbit.mirrored()
     score = [sum(o.impacts_after_exit(e) == sig for e, sig in seen) for o in (orbit, mirror)]

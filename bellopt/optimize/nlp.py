@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..sim.events import CONTACT_KINDS
 from ..sim.model import MOTOR_ZONE, build_model
 from .phases import Phase, phase_guard, phase_reset
 
@@ -173,7 +174,7 @@ def add_phase_chain(b: NLPBuilder, tr, phases, x_start, p, amps, *, p_guess, amp
             if ph.mode == "free":
                 g = m.guards(xk, p)
                 for side, gi in ((1, g[0]), (-1, g[1])):
-                    if not (last and ph.end in ("impact", "stick") and ph.end_side == side):
+                    if not (last and ph.end in CONTACT_KINDS and ph.end_side == side):
                         b.constrain(gi, 0.0, INF)
             elif not (last and ph.end == "release"):
                 b.constrain(m.stuck_rhs(xk, p, u, sig)[1], 0.0, INF)

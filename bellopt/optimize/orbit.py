@@ -28,6 +28,7 @@ import numpy as np
 
 from ..classify import DEFAULT_AT, classify
 from ..params import Bell, ParameterError, heart_of_lodz
+from ..sim.events import CONTACT_KINDS
 from ..sim.model import build_model
 from ..sim.simulator import simulate
 from .phases import Phase, phase_guard, phase_reset, phase_rhs, phases_from_events
@@ -132,7 +133,7 @@ class PeriodicOrbit:
             ph = self.phases[(k + j) % n]
             if ph.end == "zone_exit":
                 break
-            if ph.end in ("impact", "stick"):
+            if ph.end in CONTACT_KINDS:
                 out.append(ph.end_side)
         return tuple(out)
 

@@ -20,14 +20,14 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
-from ..sim.events import EVENT_KINDS
+from ..sim.events import CONTACT_KINDS, EVENT_KINDS
 from ..sim.model import MOTOR_ZONE, build_model
 
 __all__ = ["Phase", "phases_from_events", "phase_rhs", "phase_guard", "phase_reset",
            "PHASE_EVENTS", "count_passes", "renumber", "append_orbit"]
 
 #: Event kinds that end a phase (the others are recorded only).
-PHASE_EVENTS = ("impact", "stick", "release", "zone_enter", "zone_exit", "motor_reverse")
+PHASE_EVENTS = CONTACT_KINDS + ("release", "zone_enter", "zone_exit", "motor_reverse")
 _CODES = {EVENT_KINDS.index(k): k for k in PHASE_EVENTS}
 #: A bounce sequence ending in a stick is collapsed into one plastic impact
 #: when its free flights are all shorter than this, s.
@@ -126,7 +126,7 @@ def phases_from_events(events, *, t_from: float = 0.0, x_from=None, n_passes: in
             # A Zeno bounce sequence that ends in a stick is one plastic impact.
             k = i
             while (k + 1 < len(idx) and events.t[idx[k + 1]] - events.t[idx[k]] < CHATTER_GAP
-                   and _CODES[int(events.kind[idx[k + 1]])] in ("impact", "stick")
+                   and _CODES[int(events.kind[idx[k + 1]])] in CONTACT_KINDS
                    and int(events.side[idx[k + 1]]) == side):
                 k += 1
                 if _CODES[int(events.kind[idx[k]])] == "stick":
@@ -142,7 +142,7 @@ def phases_from_events(events, *, t_from: float = 0.0, x_from=None, n_passes: in
                             duration=te - t, x0=tuple(map(float, x)), x1=tuple(map(float, xb))))
         t, x = te, np.asarray(xa, float)
         new_push = False
-        if kind in ("impact", "stick"):
+        if kind in CONTACT_KINDS:
             if kind == "stick":
                 st["mode"], st["sigma"] = "stuck", side
             if st["zone"] and x[2] != 0 and _sgn(x[2]) != st["sign"]:
@@ -216,7 +216,7 @@ def phase_rhs(ph: Phase, x, p, amp):
 def phase_guard(ph: Phase, x, p, amp):
     """Guard of the event ending ``ph``: zero at the event (CasADi expression)."""
     m = build_model()
-    if ph.end in ("impact", "stick"):
+    if ph.end in CONTACT_KINDS:
         g = m.guards(x, p)
         return g[0] if ph.end_side > 0 else g[1]
     if ph.end == "release":

@@ -39,6 +39,7 @@ import numpy as np
 
 from ..classify import ClassifierOptions, classify
 from ..params import heart_of_lodz
+from ..sim.events import CONTACT_KINDS
 from ..sim.simulator import simulate
 from .evaluate import OpenLoopLaunch, _summarise, evaluate_launches
 from .polish import polish_schedule
@@ -92,7 +93,7 @@ def _sensitivity(orbit, side, p):
     for k, idx in enumerate(order):
         ph = orbit.phases[idx]
         x_end, J = flow_jacobian(ph, orbit.states[idx], orbit.durations[idx], p, orbit.torque)
-        if ph.end in ("impact", "stick"):
+        if ph.end in CONTACT_KINDS:
             E.append(_on_guard(ph, x_end, p, orbit.torque) @ J @ M)
         S, _ = saltation(ph, orbit.phases[order[(k + 1) % n]], x_end, p, orbit.torque)
         M = S @ J @ M

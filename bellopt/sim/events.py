@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Transition", "TRANSITIONS", "EVENT_KINDS", "EventLog"]
+__all__ = ["Transition", "TRANSITIONS", "EVENT_KINDS", "CONTACT_KINDS", "EventLog"]
 
 
 @dataclass(frozen=True)
@@ -71,6 +71,8 @@ TRANSITIONS = (
 
 #: Event kind names, indexed by the kernel's kind codes.
 EVENT_KINDS = tuple(tr.kind for tr in TRANSITIONS)
+#: The clapper meeting the bell: a bounce, or the start of sticking to it.
+CONTACT_KINDS = ("impact", "stick")
 
 
 @dataclass(frozen=True)

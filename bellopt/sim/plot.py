@@ -13,7 +13,7 @@ import numpy as np
 
 from ..classify import SCHEME_NAMES
 from ..params import ParameterError
-from .events import EVENT_KINDS
+from .events import CONTACT_KINDS, EVENT_KINDS
 
 __all__ = ["plot_motion", "motion_window"]
 
@@ -61,7 +61,7 @@ def motion_window(result, window: float = 20.0):
     if t_s.size == 0:
         raise ParameterError(f"no dense samples in the last {window:g} s of the run")
     events = result.events.window(t0, t1)
-    jumps = events.select("impact", "stick")
+    jumps = events.select(*CONTACT_KINDS)
     # order: samples and jump states by time; at equal times before-state precedes after-state
     t_all = np.concatenate([t_s, jumps.t, jumps.t])
     x_all = np.concatenate([x_s, jumps.x_before, jumps.x_after])

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..params import REFERENCE_TORQUE, Bell, ParameterError, heart_of_lodz
 from . import _kernel as K
-from .events import EVENT_KINDS, EventLog
+from .events import CONTACT_KINDS, EVENT_KINDS, EventLog
 from .schedules import Schedule, as_schedule
 
 __all__ = ["simulate", "Simulator", "SimulationResult", "SimulationOptions"]
@@ -129,7 +129,7 @@ class SimulationResult:
     @property
     def impacts(self) -> EventLog:
         """Impacts, sticks included (a stick is the impact that ends a bounce sequence)."""
-        return self.events.select("impact", "stick")
+        return self.events.select(*CONTACT_KINDS)
 
     @property
     def clapper_zero_passages(self) -> EventLog:
