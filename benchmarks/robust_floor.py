@@ -11,10 +11,16 @@ and the whole polish aim at them and at nothing else, and prints the worst
 transient it reaches there, next to the quadratic launch's worst over the 64
 plants and the shipped robust schedule (results/robust/<problem>/robust_schedule.csv)
 on the same corners. If even this schedule stays above the target, no schedule that
-search can find meets it on the 64 plants. It also times one corner's replay against
-the plain scipy reference (tests/independent_scipy.py) in the same process.
+search can find meets it on the 64 plants. Where a launch misses some plants (the
+double kiss: no launch reaches the plants without a stable target orbit), the worst over
+the plants it reaches is given too, against the quadratic launch's worst over the plants
+that one reaches. With --selection N the search runs on N plants of the whole set
+(its corners, then Sobol points seeded seed + 1, as the shipped search with 24) instead:
+the search's best on the very plants it aims at. It also times one plant's replay
+against the plain scipy reference (tests/independent_scipy.py) in the same process.
 
-    python benchmarks/robust_floor.py [--problem NAME] [--evaluations N] [--json OUT.json]
+    python benchmarks/robust_floor.py [--problem NAME] [--selection N] [--evaluations N]
+                                      [--json OUT.json]
 """
 from __future__ import annotations
 
@@ -40,21 +46,33 @@ from bellopt.sim import PiecewiseConstant, QuadraticLaunch  # noqa: E402
 TIME_LIMIT = 180.0
 
 
-def _problem(pb, evaluations, plants, seed):
+def _reached_worst(ev, name):
+    """Worst transient over the plants the launch brings onto the target, and their count."""
+    t = [r["transient_time"] for r in ev.rows
+         if r["launch"] == name and r["in_set"] and r["status"] == "ok"]
+    return (max(t) if t else math.nan), len(t)
+
+
+def _problem(pb, evaluations, plants, seed, selection):
     t0 = time.perf_counter()
     uset = UncertaintySet()
     keys = uset.corners()
     corner_set = UncertaintySet(ranges={k: dict(uset.ranges)[k] for k in keys})
-    corners = sample_plants(corner_set, pb["bell"], pb["lr"], n=2 ** len(keys), seed=seed)
     full = sample_plants(uset, pb["bell"], pb["lr"], n=plants, seed=seed)
-    assert [p.label for p in full[:len(corners)]] == [p.label for p in corners]
+    if selection:  # the whole set: its corners, then Sobol points seeded seed + 1
+        search_set, n_sel = uset, selection
+        corners = sample_plants(uset, pb["bell"], pb["lr"], n=selection, seed=seed + 1)
+    else:
+        search_set, n_sel = corner_set, 2 ** len(keys)
+        corners = sample_plants(corner_set, pb["bell"], pb["lr"], n=n_sel, seed=seed)
+        assert [p.label for p in full[:len(corners)]] == [p.label for p in corners]
     res = optimize_robust_launch(pb["bell"], lr=pb["lr"], torque=pb["torque"],
                                  target=pb["target"], amax=pb["amax"], robustness=False,
-                                 uncertainty=corner_set, seed=seed, time_limit=TIME_LIMIT,
-                                 selection=len(corners), polish_evaluations=evaluations)
+                                 uncertainty=search_set, seed=seed, time_limit=TIME_LIMIT,
+                                 selection=n_sel, polish_evaluations=evaluations)
     if not res.ok:
         return {"problem": pb["name"], "status": res.status, "message": res.message}
-    launches = [OpenLoopLaunch("corner_minimax", res.schedule, lr=pb["lr"])]
+    launches = [OpenLoopLaunch("search_best", res.schedule, lr=pb["lr"])]
     shipped = ROOT / "results" / "robust" / pb["name"] / "robust_schedule.csv"
     if shipped.is_file():
         launches.append(OpenLoopLaunch("shipped_robust", PiecewiseConstant.from_csv(shipped),
@@ -67,15 +85,20 @@ def _problem(pb, evaluations, plants, seed):
     q = ev_q.summary("quadratic")
     q_rows = [r for r in ev_q.rows if r["in_set"]]
     q_at = max(q_rows, key=lambda r: r["transient_time"] if r["status"] == "ok" else math.inf)
+    q_reached, n_q = _reached_worst(ev_q, "quadratic")
     row = {"problem": pb["name"], "lr": pb["lr"], "torque": pb["torque"],
-           "target": pb["target"], "corners": [p.label for p in corners],
+           "target": pb["target"], "selection": [p.label for p in corners],
            "quadratic_worst_64": q.worst, "quadratic_worst_64_at": q_at["plant"],
-           "quadratic_missed_64": q.n_missed, "message": res.message,
-           "launches": {s.launch: {"nominal": s.nominal, "worst_on_corners": s.worst,
-                                   "missed_on_corners": s.n_missed} for s in ev.summaries},
-           "search": res.settings.extra["robust"]}
-    best = row["launches"]["corner_minimax"]["worst_on_corners"]
-    row["corner_minimax_over_quadratic_worst_64"] = best / q.worst if q.worst > 0 else math.nan
+           "quadratic_missed_64": q.n_missed, "quadratic_worst_reached_64": q_reached,
+           "message": res.message, "launches": {}, "search": res.settings.extra["robust"]}
+    for s in ev.summaries:
+        w, n = _reached_worst(ev, s.launch)
+        row["launches"][s.launch] = {"nominal": s.nominal, "worst_on_selection": s.worst,
+                                     "missed_on_selection": s.n_missed,
+                                     "worst_on_reached_selection": w, "reached": n}
+    best = row["launches"]["search_best"]["worst_on_reached_selection"]
+    row["search_best_over_quadratic_worst_64"] = best / q.worst if q.worst > 0 else math.nan
+    row["search_best_over_quadratic_worst_reached_64"] = best / q_reached
     row["scipy_over_bellopt"], row["scipy_state_diff"] = _scipy_ratio(pb, launches[0], corners[0])
     row["wall_time"] = time.perf_counter() - t0
     return row
@@ -86,6 +109,9 @@ def main(argv=None) -> int:
     ap.add_argument("--problem", default=None, help="run only this problem")
     ap.add_argument("--evaluations", type=int, default=160, help="polish evaluations")
     ap.add_argument("--plants", type=int, default=64)
+    ap.add_argument("--selection", type=int, default=0,
+                    help="search on this many plants of the whole set (its corners, then Sobol "
+                         "points seeded seed + 1) instead of the 8 corners alone")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args(argv)
@@ -93,20 +119,25 @@ def main(argv=None) -> int:
     for pb in launch_problems():
         if args.problem and pb["name"] != args.problem:
             continue
-        row = _problem(pb, args.evaluations, args.plants, args.seed)
+        row = _problem(pb, args.evaluations, args.plants, args.seed, args.selection)
         out.append(row)
         print(f"\n{pb['name']}: l_r = {pb['lr']:g} m, T = {pb['torque']:g} N m -> {pb['target']}")
         if "launches" not in row:
             print(f"  robust search failed: {row['status']}: {row['message']}")
             continue
+        where = f"{args.selection} selection plants" if args.selection else "8 corners"
         print(f"  quadratic launch, worst over the {args.plants} plants: "
               f"{_f(row['quadratic_worst_64'])} s (at {row['quadratic_worst_64_at']}; "
-              f"{row['quadratic_missed_64']} missed)")
+              f"{row['quadratic_missed_64']} missed; {_f(row['quadratic_worst_reached_64'])} s "
+              f"over the others)")
         for name, s in row["launches"].items():
-            print(f"  {name:<16} nominal {_f(s['nominal']):>7} s, worst on the 8 corners "
-                  f"{_f(s['worst_on_corners']):>7} s ({s['missed_on_corners']} missed)")
-        print(f"  best found for the corners alone / quadratic worst = "
-              f"{_f(row['corner_minimax_over_quadratic_worst_64'], 3)} (target <= 0.5)")
+            print(f"  {name:<16} nominal {_f(s['nominal']):>7} s, worst on the {where} "
+                  f"{_f(s['worst_on_selection']):>7} s ({s['missed_on_selection']} missed; "
+                  f"{_f(s['worst_on_reached_selection'])} s over the {s['reached']} reached)")
+        print(f"  best found for the {where} alone / quadratic worst = "
+              f"{_f(row['search_best_over_quadratic_worst_64'], 3)}; over the plants each "
+              f"reaches: {_f(row['search_best_over_quadratic_worst_reached_64'], 3)} "
+              f"(target <= 0.5)")
         print(f"  one corner's 120 s replay: scipy reference {row['scipy_over_bellopt']:.0f}x "
               f"slower; final states differ by {row['scipy_state_diff']:.1e}")
         print(f"  wall time {row['wall_time']:.0f} s")
