@@ -225,6 +225,35 @@ def test_section_map_of_the_robust_nlp_has_the_floquet_multipliers():
         assert E.shape == (4 * 2, 4)  # falling_2: two impacts per period
 
 
+def test_robust_search_at_a_small_size_keeps_its_best_candidate():
+    """The whole robust search (multi-scenario NLPs, judgement by simulation, polish) on
+    two scenario plants and two selection plants: what CI runs of it; the full size is
+    the slow test below."""
+    from bellopt.optimize import optimize_launch
+    from bellopt.robust.schedule import optimize_robust_launch
+
+    uset = UncertaintySet(ranges={"torque_gain": 0.05})
+    nom = optimize_launch(BELL, lr=0.15, torque=275.0, target="double_kiss", passes=7,
+                          robustness=False, time_limit=60.0)
+    assert nom.ok, nom.message
+    res = optimize_robust_launch(BELL, lr=0.15, torque=275.0, target="double_kiss",
+                                 nominal=nom, uncertainty=uset, scenarios=2, selection=2,
+                                 polish_evaluations=8, plants=2, solve_limit=60.0)
+    assert res.ok, res.message
+    rob = res.settings.extra["robust"]
+    assert len(rob["scenarios"]) == 3 and len(rob["selection_plants"]) == 2
+    assert [s["passes"] for s in rob["solves"] if "passes" in s] == [7, 9]
+    cands = {c["candidate"]: c for c in rob["candidates"]}
+    assert {"nominal_optimum", "energy_pumping"} <= set(cands) and rob["kept"] in cands
+    kept = cands[rob["kept"]]
+    # fewest misses, then the smallest simulated worst over the selection plants
+    assert all((kept["missed"], kept["selection_worst"]) <= (c["missed"], c["selection_worst"])
+               for c in cands.values())
+    assert all(nom.settings.amin - 1e-9 <= a <= nom.settings.amax + 1e-9
+               for _, _, a in res.schedule.rows)
+    assert res.validation.robustness["n_plants"] == 2
+
+
 @pytest.mark.slow
 def test_robust_open_loop_schedule_end_to_end(tmp_path, capsys):
     out = tmp_path / "rob"
