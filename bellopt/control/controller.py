@@ -88,7 +88,7 @@ class ControllerSettings:
         about the model's error than about the bell.
     """
 
-    tol_land: float = 2e-3
+    tol_land: float = 1e-3
     max_trim: int = 12
     max_extra: int = 2
     max_iter: int = 4

@@ -99,7 +99,7 @@ class EstimatorSettings:
     min_samples: int = 10
     max_nfev: int = 30
     max_nfev_warm: int = 12
-    restart_cost: float = 10.0
+    restart_cost: float = 5.0
     window: float = 8.0
     forget: float = 0.5
     sigma_clapper: tuple = (0.05, 0.5)
