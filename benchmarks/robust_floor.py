@@ -61,11 +61,11 @@ def _problem(pb, evaluations, plants, seed, selection):
     full = sample_plants(uset, pb["bell"], pb["lr"], n=plants, seed=seed)
     if selection:  # the whole set: its corners, then Sobol points seeded seed + 1
         search_set, n_sel = uset, selection
-        corners = sample_plants(uset, pb["bell"], pb["lr"], n=selection, seed=seed + 1)
+        chosen = sample_plants(uset, pb["bell"], pb["lr"], n=selection, seed=seed + 1)
     else:
         search_set, n_sel = corner_set, 2 ** len(keys)
-        corners = sample_plants(corner_set, pb["bell"], pb["lr"], n=n_sel, seed=seed)
-        assert [p.label for p in full[:len(corners)]] == [p.label for p in corners]
+        chosen = sample_plants(corner_set, pb["bell"], pb["lr"], n=n_sel, seed=seed)
+        assert [p.label for p in full[:len(chosen)]] == [p.label for p in chosen]
     res = optimize_robust_launch(pb["bell"], lr=pb["lr"], torque=pb["torque"],
                                  target=pb["target"], amax=pb["amax"], robustness=False,
                                  uncertainty=search_set, seed=seed, time_limit=TIME_LIMIT,
@@ -80,14 +80,14 @@ def _problem(pb, evaluations, plants, seed, selection):
     quad = OpenLoopLaunch("quadratic", QuadraticLaunch(), lr=pb["lr"])
     common = dict(torque=pb["torque"], target=pb["target"], bell=pb["bell"], lr=pb["lr"],
                   check_target=False)
-    ev = evaluate_launches(launches + [quad], corners, **common)
+    ev = evaluate_launches(launches + [quad], chosen, **common)
     ev_q = evaluate_launches([quad], full, **common)
     q = ev_q.summary("quadratic")
     q_rows = [r for r in ev_q.rows if r["in_set"]]
     q_at = max(q_rows, key=lambda r: r["transient_time"] if r["status"] == "ok" else math.inf)
-    q_reached, n_q = _reached_worst(ev_q, "quadratic")
+    q_reached, _ = _reached_worst(ev_q, "quadratic")
     row = {"problem": pb["name"], "lr": pb["lr"], "torque": pb["torque"],
-           "target": pb["target"], "selection": [p.label for p in corners],
+           "target": pb["target"], "selection": [p.label for p in chosen],
            "quadratic_worst_64": q.worst, "quadratic_worst_64_at": q_at["plant"],
            "quadratic_missed_64": q.n_missed, "quadratic_worst_reached_64": q_reached,
            "message": res.message, "launches": {}, "search": res.settings.extra["robust"]}
@@ -99,7 +99,7 @@ def _problem(pb, evaluations, plants, seed, selection):
     best = row["launches"]["search_best"]["worst_on_reached_selection"]
     row["search_best_over_quadratic_worst_64"] = best / q.worst if q.worst > 0 else math.nan
     row["search_best_over_quadratic_worst_reached_64"] = best / q_reached
-    row["scipy_over_bellopt"], row["scipy_state_diff"] = _scipy_ratio(pb, launches[0], corners[0])
+    row["scipy_over_bellopt"], row["scipy_state_diff"] = _scipy_ratio(pb, launches[0], chosen[0])
     row["wall_time"] = time.perf_counter() - t0
     return row
 
