@@ -125,7 +125,8 @@ class ClosedLoopResult:
     scheme_2min, scheme_settled : str
     pushes : list of dict
         Per push: ``k``, ``t``, ``commanded``, ``received``, ``miss``, ``plan_length``,
-        ``decision_time`` (s) and the estimates.
+        ``decision_time`` (s), ``fit_cost``, ``held`` (a fit above ``trust_cost``, not
+        acted on), ``budget_hit`` and the estimates.
     wall_time : float
         s, the whole closed-loop run and its evaluation.
     run : SimulationResult or None
@@ -215,7 +216,9 @@ class _Policy:
                            sample_w1=meas.sample_w1[:0], z0=self.z)
         if est.cost > s.trust_cost:
             amp = self.plan[k] if k < len(self.plan) else c.torque
-            self._record(k, meas, amp, np.nan, len(self.plan) - k, est, start, held=True)
+            # in the trim phase held pushes do not extend the plan: its length stays 0
+            self._record(k, meas, amp, np.nan, max(len(self.plan) - k, 0), est, start,
+                         held=True)
             return amp
         try:
             orbit = target_orbit(est.bell, lr=est.lr, torque=est.gain * c.torque,
