@@ -314,13 +314,21 @@ def _parent(pid, interrupted_line, grace, flag) -> int:
         got.append(signum)
         raise _Forwarded
 
+    def ended(status):
+        code = os.waitstatus_to_exitcode(status)
+        code = code if code >= 0 else 128 - code
+        if code - 128 in _SIGNALS and flag[0] == 0:
+            # stopped by a signal without its line (killed where its handler was the
+            # default one, e.g. inside a native library): say it here
+            print(interrupted_line(Interrupted(code - 128)), file=sys.stderr)
+        return code
+
     old = {s: signal.signal(s, handler) for s in _SIGNALS}
     try:
         while True:
             try:
                 _, status = os.waitpid(pid, 0)
-                code = os.waitstatus_to_exitcode(status)
-                return code if code >= 0 else 128 - code
+                return ended(status)
             except _Forwarded:
                 break
             except ChildProcessError:
@@ -336,8 +344,7 @@ def _parent(pid, interrupted_line, grace, flag) -> int:
         while time.monotonic() < deadline:
             done, status = os.waitpid(pid, os.WNOHANG)
             if done:
-                code = os.waitstatus_to_exitcode(status)
-                return code if code >= 0 else 128 - code
+                return ended(status)
             time.sleep(0.02)
         os.kill(pid, signal.SIGKILL)  # its workers die with it (_die_with_parent)
         os.waitpid(pid, 0)

@@ -1,14 +1,16 @@
-"""Time to the first answer on a cold cache: ``bellopt classify --at 2400`` as a new user runs it.
+"""Time to the first answer of a fresh install: ``bellopt compile``, then ``bellopt classify --at 2400``.
 
-Runs the README's first command in a fresh process with numba's cache pointed at an
+Runs the README's quick start in fresh processes with numba's cache pointed at an
 empty temporary folder (``NUMBA_CACHE_DIR``; the package's own cache is not touched),
-so the simulator and the classifier are compiled as on a fresh install; then runs it
-again on the cache that run wrote. Prints for each the wall time and the CPU time
-(user + system) of the process, the answer it printed, and as a yardstick the plain
-scipy implementation (``tests/independent_scipy.py``: ``solve_ivp`` DOP853 with event
-restarts) simulating the same 2400 s in this process.
+as on a fresh install: ``bellopt compile`` (the install step that compiles the
+kernels), then the first command, ``bellopt classify --at 2400``, then that command
+again. With ``--cold-classify`` it also times the first command on another empty
+cache without the compile step (it compiles what it needs itself). Prints for each
+the wall time and the CPU time (user + system) of the process, the answer, and as a
+yardstick the plain scipy implementation (``tests/independent_scipy.py``:
+``solve_ivp`` DOP853 with event restarts) simulating the same 2400 s in this process.
 
-    python benchmarks/bench_first_run.py [--at S] [--no-scipy]
+    python benchmarks/bench_first_run.py [--at S] [--cold-classify] [--no-scipy]
 
 The machine may be shared: CPU time is the figure that depends least on what else runs.
 """
@@ -40,19 +42,34 @@ def timed_run(cmd, env):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--at", type=float, default=2400.0, help="model time, s (the README's 2400)")
+    ap.add_argument("--cold-classify", action="store_true",
+                    help="also time the first command on an empty cache without the compile step")
     ap.add_argument("--no-scipy", action="store_true", help="skip the scipy yardstick")
     args = ap.parse_args(argv)
     cmd = [sys.executable, "-m", "bellopt", "classify", "--at", f"{args.at:g}"]
-    with tempfile.TemporaryDirectory(prefix="bellopt-cold-cache-") as cache:
+    compile_cmd = [sys.executable, "-m", "bellopt", "compile", "--quiet"]
+
+    def fresh_env(cache):
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH")) if p)
-        w_cold, c_cold, out = timed_run(cmd, env)
+        return env
+
+    with tempfile.TemporaryDirectory(prefix="bellopt-cold-cache-") as cache:
+        env = fresh_env(cache)
+        w_comp, c_comp, _ = timed_run(compile_cmd, env)
+        w_first, c_first, out = timed_run(cmd, env)
         w_warm, c_warm, _ = timed_run(cmd, env)
     answer = out.splitlines()[0] if out else "(no output)"
     print(f"bellopt classify --at {args.at:g} (reference bell, from rest)")
     print(f"  answer: {answer}")
-    print(f"  cold cache (compiles):  wall {w_cold:7.1f} s   CPU {c_cold:7.1f} s")
-    print(f"  cached (second run):    wall {w_warm:7.1f} s   CPU {c_warm:7.1f} s")
+    print(f"  bellopt compile, empty cache:        wall {w_comp:7.1f} s   CPU {c_comp:7.1f} s")
+    print(f"  first command after it:             wall {w_first:7.1f} s   CPU {c_first:7.1f} s")
+    print(f"  the same again:                     wall {w_warm:7.1f} s   CPU {c_warm:7.1f} s")
+    c_cold = c_comp + c_first
+    if args.cold_classify:
+        with tempfile.TemporaryDirectory(prefix="bellopt-cold-cache-") as cache:
+            w_cold, c_cold, _ = timed_run(cmd, fresh_env(cache))
+        print(f"  first command on an empty cache:    wall {w_cold:7.1f} s   CPU {c_cold:7.1f} s")
     if not args.no_scipy:
         sys.path.insert(0, str(ROOT / "tests"))
         from independent_scipy import simulate_scipy
@@ -63,8 +80,8 @@ def main(argv=None) -> int:
         w_sp, c_sp = time.perf_counter() - t0, time.process_time() - c0
         print(f"  scipy solve_ivp, the same {args.at:g} s in this process: wall {w_sp:.1f} s, "
               f"CPU {c_sp:.1f} s")
-        print(f"  cold / scipy = {c_cold / c_sp:.1f}x, cached / scipy = {c_warm / c_sp:.2f}x "
-              f"(CPU; the cached run includes Python's start and imports)")
+        print(f"  compile + first / scipy = {c_cold / c_sp:.1f}x, cached / scipy = "
+              f"{c_warm / c_sp:.2f}x (CPU; the cached run includes Python's start and imports)")
     return 0
 
 

@@ -7,9 +7,58 @@ independent reference integration, written without importing bellopt.
 """
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
 import pytest
 
 from bellopt.cli import main
+
+#: Two chaotic-enough cells run for 1200 s; their events, saved to ``argv[1]`` (npz), are
+#: compared bit for bit between a process that compiled the kernel and one that loaded it.
+CELLS_SCRIPT = """
+import sys, numpy as np, bellopt
+out = []
+for lr, torque in ((-0.5, 400.0), (0.1, 300.0)):
+    r = bellopt.simulate(lr=lr, torque=torque, t_end=1200.0)
+    out.append(np.c_[r.events.t, r.events.x_after, r.events.energy_dissipated])
+np.savez(sys.argv[1], *out)
+"""
+_COMPILED_RUN = "BELLOPT_TESTS_COMPILED_RUN"
+
+
+def pytest_configure(config):
+    """Compile the kernels once, before any test (and before xdist starts its workers).
+
+    Without it, every worker and every command-line test's subprocess finding a cold cache
+    compiles the kernel at the same time (about 2.5 min of a core each). Where the cache is
+    cold, the compiling process also runs :data:`CELLS_SCRIPT`: the compiled-against-cached
+    test then needs only the cached run (:func:`compiled_run`).
+    """
+    if hasattr(config, "workerinput"):  # an xdist worker: its controller did it
+        return
+    from bellopt.cli.compile import compile_kernels
+    from bellopt.sim.simulator import kernel_cached
+
+    if not kernel_cached():
+        out = Path(tempfile.mkdtemp(prefix="bellopt-tests-")) / "compiled.npz"
+        script = "from bellopt.cli.compile import compile_kernels\ncompile_kernels()\n" + CELLS_SCRIPT
+        print("conftest: compiling the kernels once for every test (about 2.5-4 min) ...",
+              file=sys.stderr, flush=True)
+        subprocess.run([sys.executable, "-c", script, str(out)], check=True)
+        os.environ[_COMPILED_RUN] = str(out)  # the workers inherit it
+    compile_kernels()  # loads them here (and compiles any part the subprocess did not)
+
+
+@pytest.fixture(scope="session")
+def compiled_run():
+    """The npz of :data:`CELLS_SCRIPT` from the process that compiled the package's kernel
+    in this test session, or None if the cache was warm when the session started."""
+    path = os.environ.get(_COMPILED_RUN)
+    return Path(path) if path and Path(path).is_file() else None
 
 
 @pytest.fixture

@@ -42,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     # lazy: import time (a command loads only what it runs)
     from .. import __version__
     from . import bell, continuation, diagram, identify, launch, optimize, simulate, solve
+    from . import compile as compile_cmd
     from . import loads as loads_cmd
 
     parser = _Parser(prog=PROG, description="Church-bell dynamics: simulate the yoke-bell-clapper "
@@ -50,7 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
                      epilog="Exit codes: 0 success, 1 simulation stopped early, 2 user error.")
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for mod in (simulate, diagram, optimize, solve, launch, continuation, bell, identify, loads_cmd):
+    for mod in (simulate, diagram, optimize, solve, launch, continuation, bell, identify, loads_cmd,
+                compile_cmd):
         mod.register(sub)
     return parser
 

@@ -62,7 +62,8 @@ def _add_common(p):
                    help="largest amplitude per motor pass, N m (default max(2 T, peak of "
                         "the quadratic launch))")
     p.add_argument("--time-limit", type=_positive, default=60.0, metavar="S",
-                   help="wall-time budget of the optimiser, s (default 60)")
+                   help="CPU-time budget of the optimiser, s (default 60; CPU, not wall, so a "
+                   "loaded machine makes the same attempts)")
     add_bell(p)
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="output directory (created)")

@@ -64,7 +64,7 @@ REPLAY_TOL = 1e-3
 GUESS_TAILS = (0, 1, 2, 3)
 #: Step of the upward search over the number of passes.
 SEARCH_STEP = 2
-#: Wall-time cap of one IPOPT solve inside the search, s.
+#: CPU-time cap of one IPOPT solve inside the search, s.
 SOLVE_LIMIT = 15.0
 #: Guess variants of the first, quick search (the two that solved every benchmark problem).
 SEARCH_TAILS = (0, 1)
@@ -266,7 +266,7 @@ def _attempt(bell, lr, torque, phases, orbit, amp_guess, amin, amax, tr, free_lr
              print_level, log, max_horizontal=None, max_iter=MAX_ITER):
     """Solve, replay, re-solve on the replay's sequence until they agree (at most 3 rounds)."""
     for _ in range(3):
-        remaining = deadline - time.perf_counter()
+        remaining = deadline - time.process_time()
         if remaining < 1.0:
             log.append({"passes": sum(ph.end == "zone_exit" for ph in phases),
                         "status": "time_limit"})
@@ -365,7 +365,8 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
     transcription : Transcription, optional
         Default :class:`~bellopt.orbit.transcription.MultipleShooting`.
     time_limit : float
-        Wall-time budget for all solves, s.
+        CPU-time budget for all solves, s (CPU, not wall: the same attempts on a loaded
+        machine; each IPOPT solve also stops at its own ``SOLVE_LIMIT`` of CPU).
     passes : int, optional
         Try only this number of zone exits (no search).
     max_extra_passes : int
@@ -425,7 +426,8 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
     tr = MultipleShooting() if transcription is None else transcription
     settings = LaunchSettings(amax=amax, amin=amin, braking=braking, free_lr=free_lr,
                               transcription=tr.describe(), time_limit=time_limit)
-    deadline = start + float(time_limit)
+    # CPU seconds, not wall: on a loaded machine the search makes the same attempts.
+    deadline = time.process_time() + float(time_limit)
     orbit = find_orbit(bell, lr=lr, torque=torque, target=target)
     p = bell.vector(lr)
     bound = launch_time_bound(orbit, max(abs(amin), amax), p)
@@ -456,7 +458,7 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
             return tried[key][0]
         tried[key] = (None, max_iter)
         head = n - 2 * periods
-        if head < 1 or time.perf_counter() > deadline - 1.0:
+        if head < 1 or time.process_time() > deadline - 1.0:
             return None
         phases = phases_from_events(guess.events, n_passes=head)
         if sum(ph.end == "zone_exit" for ph in phases) < head:
@@ -494,11 +496,11 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
         for tails, max_iter in ((SEARCH_TAILS, SEARCH_MAX_ITER), (GUESS_TAILS, MAX_ITER)):
             n = n_pump
             while best is None and n <= n_pump + max_extra_passes:
-                if time.perf_counter() > deadline - 1.0:
+                if time.process_time() > deadline - 1.0:
                     break
                 best = first_of(n, tails, max_iter)
                 n += SEARCH_STEP
-            while best is not None and best[2] > 1 and time.perf_counter() < deadline - 1.0:
+            while best is not None and best[2] > 1 and time.process_time() < deadline - 1.0:
                 got = first_of(best[2] - 1, tails, max_iter)
                 if got is None:
                     break

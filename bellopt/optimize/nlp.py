@@ -243,7 +243,8 @@ def solve_ipopt(b: NLPBuilder, *, time_limit: float, w0=None, print_level: int =
     prob = b.problem()
     opts = {"ipopt.print_level": print_level, "print_time": False, "ipopt.sb": "yes",
             "ipopt.max_iter": max_iter, "ipopt.tol": tol,
-            "ipopt.max_wall_time": max(1.0, float(time_limit)),
+            # CPU time, not wall: a loaded machine must not change which attempts succeed
+            "ipopt.max_cpu_time": max(1.0, float(time_limit)),
             "ipopt.mu_strategy": "adaptive", "ipopt.acceptable_iter": 0}
     opts["iteration_callback"] = _interrupt.ipopt_callback()
     start = time.perf_counter()

@@ -267,7 +267,7 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
     scenarios : int
         Scenario plants besides the nominal one (the first ones are corners).
     solve_limit : float
-        Wall-time cap of each multi-scenario IPOPT solve, s.
+        CPU-time cap of each multi-scenario IPOPT solve, s.
     nominal : LaunchResult, optional
         The nominal optimum of the same problem, when already computed (e.g. by
         :func:`~bellopt.optimize.compare.compare_launches`'s caller); default: optimised here.

@@ -183,14 +183,19 @@ class SimulationResult:
         }
 
 
+def kernel_cached() -> bool:
+    """True if the simulator's compiled kernel is loaded or in numba's cache (False: the
+    next run compiles it, about 2.5 min of one core)."""
+    try:
+        return bool(K.run.signatures) or bool(K.run._cache._cache_file._load_index())
+    except Exception:  # numba's cache internals moved: say nothing rather than guess
+        return True
+
+
 @functools.cache
 def _note_compiling() -> None:
     """Say once, on a terminal, that this run compiles the simulator (a cold numba cache)."""
-    try:
-        cached = bool(K.run.signatures) or bool(K.run._cache._cache_file._load_index())
-    except Exception:  # numba's cache internals moved: say nothing rather than guess
-        cached = True
-    if not cached and sys.stderr.isatty():
+    if not kernel_cached() and sys.stderr.isatty():
         print("bellopt: compiling the simulator and classifier (numba), once after installing; "
               "later runs load them from the cache", file=sys.stderr, flush=True)
 

@@ -269,3 +269,16 @@ def test_incomplete_simulation_exits_1_but_writes_output(run_cli, monkeypatch):
     d = json.loads(out)
     assert d["status"] == "event_rate_exceeded" and d["t"] < 100
     assert err.startswith("bellopt: warning: the simulation stopped early")
+
+
+def test_compile_command_reports_each_part(run_cli):
+    """``bellopt compile`` (the quick start's install step) compiles or loads every kernel
+    and says which; the session's conftest compiled them, so here they load."""
+    code, out, err = run_cli("compile")
+    assert code == 0
+    assert "compiled kernels ready" in out
+    assert "the simulator is in the cache" in err
+    for part in ("simulator", "classifier", "loads"):
+        assert f"  {part}: " in err
+    code, out, err = run_cli("compile", "--quiet")
+    assert code == 0 and out == "" and err == ""

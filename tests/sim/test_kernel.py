@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 import numpy as np
+from conftest import CELLS_SCRIPT
 
 import bellopt
 from bellopt.sim import _hybrid
@@ -65,29 +66,29 @@ def test_passages_are_logged_in_time_order_on_their_guards():
     assert np.max(np.abs(zero.x_before[:, 1])) < 1e-9
 
 
-_RUN_CELLS = """
-import sys, numpy as np, bellopt
-out = []
-for lr, torque in ((-0.5, 400.0), (0.1, 300.0)):
-    r = bellopt.simulate(lr=lr, torque=torque, t_end=1200.0)
-    out.append(np.c_[r.events.t, r.events.x_after, r.events.energy_dissipated])
-np.savez(sys.argv[1], *out)
-"""
-
-
-def test_compiled_and_cached_kernels_agree(tmp_path):
+def test_compiled_and_cached_kernels_agree(tmp_path, compiled_run):
     """A process that compiles the kernel and one that loads it from numba's cache give
     the same events bit for bit (fused multiply-adds must not depend on inlining across
     compiled functions: bellopt/sim/_jit.py). Both run chaotic-enough cells for 1200 s,
-    where a last-bit difference shows."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
-    runs = []
-    for name in ("compiled", "cached"):
+    where a last-bit difference shows.
+
+    Where this session compiled the package's kernel (a fresh install, as in CI), the
+    compiling process's run is that one and a process loading the package's cache is run
+    here; otherwise both run here on a fresh cache of their own (one compile, ~2.5 min)."""
+    runs, env = [], dict(os.environ)
+    if compiled_run is not None:
+        runs.append(np.load(compiled_run))
+        names = ("cached",)
+    else:
+        env["NUMBA_CACHE_DIR"] = str(tmp_path / "cache")
+        names = ("compiled", "cached")
+    for name in names:
         out = tmp_path / f"{name}.npz"
-        subprocess.run([sys.executable, "-c", _RUN_CELLS, str(out)], env=env, check=True,
-                       timeout=600)
+        subprocess.run([sys.executable, "-c", CELLS_SCRIPT, str(out)], env=env, check=True,
+                       timeout=900)
         runs.append(np.load(out))
-    assert len(list((tmp_path / "cache").rglob("*.nbc"))) > 5  # the second run had a cache
+    if compiled_run is None:
+        assert len(list((tmp_path / "cache").rglob("*.nbc"))) > 5  # the second run had a cache
     for key in runs[0].files:
         assert np.array_equal(runs[0][key], runs[1][key]), key
 
