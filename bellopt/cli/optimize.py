@@ -3,6 +3,7 @@
 ::
 
     bellopt optimize --lr LR --torque T [--target SCHEME] [--amax A] [--amin A] [--braking]
+                     [--max-horizontal KN | --max-horizontal-factor X]
                      [--free-lr LO HI] [--passes N] [--time-limit S] [--no-robustness]
                      [--robust] [--uncertainty K=V,...] [--plants N] [--seed S]
                      [--bell B.toml] --out DIR [--json]
@@ -12,7 +13,8 @@
 
 ``optimize`` writes ``DIR/schedule.csv`` (``t_start,t_end,amplitude``; the
 amplitude is ``T`` after the last row; only for a validated launch),
-``DIR/report.json``, ``DIR/launch.png`` and ``DIR/robustness.png`` (the
+``DIR/report.json`` (with the launch's peak bearing loads, ``launch_peak_horizontal_kN``
+and friends), ``DIR/launch.png`` and ``DIR/robustness.png`` (the
 transient over the sampled plants); with ``--robust`` the schedule is the
 robust open-loop one (:mod:`bellopt.optimize.robust`). ``compare-launch`` writes
 ``DIR/comparison.json``, ``DIR/comparison.csv``, ``DIR/comparison.png``,
@@ -101,6 +103,14 @@ def register(sub) -> None:
     p.add_argument("--amin", type=_number, default=0.0, metavar="A",
                    help="smallest amplitude per pass, N m (default 0; < 0 needs --braking)")
     p.add_argument("--braking", action="store_true", help="allow negative amplitudes (braking)")
+    p.add_argument("--max-horizontal", type=_number, default=None, metavar="KN",
+                   help="cap on the bearings' peak horizontal force |H| during the launch, kN "
+                        "(> 0): a constraint of the NLP at every node; the simulated launch "
+                        "fails validation if its peak exceeds the cap by more than 2 %% "
+                        "(default: no cap)")
+    p.add_argument("--max-horizontal-factor", type=_number, default=None, metavar="X",
+                   help="the same cap as a factor of the bell's weight (M + m) g (> 0); not "
+                        "with --max-horizontal")
     p.add_argument("--free-lr", type=_number, nargs=2, default=None, metavar=("LO", "HI"),
                    help="make l_r a design variable within [LO, HI] m (joint design)")
     p.add_argument("--passes", type=int, default=None, metavar="N",
@@ -161,6 +171,25 @@ def _bell(args):
             raise UsageError(f"--target: unknown scheme {args.target!r}; one of "
                              f"{', '.join(SCHEMES)}")
     return bell
+
+
+def _horizontal_cap(args, bell) -> float | None:
+    """The launch's cap on ``|H|`` (N) from ``--max-horizontal`` (kN) or
+    ``--max-horizontal-factor`` (x weight); None without either."""
+    kn, factor = args.max_horizontal, args.max_horizontal_factor
+    if kn is not None and factor is not None:
+        raise UsageError("--max-horizontal and --max-horizontal-factor give the same cap: "
+                         "give one of them")
+    if kn is not None:
+        if kn <= 0:
+            raise UsageError(f"--max-horizontal must be a positive force in kN, got {kn:g}")
+        return kn * 1e3
+    if factor is not None:
+        if factor <= 0:
+            raise UsageError(f"--max-horizontal-factor must be a positive factor of the "
+                             f"weight, got {factor:g}")
+        return factor * (bell.M + bell.m) * bell.g
+    return None
 
 
 def _png(fig) -> bytes:
@@ -232,6 +261,8 @@ def _summary(res) -> str:
                   f"; ratio {b.ratio:.3g}",
                   f"scheme at 2 min: {res.validation.scheme_2min}; settled: "
                   f"{res.validation.scheme_settled}"]
+        if res.launch_loads:
+            lines.append(_loads_line(res))
         rob = res.validation.robustness
         if rob:
             lines.append(_robust_line(rob))
@@ -241,6 +272,16 @@ def _summary(res) -> str:
                      f"{s.n_variables} variables")
     lines.append(f"solves tried: {len(s.attempts)}; wall time {res.wall_time:.3g} s")
     return "\n".join(lines)
+
+
+def _loads_line(res) -> str:
+    """The launch's peak bearing loads (the report's ``launch_*`` keys) and the cap."""
+    f = res.launch_load_figures
+    cap = res.settings.max_horizontal if res.settings is not None else None
+    return (f"launch loads (0 to {res.launch_loads['t_end']:.4g} s): peak |H| "
+            f"{f['launch_peak_horizontal_kN']:.4g} kN ({f['launch_horizontal_factor']:.3g} x "
+            f"weight), V {f['launch_min_vertical_kN']:.4g} to {f['launch_peak_vertical_kN']:.4g}"
+            f" kN" + (f"; cap on |H| {cap / 1e3:.4g} kN" if cap is not None else ""))
 
 
 def _robust_line(rob) -> str:
@@ -261,6 +302,10 @@ def cmd_optimize(args) -> int:
     if args.microphone is not None and not (args.closed_loop and args.microphone > 0):
         raise UsageError("--microphone needs --closed-loop and a timing noise > 0 s, got "
                          f"{args.microphone:g}")
+    cap = _horizontal_cap(args, bell)
+    if args.robust and cap is not None:
+        raise UsageError("--robust cannot be combined with --max-horizontal or "
+                         "--max-horizontal-factor (the robust search has no load cap)")
     out = _outdir(args.out)
     kw = dict(lr=args.lr, torque=args.torque, target=args.target, amax=args.amax,
               amin=args.amin, braking=args.braking, time_limit=args.time_limit,
@@ -272,7 +317,8 @@ def cmd_optimize(args) -> int:
 
         res = optimize_robust_launch(bell, **kw)
     else:
-        res = optimize_launch(bell, free_lr=tuple(args.free_lr) if args.free_lr else None, **kw)
+        res = optimize_launch(bell, free_lr=tuple(args.free_lr) if args.free_lr else None,
+                              max_horizontal=cap, **kw)
     files = _launch_files(out, res, bell, sensor=args.sensor)
     wrote_ctl = False
     if args.closed_loop:

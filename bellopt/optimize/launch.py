@@ -53,7 +53,12 @@ from .results import LaunchBound, LaunchSettings, SolverStats, Validation
 from .seed import coexisting_seed
 from .validate import validate_schedule
 
-__all__ = ["optimize_launch", "LaunchResult", "default_amax", "solve_launch_nlp"]
+__all__ = ["optimize_launch", "LaunchResult", "default_amax", "solve_launch_nlp",
+           "launch_peak_loads", "LAUNCH_LOAD_KEYS"]
+
+#: The launch-load keys of a launch's report (:attr:`LaunchResult.launch_load_figures`).
+LAUNCH_LOAD_KEYS = ("launch_peak_horizontal_kN", "launch_peak_vertical_kN",
+                    "launch_min_vertical_kN", "launch_horizontal_factor")
 
 #: Largest distance (max-norm, rad and rad/s) between the replay's state at the
 #: launch's last zone exit and the target orbit's for the replay to count as
@@ -133,6 +138,11 @@ class LaunchResult:
     settings : LaunchSettings or None
     wall_time : float
         s.
+    launch_loads : dict
+        Peak bearing loads of the optimised launch from rest over ``[0, objective]``
+        (a robust open-loop launch: over its time table) by :func:`launch_peak_loads`:
+        ``peak_horizontal``, ``peak_vertical``, ``min_vertical``, ``weight``, N; empty
+        if no schedule was found.
     """
 
     status: str
@@ -151,6 +161,7 @@ class LaunchResult:
     bound: LaunchBound | None = None
     settings: LaunchSettings | None = None
     wall_time: float = 0.0
+    launch_loads: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -170,8 +181,25 @@ class LaunchResult:
         return pd.DataFrame(list(self.schedule.rows) if self.schedule else [],
                             columns=["t_start", "t_end", "amplitude"])
 
+    @property
+    def launch_load_figures(self) -> dict:
+        """The launch's peak loads as reported: ``launch_peak_horizontal_kN``,
+        ``launch_peak_vertical_kN``, ``launch_min_vertical_kN`` (kN) and
+        ``launch_horizontal_factor`` (peak ``|H|`` / weight); NaN without a launch."""
+        ld = self.launch_loads
+        if not ld:
+            return dict.fromkeys(LAUNCH_LOAD_KEYS, math.nan)
+        return {"launch_peak_horizontal_kN": ld["peak_horizontal"] / 1e3,
+                "launch_peak_vertical_kN": ld["peak_vertical"] / 1e3,
+                "launch_min_vertical_kN": ld["min_vertical"] / 1e3,
+                "launch_horizontal_factor": ld["peak_horizontal"] / ld["weight"]}
+
     def to_dict(self) -> dict:
-        """JSON-ready dict of every field (the schedule as its rows); ``report.json``."""
+        """JSON-ready dict of every field (the schedule as its rows); ``report.json``.
+
+        The launch loads are given as :attr:`launch_load_figures` (kN and a factor of
+        the weight).
+        """
         return {"status": self.status, "message": self.message, "objective": self.objective,
                 "transient_time": self.transient_time, "lr": self.lr, "torque": self.torque,
                 "target": self.target, "passes": self.passes,
@@ -182,7 +210,7 @@ class LaunchResult:
                 "orbit": {} if self.orbit is None else self.orbit.to_dict(),
                 "bound": {} if self.bound is None else self.bound.to_dict(),
                 "settings": {} if self.settings is None else self.settings.to_dict(),
-                "wall_time": self.wall_time}
+                "wall_time": self.wall_time, **self.launch_load_figures}
 
 
 def _pick_mirror(orbit, guess, n_pump):
@@ -314,6 +342,31 @@ def _attempt(bell, lr, torque, phases, orbit, amp_guess, amin, amax, tr, free_lr
 CAP_TOL = 0.02
 
 
+def launch_peak_loads(bell, *, lr: float, torque: float, schedule, t_end: float) -> dict:
+    """Peak bearing loads of a launch from rest over ``[0, t_end]`` (200 Hz samples and events).
+
+    Parameters
+    ----------
+    bell : Bell
+    lr, torque : float
+        m, N m.
+    schedule : Schedule
+    t_end : float
+        End of the launch, s.
+
+    Returns
+    -------
+    dict
+        ``peak_horizontal`` (peak ``|H|``), ``peak_vertical``, ``min_vertical`` and the
+        bell's ``weight`` ``(M + m) g``, all N (:meth:`bellopt.loads.Loads.peaks`), and
+        ``t_end`` (s).
+    """
+    res = simulate(bell, lr=lr, torque=torque, t_end=t_end, schedule=schedule,
+                   sample_rate=200.0)
+    ld = loads(res)
+    return {**ld.peaks(0.0, t_end), "weight": ld.weight, "t_end": float(t_end)}
+
+
 def launch_peak_horizontal(bell, *, lr: float, torque: float, schedule, t_end: float) -> float:
     """Peak ``|H|`` (N) of a launch from rest over ``[0, t_end]`` (200 Hz samples and events).
 
@@ -330,9 +383,8 @@ def launch_peak_horizontal(bell, *, lr: float, torque: float, schedule, t_end: f
     -------
     float
     """
-    res = simulate(bell, lr=lr, torque=torque, t_end=t_end, schedule=schedule,
-                   sample_rate=200.0)
-    return loads(res).peaks(0.0, t_end)["peak_horizontal"]
+    return launch_peak_loads(bell, lr=lr, torque=torque, schedule=schedule,
+                             t_end=t_end)["peak_horizontal"]
 
 
 def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
@@ -424,7 +476,8 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
         uncertainty.check(bell, lr)
     tr = MultipleShooting() if transcription is None else transcription
     settings = LaunchSettings(amax=amax, amin=amin, braking=braking, free_lr=free_lr,
-                              transcription=tr.describe(), time_limit=time_limit)
+                              transcription=tr.describe(), time_limit=time_limit,
+                              max_horizontal=max_horizontal)
     deadline = start + float(time_limit)
     orbit = find_orbit(bell, lr=lr, torque=torque, target=target)
     p = bell.vector(lr)
@@ -540,9 +593,10 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
             base["bound"] = launch_time_bound(moved, max(abs(amin), amax), bell.vector(lr_opt))
         except ParameterError as exc:
             val = val.failed(f"at the optimised l_r: {exc}")
+    peaks = launch_peak_loads(bell, lr=lr_opt, torque=torque, schedule=sched,
+                              t_end=sol["objective"])
     if max_horizontal is not None:
-        peak = launch_peak_horizontal(bell, lr=lr_opt, torque=torque, schedule=sched,
-                                      t_end=sol["objective"])
+        peak = peaks["peak_horizontal"]
         if peak > max_horizontal * (1 + CAP_TOL):
             val = val.failed(f"the simulated launch's peak |H| {peak / 1e3:.4g} kN exceeds the "
                              f"cap {max_horizontal / 1e3:.4g} kN")
@@ -550,6 +604,7 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
     base["bound"] = base["bound"].with_ratio(ttr)
     common = dict(objective=sol["objective"], transient_time=ttr, passes=n,
                   amplitudes=sol["amplitudes"], validation=val, solver=solver,
+                  launch_loads=peaks,
                   wall_time=time.perf_counter() - start, **base)
     if not val.passed:
         return LaunchResult(status="failed_validation", schedule=None,

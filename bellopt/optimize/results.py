@@ -183,6 +183,9 @@ class LaunchSettings:
         s.
     extra : dict
         Further settings of a composite launch (e.g. ``robust``).
+    max_horizontal : float or None
+        Cap on the launch's peak ``|H|``, N (None: no cap); ``to_dict`` gives it in kN
+        as ``max_horizontal_kN``.
     """
 
     amax: float
@@ -192,12 +195,14 @@ class LaunchSettings:
     transcription: dict = field(default_factory=dict)
     time_limit: float = math.nan
     extra: dict = field(default_factory=dict)
+    max_horizontal: float | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready dict (``report.json``'s ``settings``)."""
+        cap = None if self.max_horizontal is None else self.max_horizontal / 1e3
         return {"amax": self.amax, "amin": self.amin, "braking": self.braking,
                 "free_lr": self.free_lr, "transcription": self.transcription,
-                "time_limit": self.time_limit, **self.extra}
+                "time_limit": self.time_limit, "max_horizontal_kN": cap, **self.extra}
 
 
 @dataclass(frozen=True)

@@ -48,7 +48,7 @@ from ..robust.polish import polish_schedule
 from ..robust.uncertainty import UncertaintySet, nominal_plant, sample_plants
 from ..sim.events import CONTACT_KINDS
 from ..sim.simulator import simulate
-from .launch import default_amax, optimize_launch
+from .launch import default_amax, launch_peak_loads, optimize_launch
 from .nlp import NLPBuilder, add_phase_chain, solve_ipopt
 from .pushes import energy_pumping, push_amplitudes, schedule_from_pushes
 from .results import SolverStats
@@ -360,5 +360,7 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
                     validation=val,
                     solver=SolverStats(extra={"nominal": nom.solver.to_dict(), "robust": log}),
                     orbit=nom.orbit, bound=nom.bound, settings=settings,
+                    launch_loads=launch_peak_loads(bell, lr=lr, torque=torque, schedule=sched,
+                                                   t_end=sched.rows[-1][1]),
                     wall_time=time.perf_counter() - start)
     return res
