@@ -575,6 +575,10 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
         last = next((e for e in reversed(log) if "status" in e), {"status": "not_run"})
         st = last["status"]
         hint = IPOPT_HINTS.get(st, "try other amplitude bounds or more passes")
+        if max_horizontal is not None:
+            # the launch ends on the orbit: no cap below the orbit's own peak |H| is feasible
+            hint += (f"; or raise the cap on |H| ({max_horizontal / 1e3:.4g} kN), which must "
+                     f"lie above the target orbit's own peak")
         return LaunchResult(status="solver_failed", solver=SolverStats(attempts=tuple(log)),
                             wall_time=time.perf_counter() - start,
                             message=f"no launch found (IPOPT status {st}): {hint}", **base)

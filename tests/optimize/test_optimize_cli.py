@@ -65,6 +65,22 @@ def test_optimize_writes_schedule_report_and_figure(tmp_path, capsys):
         assert fine[k] == pytest.approx(pk[k], rel=5e-3), k
 
 
+def test_a_cap_as_a_factor_below_the_orbit_finds_no_launch(tmp_path, capsys):
+    # 0.0095 x 26.39 kN = 250.7 N, below the double kiss orbit's own 296 N
+    out = tmp_path / "low"
+    code = main(["optimize", *SMALL, "--no-robustness", "--max-horizontal-factor", "0.0095",
+                 "--out", str(out)])
+    text = capsys.readouterr().out
+    rep = json.loads((out / "report.json").read_text())
+    bell = heart_of_lodz()
+    assert code == 1 and rep["status"] != "ok", text
+    assert rep["settings"]["max_horizontal_kN"] == pytest.approx(
+        0.0095 * (bell.M + bell.m) * bell.g / 1e3)
+    assert "cap on |H|" in rep["message"] or "cap" in " ".join(rep["validation"].get("reasons", ()))
+    assert all(rep[k] is None for k in LAUNCH_LOAD_KEYS) or rep["status"] == "failed_validation"
+    assert not (out / "schedule.csv").exists()
+
+
 class _Captured(Exception):
     pass
 
