@@ -14,6 +14,7 @@ and launches that select one of several coexisting schemes.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from ..classify import classify
 from ..orbit.periodic import OrbitNotFound
@@ -24,7 +25,225 @@ from .api import StartOrbit, continue_orbit, start_orbit
 from .basin import basin_stability
 from .result import ContinuationOptions
 
-__all__ = ["design_stability", "selecting_launch", "stability_margin"]
+__all__ = ["DesignStability", "MarginBoundary", "SelectingLaunch", "StabilityMargin",
+           "design_stability", "selecting_launch", "stability_margin"]
+
+
+@dataclass(frozen=True)
+class MarginBoundary:
+    """Where a continued orbit stops being a stable orbit of the design's scheme.
+
+    Attributes
+    ----------
+    value : float
+        Parameter value there (N m for ``torque``, m for ``lr``).
+    kind : str
+        What happens there: a special point's kind (``fold``, ``period_doubling``,
+        ``grazing``, ...), ``stop: <reason>``, ``unstable`` or ``scheme changes to <scheme>``.
+    """
+
+    value: float
+    kind: str
+
+    def to_dict(self) -> dict:
+        """``{"value", "kind"}``."""
+        return {"value": self.value, "kind": self.kind}
+
+    @classmethod
+    def from_dict(cls, d: dict | None) -> MarginBoundary | None:
+        """The boundary of a :meth:`to_dict` (None stays None).
+
+        Parameters
+        ----------
+        d : dict or None
+
+        Returns
+        -------
+        MarginBoundary or None
+        """
+        return None if d is None else cls(value=d["value"], kind=d["kind"])
+
+
+@dataclass(frozen=True)
+class StabilityMargin:
+    """What :func:`stability_margin` returns.
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"`` (a boundary within reach on the nearer side) or ``"lower_bound"``
+        (none: the margin is the reach).
+    message : str
+    margin : float
+        Distance from the design to the nearer boundary, parameter units (N m or m).
+    lower_bound : bool
+        True if no boundary was met within the reach on the nearer side.
+    below, above : MarginBoundary or None
+        Each side's boundary (None if none within reach).
+    """
+
+    status: str
+    message: str
+    margin: float
+    lower_bound: bool
+    below: MarginBoundary | None = None
+    above: MarginBoundary | None = None
+
+    def to_dict(self) -> dict:
+        """``margin``, ``lower_bound``, ``below``, ``above`` (``{"value", "kind"}`` or None)."""
+        return {"margin": self.margin, "lower_bound": self.lower_bound,
+                "below": None if self.below is None else self.below.to_dict(),
+                "above": None if self.above is None else self.above.to_dict()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> StabilityMargin:
+        """The margin of a :meth:`to_dict` (e.g. read back from a cache).
+
+        Parameters
+        ----------
+        d : dict
+
+        Returns
+        -------
+        StabilityMargin
+        """
+        lower = bool(d["lower_bound"])
+        return cls(status="lower_bound" if lower else "ok", message=_margin_message(d["margin"],
+                                                                                   lower),
+                   margin=d["margin"], lower_bound=d["lower_bound"],
+                   below=MarginBoundary.from_dict(d.get("below")),
+                   above=MarginBoundary.from_dict(d.get("above")))
+
+
+def _margin_message(margin, lower: bool) -> str:
+    return (f"no boundary within {margin:g} on the nearer side" if lower
+            else f"nearer boundary at distance {margin:g}")
+
+
+@dataclass(frozen=True)
+class DesignStability:
+    """What :func:`design_stability` returns.
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"``, or ``"no_orbit"`` when no orbit of the scheme was found at the design
+        (the figures are then NaN).
+    message : str
+        Empty, or why there is no orbit.
+    stability_margin_T : float
+        Margin in the torque, N m.
+    stability_margin_lr : float
+        Margin in ``l_r``, m.
+    stability_margin_is_lower_bound : bool
+        Either margin met no boundary within its reach.
+    basin_stability : float
+        Share of sampled disturbances that returned to the scheme.
+    margin_T, margin_lr : StabilityMargin or None
+        The details of each margin (None with no orbit).
+    basin : dict or None
+        The basin stability's summary (:meth:`~bellopt.continuation.BasinResult.to_dict`,
+        per kind), None with no orbit.
+    """
+
+    status: str
+    message: str
+    stability_margin_T: float
+    stability_margin_lr: float
+    stability_margin_is_lower_bound: bool
+    basin_stability: float
+    margin_T: StabilityMargin | None = None
+    margin_lr: StabilityMargin | None = None
+    basin: dict | None = None
+
+    def to_dict(self) -> dict:
+        """The figures and details (with no orbit: the figures and ``error``)."""
+        d = {"stability_margin_T": self.stability_margin_T,
+             "stability_margin_lr": self.stability_margin_lr,
+             "stability_margin_is_lower_bound": self.stability_margin_is_lower_bound,
+             "basin_stability": self.basin_stability}
+        if self.status != "ok":
+            return dict(d, error=self.message)
+        return dict(d, margin_T=self.margin_T.to_dict(), margin_lr=self.margin_lr.to_dict(),
+                    basin=self.basin)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> DesignStability:
+        """The result of a :meth:`to_dict` (e.g. read back from a cache).
+
+        Parameters
+        ----------
+        d : dict
+
+        Returns
+        -------
+        DesignStability
+        """
+        fig = dict(stability_margin_T=d.get("stability_margin_T"),
+                   stability_margin_lr=d.get("stability_margin_lr"),
+                   stability_margin_is_lower_bound=d.get("stability_margin_is_lower_bound",
+                                                         False),
+                   basin_stability=d.get("basin_stability"))
+        if "error" in d:
+            return cls(status="no_orbit", message=d["error"], **fig)
+        return cls(status="ok", message="", **fig,
+                   margin_T=StabilityMargin.from_dict(d["margin_T"]),
+                   margin_lr=StabilityMargin.from_dict(d["margin_lr"]), basin=d.get("basin"))
+
+
+@dataclass(frozen=True)
+class SelectingLaunch:
+    """What :func:`selecting_launch` returns.
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"`` (a validated launch) or ``"not_found"``.
+    message : str
+    launch : str or None
+        ``constant``, ``quadratic``, ``hold``, or None.
+    hold_torque : float
+        Torque held first by a hold launch, N m (NaN otherwise).
+    hold_time : float
+        How long it is held, s (NaN otherwise).
+    validated : bool
+        The run after the launch settled in the scheme.
+    """
+
+    status: str
+    message: str
+    launch: str | None
+    hold_torque: float
+    hold_time: float
+    validated: bool
+
+    def to_dict(self) -> dict:
+        """``launch``, ``hold_torque``, ``hold_time``, ``validated``."""
+        return {"launch": self.launch, "hold_torque": self.hold_torque,
+                "hold_time": self.hold_time, "validated": self.validated}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> SelectingLaunch:
+        """The launch of a :meth:`to_dict` (e.g. read back from a cache).
+
+        Parameters
+        ----------
+        d : dict
+
+        Returns
+        -------
+        SelectingLaunch
+        """
+        return _selecting(d["launch"], d["hold_torque"], d["hold_time"], d["validated"])
+
+
+def _selecting(launch, hold_torque, hold_time, validated) -> SelectingLaunch:
+    ok = bool(validated)
+    return SelectingLaunch(status="ok" if ok else "not_found",
+                           message=f"{launch} launch, validated" if ok
+                           else "no validated launch found",
+                           launch=launch, hold_torque=hold_torque, hold_time=hold_time,
+                           validated=validated)
 
 
 def _first_boundary(res, scheme: str):
@@ -49,7 +268,8 @@ def _first_boundary(res, scheme: str):
 
 
 def stability_margin(bell: Bell, *, lr: float, torque: float, scheme: str, param: str,
-                     reach: float, step: float, start: StartOrbit | None = None) -> dict:
+                     reach: float, step: float,
+                     start: StartOrbit | None = None) -> StabilityMargin:
     """Distance in ``param`` from the design to where its orbit stops being a stable ``scheme``.
 
     Parameters
@@ -70,10 +290,10 @@ def stability_margin(bell: Bell, *, lr: float, torque: float, scheme: str, param
 
     Returns
     -------
-    dict
+    StabilityMargin
         ``margin`` (parameter units), ``lower_bound`` (True if no boundary was met within
-        ``reach`` on the nearer side), ``below``/``above``: ``{"value", "kind"}`` of each
-        side's boundary (None if none within reach).
+        ``reach`` on the nearer side), ``below``/``above``: each side's boundary (None if
+        none within reach); ``to_dict()`` gives them as ``{"value", "kind"}``.
     """
     start = start_orbit(bell, lr=lr, torque=torque, scheme=scheme) if start is None else start
     v0 = lr if param == "lr" else torque
@@ -87,15 +307,18 @@ def stability_margin(bell: Bell, *, lr: float, torque: float, scheme: str, param
         res = continue_orbit(bell, lr=lr, torque=torque, to=to, param=param, start=start,
                              options=ContinuationOptions(step=step))
         value, kind = _first_boundary(res, scheme)
-        out[side] = None if value is None else {"value": float(value), "kind": kind}
+        out[side] = None if value is None else MarginBoundary(value=float(value), kind=kind)
         dist[side] = abs(value - v0) if value is not None else abs(to - v0)
     near = min(dist, key=dist.get)
-    return {"margin": float(dist[near]), "lower_bound": out[near] is None, **out}
+    lower = out[near] is None
+    return StabilityMargin(status="lower_bound" if lower else "ok",
+                           message=_margin_message(float(dist[near]), lower),
+                           margin=float(dist[near]), lower_bound=lower, **out)
 
 
 def design_stability(bell: Bell, *, lr: float, torque: float, scheme: str,
                      reach_T: float = 150.0, reach_lr: float = 0.3, n_basin: int = 200,
-                     seed: int = 0) -> dict:
+                     seed: int = 0) -> DesignStability:
     """Stability margins in ``T`` and ``l_r`` and the basin stability of one design.
 
     Parameters
@@ -112,28 +335,31 @@ def design_stability(bell: Bell, *, lr: float, torque: float, scheme: str,
 
     Returns
     -------
-    dict
+    DesignStability
         ``stability_margin_T`` (N m), ``stability_margin_lr`` (m),
         ``stability_margin_is_lower_bound``, ``basin_stability`` (share), and the
         details: ``margin_T``, ``margin_lr``, ``basin`` (per kind).
-        With no orbit of ``scheme`` at the design: NaNs and ``error``.
+        With no orbit of ``scheme`` at the design: status ``no_orbit``, NaNs, and the
+        reason as the message (``error`` in ``to_dict()``).
     """
     try:
         st = start_orbit(bell, lr=lr, torque=torque, scheme=scheme)
     except OrbitNotFound as exc:
-        return {"stability_margin_T": math.nan, "stability_margin_lr": math.nan,
-                "stability_margin_is_lower_bound": False, "basin_stability": math.nan,
-                "error": str(exc)}
+        return DesignStability(status="no_orbit", message=str(exc),
+                               stability_margin_T=math.nan, stability_margin_lr=math.nan,
+                               stability_margin_is_lower_bound=False, basin_stability=math.nan)
     mT = stability_margin(bell, lr=lr, torque=torque, scheme=scheme, param="torque",
                           reach=reach_T, step=2.0, start=st)
     mL = stability_margin(bell, lr=lr, torque=torque, scheme=scheme, param="lr",
                           reach=reach_lr, step=0.005, start=st)
     basin = basin_stability(bell, lr=lr, torque=torque, scheme=scheme, n=n_basin, seed=seed,
                             orbit=st)
-    return {"stability_margin_T": mT["margin"], "stability_margin_lr": mL["margin"],
-            "stability_margin_is_lower_bound": bool(mT["lower_bound"] or mL["lower_bound"]),
-            "basin_stability": basin.share, "margin_T": mT, "margin_lr": mL,
-            "basin": basin.to_dict()}
+    return DesignStability(status="ok", message="", stability_margin_T=mT.margin,
+                           stability_margin_lr=mL.margin,
+                           stability_margin_is_lower_bound=bool(mT.lower_bound
+                                                                or mL.lower_bound),
+                           basin_stability=basin.share, margin_T=mT, margin_lr=mL,
+                           basin=basin.to_dict())
 
 
 def _reaches(bell, lr, torque, schedule, scheme, t_end):
@@ -142,7 +368,8 @@ def _reaches(bell, lr, torque, schedule, scheme, t_end):
 
 
 def selecting_launch(bell: Bell, *, lr: float, torque: float, scheme: str,
-                     t_settle: float = 2400.0, search: float = 60.0, step: float = 5.0) -> dict:
+                     t_settle: float = 2400.0, search: float = 60.0,
+                     step: float = 5.0) -> SelectingLaunch:
     """A launch from rest onto ``scheme`` at ``(lr, torque)``, validated by simulation.
 
     Tries the constant drive, the quadratic launch, then *hold* launches: the
@@ -164,14 +391,13 @@ def selecting_launch(bell: Bell, *, lr: float, torque: float, scheme: str,
 
     Returns
     -------
-    dict
-        ``launch`` (``constant``, ``quadratic``, ``hold``, or None), ``hold_torque``,
-        ``hold_time`` (s), ``validated``.
+    SelectingLaunch
+        ``launch`` (``constant``, ``quadratic``, ``hold``, or None), ``hold_torque``
+        (N m), ``hold_time`` (s), ``validated``.
     """
     for name in ("constant", "quadratic"):
         if _reaches(bell, lr, torque, name, scheme, t_settle):
-            return {"launch": name, "hold_torque": math.nan, "hold_time": math.nan,
-                    "validated": True}
+            return _selecting(name, math.nan, math.nan, True)
     n = math.floor(search / step + 1e-9)
     for d in [s * k * step for k in range(1, n + 1) for s in (-1, 1)]:
         T1 = torque + d
@@ -184,6 +410,5 @@ def selecting_launch(bell: Bell, *, lr: float, torque: float, scheme: str,
         hold = float(c.transient_time) + 30.0
         sched = PiecewiseConstant(((0.0, hold, T1),))
         if _reaches(bell, lr, torque, sched, scheme, hold + t_settle):
-            return {"launch": "hold", "hold_torque": float(T1), "hold_time": hold,
-                    "validated": True}
-    return {"launch": None, "hold_torque": math.nan, "hold_time": math.nan, "validated": False}
+            return _selecting("hold", float(T1), hold, True)
+    return _selecting(None, math.nan, math.nan, False)

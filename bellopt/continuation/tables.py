@@ -13,7 +13,7 @@ import math
 from ..diagram import compute_diagram
 from ..params import bell_scale
 from .coexistence import coexistence_map
-from .design import design_stability, selecting_launch
+from .design import DesignStability, SelectingLaunch, design_stability, selecting_launch
 
 __all__ = ["STABILITY_COLUMNS", "grid_coexistence", "multi_scheme_designs", "stability_for_rows"]
 
@@ -65,7 +65,8 @@ def stability_for_rows(bell, rows, cache, key_fn) -> list:
 
     Returns
     -------
-    list of dict
+    list of DesignStability
+        One per row, as read back from the cache (the cache holds their ``to_dict()``).
     """
     import json
 
@@ -78,11 +79,11 @@ def stability_for_rows(bell, rows, cache, key_fn) -> list:
         key = key_fn("stability", bell, lr, T, scheme, *tag)
         hit = cache.get(key)
         if hit is None:
-            hit = design_stability(bell, lr=lr, torque=T, scheme=scheme)
+            hit = design_stability(bell, lr=lr, torque=T, scheme=scheme).to_dict()
             hit = json.loads(json.dumps(hit, default=lambda v: None if isinstance(v, float)
                                         and not math.isfinite(v) else str(v)))
             cache.put(key, hit)
-        out.append(hit)
+        out.append(DesignStability.from_dict(hit))
     return out
 
 
@@ -132,9 +133,11 @@ def multi_scheme_designs(cmap, bell, schemes, lr_range, T_range, *, limit: int, 
             key = key_fn("select", bell, lr, T, s, t_settle)
             hit = cache.get(key)
             if hit is None:
-                hit = selecting_launch(bell, lr=lr, torque=T, scheme=s, t_settle=t_settle)
-                cache.put(key, hit)
-            got.append({"l_r": lr, "T": T, "scheme": s, **hit})
+                sel = selecting_launch(bell, lr=lr, torque=T, scheme=s, t_settle=t_settle)
+                cache.put(key, sel.to_dict())
+            else:
+                sel = SelectingLaunch.from_dict(hit)
+            got.append({"l_r": lr, "T": T, "scheme": s, **sel.to_dict()})
         if sum(g["validated"] for g in got) >= 2:
             rows += got
     return pd.DataFrame(rows, columns=["l_r", "T", "scheme", "launch", "hold_torque",

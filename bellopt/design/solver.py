@@ -348,12 +348,13 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         for i, g in zip(top, got):
             for col in stab.STABILITY_COLUMNS:
                 if col != "coexisting_schemes":
-                    frame.loc[i, col] = math.nan if g.get(col) is None else g[col]
+                    v = getattr(g, col)
+                    frame.loc[i, col] = math.nan if v is None else v
             frame.loc[i, "stability_margin_is_lower_bound"] = float(
-                g.get("stability_margin_is_lower_bound", False))
+                g.stability_margin_is_lower_bound)
             stability_rows.append({"l_r": float(frame.loc[i, "l_r"]),
                                    "T": float(frame.loc[i, "T"]),
-                                   "scheme": str(frame.loc[i, "scheme"]), **g})
+                                   "scheme": str(frame.loc[i, "scheme"]), **g.to_dict()})
         timings["stability"] = time.perf_counter() - t0
     multi = None
     if len(problem.schemes) > 1:

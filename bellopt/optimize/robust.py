@@ -330,7 +330,7 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
     if polish is not None:
         name, sched_p, pinfo, ev_p = polish
         s_p = ev_p.summary(name)
-        log.append({"polish": best.launch, **pinfo})
+        log.append({"polish": best.launch, **pinfo.to_dict()})
         cands[name] = sched_p
         ev = replace(ev, summaries=ev.summaries + (s_p,))
         if (s_p.n_missed, s_p.worst, s_p.p95) < (best.n_missed, best.worst, best.p95):

@@ -16,6 +16,7 @@ Nelder-Mead on the amplitudes scaled to ``[0, 1]`` between the bounds.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -25,13 +26,50 @@ from ..sim.events import EVENT_CODE
 from ..sim.schedules import PiecewiseConstant
 from ..sim.simulator import simulate
 
-__all__ = ["MISS_PENALTY", "SOFTMAX_TEMPERATURE", "smooth_transient", "polish_schedule"]
+__all__ = ["MISS_PENALTY", "SOFTMAX_TEMPERATURE", "PolishInfo", "smooth_transient",
+           "polish_schedule"]
 
 _IMPACT_KINDS = (EVENT_CODE["impact"], EVENT_CODE["stick"])
 #: Transient charged to a plant that misses the target, s.
 MISS_PENALTY = 2400.0
 #: Temperature of the log-sum-exp that smooths the worst over the plants, s.
 SOFTMAX_TEMPERATURE = 2.0
+
+
+@dataclass(frozen=True)
+class PolishInfo:
+    """How :func:`polish_schedule` went (its second value).
+
+    Attributes
+    ----------
+    status : str
+        ``"improved"`` (a better table was found) or ``"unchanged"`` (the table is kept).
+    message : str
+    start_worst, worst : float
+        Largest smoothed transient over the plants before and after, s.
+    start_objective, objective : float
+        The objective (log-sum-exp of the smoothed transients) before and after, s.
+    evaluations : int
+        Objective evaluations Nelder-Mead used.
+    free : int
+        Number of amplitudes moved.
+    """
+
+    status: str
+    message: str
+    start_worst: float
+    worst: float
+    start_objective: float
+    objective: float
+    evaluations: int
+    free: int
+
+    def to_dict(self) -> dict:
+        """``start_worst``, ``worst``, ``start_objective``, ``objective``, ``evaluations``,
+        ``free`` (the ``polish`` entry of a robust schedule's solves)."""
+        return {"start_worst": self.start_worst, "worst": self.worst,
+                "start_objective": self.start_objective, "objective": self.objective,
+                "evaluations": self.evaluations, "free": self.free}
 
 
 def smooth_transient(run, target: str) -> float:
@@ -145,9 +183,9 @@ def polish_schedule(schedule: PiecewiseConstant, plants, *, bell, lr: float, tor
     -------
     schedule : PiecewiseConstant
         The polished table (``schedule`` itself when nothing better was found).
-    info : dict
+    info : PolishInfo
         ``start_worst``, ``worst`` (smoothed transients over the plants, s), the
-        objective before and after, ``evaluations``, ``free`` (number of amplitudes moved).
+        objective before and after (s), ``evaluations``, ``free`` (number of amplitudes moved).
     """
     from scipy.optimize import minimize
 
@@ -184,9 +222,14 @@ def polish_schedule(schedule: PiecewiseConstant, plants, *, bell, lr: float, tor
                    options={"maxfev": int(evaluations), "xatol": 1e-3, "fatol": 0.05,
                             "initial_simplex": np.array([u0] + [np.clip(u0 + d, 0, 1)
                                                                 for d in step])})
-    info = {"start_worst": float(start.max()), "worst": float(best["t"].max()),
-            "start_objective": f0, "objective": best["f"], "evaluations": int(res.nfev),
-            "free": len(free)}
-    if best["f"] >= f0:
+    improved = best["f"] < f0
+    info = PolishInfo(status="improved" if improved else "unchanged",
+                      message=(f"objective {f0:.4g} s -> {best['f']:.4g} s over {len(free)} "
+                               f"amplitude(s)" if improved else
+                               f"no better table within {int(res.nfev)} evaluations"),
+                      start_worst=float(start.max()), worst=float(best["t"].max()),
+                      start_objective=f0, objective=best["f"], evaluations=int(res.nfev),
+                      free=len(free))
+    if not improved:
         return schedule, info
     return PiecewiseConstant(tuple(table(best["u"]))), info

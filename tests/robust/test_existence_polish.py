@@ -72,8 +72,11 @@ def test_polish_does_not_worsen_the_objective_and_keeps_the_bounds():
     new, info = polish_schedule(sched, plants, bell=BELL, lr=0.0, torque=229.6,
                                 target="falling_2", amin=0.0, amax=459.2, evaluations=8,
                                 periods=1.0, t_settle=600.0)
-    assert info["objective"] <= info["start_objective"]
-    assert info["free"] >= 2
+    assert info.objective <= info.start_objective
+    assert info.free >= 2
+    assert info.status == ("unchanged" if new is sched else "improved")
+    assert list(info.to_dict()) == ["start_worst", "worst", "start_objective", "objective",
+                                    "evaluations", "free"]
     if new is not sched:
         assert all(0.0 <= a <= 459.2 for _, _, a in new.rows)
         # the rows before the window are the original's
