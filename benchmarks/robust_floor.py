@@ -90,7 +90,7 @@ def _problem(pb, evaluations, plants, seed, selection):
            "target": pb["target"], "selection": [p.label for p in chosen],
            "quadratic_worst_64": q.worst, "quadratic_worst_64_at": q_at["plant"],
            "quadratic_missed_64": q.n_missed, "quadratic_worst_reached_64": q_reached,
-           "message": res.message, "launches": {}, "search": res.settings.extra["robust"]}
+           "message": res.message, "launches": {}, "search": res.settings.extra["robust"].to_dict()}
     for s in ev.summaries:
         w, n = _reached_worst(ev, s.launch)
         row["launches"][s.launch] = {"nominal": s.nominal, "worst_on_selection": s.worst,

@@ -194,9 +194,10 @@ def _launch_files(out: Path, res, bell, sensor: str = "none") -> dict:
     """The files of one launch (rendered, not written yet): schedule, report, figures."""
     report = res.to_dict()
     rob = res.validation.robustness if res.validation is not None else None
-    if rob:
+    if rob is not None:
         # the rule over what this run evaluated (compare-launch sets it against the others)
-        report["recommendation"] = recommend_launch({rob["launch"]: rob}, sensor=sensor).to_dict()
+        report["recommendation"] = recommend_launch({rob.summary.launch: rob.to_dict()},
+                                                    sensor=sensor).to_dict()
     files = {"schedule.csv": res.schedule.to_csv if res.schedule is not None else None,
              "report.json": lambda path: write_json(path, report)}
     # lazy: import time (a command loads only what it runs)
@@ -210,12 +211,12 @@ def _launch_files(out: Path, res, bell, sensor: str = "none") -> dict:
     files["launch.png"] = _png(plot_launch(res, rep))
     rob = res.validation.robustness if res.validation is not None else None
     files["robustness.png"] = None
-    if rob:
+    if rob is not None:
         # lazy: import time (a command loads only what it runs)
         from ..robust.evaluate import result_from_entry
         from ..robust.plot import plot_robustness
 
-        ev = result_from_entry(rob, target=res.target, torque=res.torque, lr=res.lr)
+        ev = result_from_entry(rob.to_dict(), target=res.target, torque=res.torque, lr=res.lr)
         files["robustness.png"] = _png(plot_robustness(ev))
     return files
 
@@ -233,8 +234,8 @@ def _summary(res) -> str:
                   f"scheme at 2 min: {res.validation.scheme_2min}; settled: "
                   f"{res.validation.scheme_settled}"]
         rob = res.validation.robustness
-        if rob:
-            lines.append(_robust_line(rob))
+        if rob is not None:
+            lines.append(_robust_line(rob.summary))
     s = res.solver
     if s.status != "not_run":
         lines.append(f"IPOPT: {s.status}, {s.iterations} iterations, {s.wall_time:.3g} s, "
@@ -244,11 +245,11 @@ def _summary(res) -> str:
 
 
 def _robust_line(rob) -> str:
-    return (f"robustness over {rob['n_plants']} plants: nominal / median / p95 / worst = "
-            f"{_f(rob['nominal'])} / {_f(rob['median'])} / {_f(rob['p95'])} / "
-            f"{_f(rob['worst'])} s; on target at 2 min {rob['on_target_2min_share']:.0%}, "
-            f"settled {rob['on_target_settled_share']:.0%}; "
-            f"{'robust' if rob['robust'] else 'not robust'} ({rob['reason']})")
+    return (f"robustness over {rob.n_plants} plants: nominal / median / p95 / worst = "
+            f"{_f(rob.nominal)} / {_f(rob.median)} / {_f(rob.p95)} / "
+            f"{_f(rob.worst)} s; on target at 2 min {rob.on_target_2min_share:.0%}, "
+            f"settled {rob.on_target_settled_share:.0%}; "
+            f"{'robust' if rob.robust else 'not robust'} ({rob.reason})")
 
 
 def cmd_optimize(args) -> int:

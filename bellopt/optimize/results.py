@@ -10,12 +10,55 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 from .._io import json_safe
 from ..replay import Replay  # noqa: F401 - re-exported by bellopt.optimize
 
-__all__ = ["Validation", "LaunchBound", "SolverStats", "LaunchSettings",
-           "LaunchComparison"]
+if TYPE_CHECKING:
+    from ..robust.evaluate import LaunchRobustness
+
+__all__ = ["Validation", "RobustnessEntry", "LaunchBound", "SolverStats", "LaunchSettings",
+           "RobustSearch", "LaunchComparison"]
+
+
+@dataclass(frozen=True)
+class RobustnessEntry:
+    """One launch's evaluation on the sampled plants, as a report holds it
+    (:func:`~bellopt.optimize.validate.robustness_entry`).
+
+    Attributes
+    ----------
+    status : str
+        The evaluation's status (``"ok"``; ``"incomplete"`` when a replay raised).
+    message : str
+        The verdict in words.
+    summary : LaunchRobustness
+        The launch's summary over the plants (transients in s, shares, the verdict).
+    uncertainty : dict
+        The uncertainty set's description with the plant count and seed.
+    criterion : dict
+        ``ratio_to_nominal`` and ``limit_s`` (s) of the "robust" verdict.
+    plants : tuple of dict
+        The launch's per-plant rows (the nominal plant included).
+    """
+
+    status: str
+    message: str
+    summary: LaunchRobustness
+    uncertainty: dict = field(default_factory=dict)
+    criterion: dict = field(default_factory=dict)
+    plants: tuple = ()
+
+    @property
+    def robust(self) -> bool:
+        """The robust verdict."""
+        return self.summary.robust
+
+    def to_dict(self) -> dict:
+        """The summary's fields, ``uncertainty``, ``criterion`` and ``plants`` (the rows)."""
+        return dict(self.summary.to_dict(), uncertainty=self.uncertainty,
+                    criterion=self.criterion, plants=list(self.plants))
 
 
 @dataclass(frozen=True)
@@ -31,9 +74,9 @@ class Validation:
     scheme_2min, scheme_settled : str
     reasons : tuple of str
         Why it failed (empty if it passed).
-    robustness : dict
+    robustness : RobustnessEntry or None
         The launch's evaluation on the sampled plants
-        (:func:`~bellopt.optimize.validate.robustness_entry`), empty if not run.
+        (:func:`~bellopt.optimize.validate.robustness_entry`), None if not run.
     robust : bool or None
         The robust verdict (None if not evaluated).
     """
@@ -43,7 +86,7 @@ class Validation:
     scheme_2min: str
     scheme_settled: str
     reasons: tuple = ()
-    robustness: dict = field(default_factory=dict)
+    robustness: RobustnessEntry | None = None
     robust: bool | None = None
 
     def failed(self, reason: str) -> Validation:
@@ -59,25 +102,26 @@ class Validation:
         """
         return replace(self, passed=False, reasons=self.reasons + (reason,))
 
-    def with_robustness(self, entry: dict) -> Validation:
+    def with_robustness(self, entry: RobustnessEntry) -> Validation:
         """This verdict with the robustness evaluation ``entry`` (and its verdict).
 
         Parameters
         ----------
-        entry : dict
+        entry : RobustnessEntry
             As :func:`~bellopt.optimize.validate.robustness_entry` returns.
 
         Returns
         -------
         Validation
         """
-        return replace(self, robustness=entry, robust=entry.get("robust"))
+        return replace(self, robustness=entry, robust=entry.robust)
 
     def to_dict(self) -> dict:
         """JSON-ready dict (``report.json``'s ``validation``)."""
         return {"passed": self.passed, "transient_time": self.transient_time,
                 "scheme_2min": self.scheme_2min, "scheme_settled": self.scheme_settled,
-                "reasons": list(self.reasons), "robustness": self.robustness,
+                "reasons": list(self.reasons),
+                "robustness": {} if self.robustness is None else self.robustness.to_dict(),
                 "robust": self.robust}
 
 
@@ -182,7 +226,7 @@ class LaunchSettings:
     time_limit : float
         s.
     extra : dict
-        Further settings of a composite launch (e.g. ``robust``).
+        Further settings of a composite launch (``robust``: a :class:`RobustSearch`).
     """
 
     amax: float
@@ -197,7 +241,74 @@ class LaunchSettings:
         """JSON-ready dict (``report.json``'s ``settings``)."""
         return {"amax": self.amax, "amin": self.amin, "braking": self.braking,
                 "free_lr": self.free_lr, "transcription": self.transcription,
-                "time_limit": self.time_limit, **self.extra}
+                "time_limit": self.time_limit,
+                **{k: v.to_dict() if hasattr(v, "to_dict") else v for k, v in self.extra.items()}}
+
+
+@dataclass(frozen=True)
+class RobustSearch:
+    """How the robust open-loop schedule was searched
+    (:func:`~bellopt.optimize.robust.optimize_robust_launch`; ``settings.extra["robust"]``).
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"`` (a candidate was kept).
+    message : str
+    objective : str
+        What the multi-scenario solves minimise, in words.
+    scenarios : tuple of str
+        Labels of the scenario plants solved for (the nominal one first).
+    dropped_scenarios : tuple of str
+        Scenario plants left out, each with why.
+    selection_plants : tuple of str
+        Labels of the plants the candidates were judged on by simulation.
+    solves : tuple of dict
+        One per multi-scenario IPOPT solve (``passes``, ``status``, ``iterations``,
+        ``wall_time`` s, ``estimated_worst`` s, ``scenarios``, ...), and the polish's entry
+        (``polish``: the polished candidate, with :meth:`PolishInfo.to_dict
+        <bellopt.robust.polish.PolishInfo.to_dict>`).
+    candidates : tuple of dict
+        One per candidate: ``candidate``, ``selection_worst``, ``selection_p95`` (s, over
+        the selection plants), ``nominal`` (s), ``missed`` (plants).
+    kept : str
+        The candidate kept.
+    k_periods : int
+        Periods of the linearised Poincaré map applied to each scenario's miss.
+    """
+
+    status: str
+    message: str
+    objective: str
+    scenarios: tuple
+    dropped_scenarios: tuple
+    selection_plants: tuple
+    solves: tuple
+    candidates: tuple
+    kept: str
+    k_periods: int
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (``report.json``'s ``settings.robust``; no status or message)."""
+        return {"objective": self.objective, "scenarios": list(self.scenarios),
+                "dropped_scenarios": list(self.dropped_scenarios),
+                "selection_plants": list(self.selection_plants), "solves": list(self.solves),
+                "candidates": list(self.candidates), "kept": self.kept,
+                "k_periods": self.k_periods}
+
+    def to_pandas(self):
+        """The candidates, one row each.
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``candidate``, ``selection_worst``, ``selection_p95``, ``nominal`` (s), ``missed``.
+        """
+        import pandas as pd
+
+        return pd.DataFrame(list(self.candidates),
+                            columns=["candidate", "selection_worst", "selection_p95", "nominal",
+                                     "missed"])
 
 
 @dataclass(frozen=True)

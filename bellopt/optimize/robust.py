@@ -51,7 +51,7 @@ from ..sim.simulator import simulate
 from .launch import default_amax, optimize_launch
 from .nlp import NLPBuilder, add_phase_chain, solve_ipopt
 from .pushes import energy_pumping, push_amplitudes, schedule_from_pushes
-from .results import SolverStats
+from .results import RobustSearch, SolverStats
 from .validate import validate_schedule
 
 __all__ = ["EXTRA_PASSES", "K_PERIODS", "SCENARIOS", "optimize_robust_launch"]
@@ -281,8 +281,8 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
     -------
     LaunchResult
         As :func:`~bellopt.optimize.launch.optimize_launch`; ``settings.extra["robust"]``
-        holds the scenarios, the candidates (simulated worst transient over the
-        scenarios) and which one was kept.
+        (a :class:`~bellopt.optimize.results.RobustSearch`) holds the scenarios, the
+        candidates (simulated worst transient over the scenarios) and which one was kept.
     """
 
     start = time.perf_counter()
@@ -340,11 +340,12 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
     sched = cands[best.launch]
     val = validate_schedule(bell, lr=lr, torque=torque, schedule=sched, target=target,
                             robustness=robustness, uncertainty=uset, plants=plants, seed=seed)
-    settings = replace(nom.settings, extra={"robust": {
-        "objective": "worst-case transient over the scenarios",
-        "scenarios": [s[0].label for s in scen], "dropped_scenarios": dropped,
-        "selection_plants": [p.label for p in sel],
-        "solves": log, "candidates": table, "kept": best.launch, "k_periods": K_PERIODS}})
+    settings = replace(nom.settings, extra={"robust": RobustSearch(
+        status="ok", message=f"kept {best.launch} of {len(table)} candidate(s)",
+        objective="worst-case transient over the scenarios",
+        scenarios=tuple(s[0].label for s in scen), dropped_scenarios=tuple(dropped),
+        selection_plants=tuple(p.label for p in sel),
+        solves=tuple(log), candidates=tuple(table), kept=best.launch, k_periods=K_PERIODS)})
     # zone exits while the kept time table runs (energy pumping has no pass count of its own)
     kept_run = simulate(bell, lr=lr, torque=torque, t_end=sched.rows[-1][1], schedule=sched)
     kept_n = len(kept_run.events.select("zone_exit"))

@@ -15,7 +15,7 @@ import math
 from ..classify import DEFAULT_AT
 from ..replay import replay
 from ..robust import OpenLoopLaunch, UncertaintySet, evaluate_launches, sample_plants
-from .results import Validation
+from .results import RobustnessEntry, Validation
 
 __all__ = ["replay", "validate_schedule"]
 
@@ -72,7 +72,7 @@ def validate_schedule(bell, *, lr, torque, schedule, target: str, robustness: bo
     return out
 
 
-def robustness_entry(ev, launch: str) -> dict:
+def robustness_entry(ev, launch: str) -> RobustnessEntry:
     """One launch of a :class:`~bellopt.robust.evaluate.RobustnessResult` for a report.
 
     Parameters
@@ -83,10 +83,13 @@ def robustness_entry(ev, launch: str) -> dict:
 
     Returns
     -------
-    dict
+    RobustnessEntry
         The launch's summary, ``uncertainty``, ``criterion`` and its per-plant rows ``plants``.
     """
     d = ev.to_dict()
-    return dict(ev.summary(launch).to_dict(), uncertainty=d["uncertainty"],
-                criterion=d["criterion"],
-                plants=[r for r in d["plants"] if r["launch"] == launch])
+    s = ev.summary(launch)
+    return RobustnessEntry(status=ev.status,
+                           message=f"{launch}: {'robust' if s.robust else 'not robust'} "
+                                   f"({s.reason})",
+                           summary=s, uncertainty=d["uncertainty"], criterion=d["criterion"],
+                           plants=tuple(r for r in d["plants"] if r["launch"] == launch))

@@ -158,10 +158,10 @@ def test_optimised_launch_is_validated_by_simulation(dk_launch):
     assert np.all(r.amplitudes <= default_amax(275.0, 0.15)) and np.all(r.amplitudes >= 0)
     assert r.bound.time <= r.transient_time
     # robustness was run on the default set's 64 plants and is reported per plant
-    rob = v.robustness
-    assert rob["n_plants"] == 64 and len(rob["plants"]) == 65 and v.robust in (True, False)
-    assert rob["nominal"] == pytest.approx(r.transient_time)
-    assert rob["median"] <= rob["p95"] <= rob["worst"]
+    rob = v.robustness.summary
+    assert rob.n_plants == 64 and len(v.robustness.plants) == 65 and v.robust in (True, False)
+    assert rob.nominal == pytest.approx(r.transient_time)
+    assert rob.median <= rob.p95 <= rob.worst
     d = r.to_dict()
     assert d["status"] == "ok" and d["schedule"] and d["solver"]["status"] == "Solve_Succeeded"
 

@@ -249,17 +249,20 @@ def test_robust_search_at_a_small_size_keeps_its_best_candidate():
                                  polish_evaluations=8, plants=2, solve_limit=60.0)
     assert res.ok, res.message
     rob = res.settings.extra["robust"]
-    assert len(rob["scenarios"]) == 3 and len(rob["selection_plants"]) == 2
-    assert [s["passes"] for s in rob["solves"] if "passes" in s] == [7, 9]
-    cands = {c["candidate"]: c for c in rob["candidates"]}
-    assert {"nominal_optimum", "energy_pumping"} <= set(cands) and rob["kept"] in cands
-    kept = cands[rob["kept"]]
+    assert rob.status == "ok"
+    assert len(rob.scenarios) == 3 and len(rob.selection_plants) == 2
+    assert [s["passes"] for s in rob.solves if "passes" in s] == [7, 9]
+    cands = {c["candidate"]: c for c in rob.candidates}
+    assert {"nominal_optimum", "energy_pumping"} <= set(cands) and rob.kept in cands
+    assert list(rob.to_pandas()["candidate"]) == list(cands)
+    assert res.to_dict()["settings"]["robust"]["kept"] == rob.kept
+    kept = cands[rob.kept]
     # fewest misses, then the smallest simulated worst over the selection plants
     assert all((kept["missed"], kept["selection_worst"]) <= (c["missed"], c["selection_worst"])
                for c in cands.values())
     assert all(nom.settings.amin - 1e-9 <= a <= nom.settings.amax + 1e-9
                for _, _, a in res.schedule.rows)
-    assert res.validation.robustness["n_plants"] == 2
+    assert res.validation.robustness.summary.n_plants == 2
 
 
 @pytest.mark.slow
