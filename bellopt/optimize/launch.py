@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -53,7 +53,8 @@ from .results import LaunchBound, LaunchSettings, SolverStats, Validation
 from .seed import coexisting_seed
 from .validate import validate_schedule
 
-__all__ = ["optimize_launch", "LaunchResult", "default_amax", "solve_launch_nlp"]
+__all__ = ["optimize_launch", "LaunchResult", "LaunchNLPSolution", "default_amax",
+           "solve_launch_nlp"]
 
 #: Largest distance (max-norm, rad and rad/s) between the replay's state at the
 #: launch's last zone exit and the target orbit's for the replay to count as
@@ -210,16 +211,73 @@ def _signature(phases):
     return [(ph.end, ph.end_side, ph.mode) for ph in phases]
 
 
+@dataclass(frozen=True)
+class LaunchNLPSolution:
+    """What :func:`solve_launch_nlp` returns: IPOPT's outcome and the launch it found.
+
+    Attributes
+    ----------
+    status : str
+        IPOPT's return status.
+    message : str
+        Empty when IPOPT succeeded, else a hint (:data:`~bellopt.optimize.nlp.IPOPT_HINTS`).
+    success : bool
+        IPOPT reports success.
+    w : ndarray, shape (n_variables,)
+        The NLP's variables at the end of the solve.
+    f : float
+        The NLP's objective there (the launch time), s.
+    iterations, n_variables, n_constraints : int
+    wall_time : float
+        s.
+    g_violation : float
+        Largest constraint violation.
+    durations : ndarray, shape (n_phases,)
+        Phase durations of the launch, s.
+    amplitudes : ndarray, shape (n_pushes,)
+        Push amplitudes, N m.
+    lr : float
+        Yoke offset, m (the optimised one when ``l_r`` was free).
+    objective : float
+        Launch time, the sum of the durations, s.
+    """
+
+    status: str
+    message: str
+    success: bool
+    w: np.ndarray = field(repr=False)
+    f: float
+    iterations: int
+    wall_time: float
+    n_variables: int
+    n_constraints: int
+    g_violation: float
+    durations: np.ndarray = field(repr=False)
+    amplitudes: np.ndarray = field(repr=False)
+    lr: float
+    objective: float
+
+    def to_dict(self) -> dict:
+        """The :func:`~bellopt.optimize.nlp.solve_ipopt` statistics (``w``, ``f``, ``status``,
+        ``success``, ``iterations``, ``wall_time``, ``n_variables``, ``n_constraints``,
+        ``g_violation``) and ``durations``, ``amplitudes``, ``lr``, ``objective``."""
+        return {"w": self.w, "f": self.f, "status": self.status, "success": self.success,
+                "iterations": self.iterations, "wall_time": self.wall_time,
+                "n_variables": self.n_variables, "n_constraints": self.n_constraints,
+                "g_violation": self.g_violation, "durations": self.durations,
+                "amplitudes": self.amplitudes, "lr": self.lr, "objective": self.objective}
+
+
 def solve_launch_nlp(bell: Bell, *, lr: float, torque: float, phases, orbit: PeriodicOrbit,
                      amp_guess, amin: float, amax: float, transcription, free_lr=None,
                      time_limit: float = 60.0, print_level: int = 0,
                      max_horizontal: float | None = None,
-                     max_iter: int = MAX_ITER) -> dict:
+                     max_iter: int = MAX_ITER) -> LaunchNLPSolution:
     """One NLP for a fixed phase sequence (see the module docstring).
 
     Returns
     -------
-    dict
+    LaunchNLPSolution
         The :func:`~bellopt.optimize.nlp.solve_ipopt` statistics plus
         ``durations`` (s), ``amplitudes`` (N m), ``lr`` (m), ``objective`` (s).
     """
@@ -258,8 +316,13 @@ def solve_launch_nlp(bell: Bell, *, lr: float, torque: float, phases, orbit: Per
     w = ca.vertcat(*b.w)
     out = ca.Function("out", [w], [ca.vertcat(*chain.durations), ca.vertcat(*amps), lr_var])
     d, A, lr_opt = (np.asarray(v).ravel() for v in out(sol["w"]))
-    sol.update(durations=d, amplitudes=A, lr=float(lr_opt[0]), objective=float(d.sum()))
-    return sol
+    return LaunchNLPSolution(
+        status=sol["status"], success=sol["success"],
+        message="" if sol["success"] else IPOPT_HINTS.get(sol["status"], ""), w=sol["w"],
+        f=sol["f"], iterations=sol["iterations"], wall_time=sol["wall_time"],
+        n_variables=sol["n_variables"], n_constraints=sol["n_constraints"],
+        g_violation=sol["g_violation"], durations=d, amplitudes=A, lr=float(lr_opt[0]),
+        objective=float(d.sum()))
 
 
 def _attempt(bell, lr, torque, phases, orbit, amp_guess, amin, amax, tr, free_lr, deadline,
@@ -277,20 +340,20 @@ def _attempt(bell, lr, torque, phases, orbit, amp_guess, amin, amax, tr, free_lr
                                print_level=print_level, max_horizontal=max_horizontal,
                                max_iter=max_iter)
         n_pass = sum(ph.end == "zone_exit" for ph in phases)
-        entry = {k: sol[k] for k in ("status", "iterations", "wall_time", "n_variables",
-                                     "n_constraints", "g_violation", "objective")}
+        entry = {k: getattr(sol, k) for k in ("status", "iterations", "wall_time", "n_variables",
+                                              "n_constraints", "g_violation", "objective")}
         entry["passes"] = n_pass
         entry["max_iter"] = int(max_iter)
         log.append(entry)
-        entry["success"] = bool(sol["success"])
-        if not sol["success"]:
+        entry["success"] = bool(sol.success)
+        if not sol.success:
             return None
         # IPOPT may exceed a bound by its relaxation (~1e-8 relative): the schedule keeps it.
-        sol["amplitudes"] = np.clip(sol["amplitudes"], amin, amax)
-        t0 = np.concatenate([[0.0], np.cumsum(sol["durations"])[:-1]])
-        sched = schedule_from_pushes(phases, t0, sol["durations"], sol["amplitudes"])
-        lr_s = sol["lr"]
-        rep = simulate(bell, lr=lr_s, torque=torque, t_end=sol["objective"] + 2.0, schedule=sched)
+        sol = replace(sol, amplitudes=np.clip(sol.amplitudes, amin, amax))
+        t0 = np.concatenate([[0.0], np.cumsum(sol.durations)[:-1]])
+        sched = schedule_from_pushes(phases, t0, sol.durations, sol.amplitudes)
+        lr_s = sol.lr
+        rep = simulate(bell, lr=lr_s, torque=torque, t_end=sol.objective + 2.0, schedule=sched)
         rph = phases_from_events(rep.events, n_passes=n_pass)
         ok_seq = _signature(rph) == _signature(phases)
         x_end = np.asarray(rph[-1].x1) if rph else np.full(4, np.nan)
@@ -513,7 +576,7 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
                        deadline, print_level, log, max_horizontal)
         for e in log[n_log:]:
             e["guess"] = "best fixed-l_r launch, l_r free"
-        if got is not None and got[0]["objective"] <= best[0]["objective"]:
+        if got is not None and got[0].objective <= best[0].objective:
             best = (got[0], got[1], best[2], got[2])
         else:
             log.append({"passes": best[2], "status": "kept the fixed-l_r launch",
@@ -526,8 +589,8 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
                             wall_time=time.perf_counter() - start,
                             message=f"no launch found (IPOPT status {st}): {hint}", **base)
     sol, sched, n, _ = best
-    lr_opt = sol["lr"]
-    solver = SolverStats(attempts=tuple(log), **{k: sol[k] for k in (
+    lr_opt = sol.lr
+    solver = SolverStats(attempts=tuple(log), **{k: getattr(sol, k) for k in (
         "status", "iterations", "wall_time", "n_variables", "n_constraints", "g_violation")})
     val = validate_schedule(bell, lr=lr_opt, torque=torque, schedule=sched, target=orbit.scheme,
                             robustness=robustness, uncertainty=uncertainty, plants=plants,
@@ -542,14 +605,14 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
             val = val.failed(f"at the optimised l_r: {exc}")
     if max_horizontal is not None:
         peak = launch_peak_horizontal(bell, lr=lr_opt, torque=torque, schedule=sched,
-                                      t_end=sol["objective"])
+                                      t_end=sol.objective)
         if peak > max_horizontal * (1 + CAP_TOL):
             val = val.failed(f"the simulated launch's peak |H| {peak / 1e3:.4g} kN exceeds the "
                              f"cap {max_horizontal / 1e3:.4g} kN")
     ttr = val.transient_time
     base["bound"] = base["bound"].with_ratio(ttr)
-    common = dict(objective=sol["objective"], transient_time=ttr, passes=n,
-                  amplitudes=sol["amplitudes"], validation=val, solver=solver,
+    common = dict(objective=sol.objective, transient_time=ttr, passes=n,
+                  amplitudes=sol.amplitudes, validation=val, solver=solver,
                   wall_time=time.perf_counter() - start, **base)
     if not val.passed:
         return LaunchResult(status="failed_validation", schedule=None,
@@ -557,7 +620,7 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
                                     + "; ".join(val.reasons), **common)
     return LaunchResult(status="ok", schedule=sched,
                         message=f"launch of {n} passes onto {orbit.scheme} in "
-                                f"{sol['objective']:.4g} s (simulated transient {ttr:.4g} s)",
+                                f"{sol.objective:.4g} s (simulated transient {ttr:.4g} s)",
                         **common)
 
 

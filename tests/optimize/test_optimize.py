@@ -177,10 +177,11 @@ def test_transcription_can_be_swapped_without_touching_the_problem():
     for tr in (MultipleShooting(), MultipleShooting(node_dt=0.5, substeps=10)):
         sol = solve_launch_nlp(BELL, **DK, phases=phases, orbit=orbit, amp_guess=guess, amin=0.0,
                                amax=amax, transcription=tr)
-        assert sol["success"], sol["status"]
+        assert sol.success and sol.status == "Solve_Succeeded", sol.status
+        assert sol.objective == pytest.approx(sol.durations.sum())
         out.append(sol)
-    assert out[0]["n_variables"] > out[1]["n_variables"]
-    assert out[0]["objective"] == pytest.approx(out[1]["objective"], abs=1e-3)
+    assert out[0].n_variables > out[1].n_variables
+    assert out[0].objective == pytest.approx(out[1].objective, abs=1e-3)
 
 
 def test_ipopt_failure_gives_status_and_hint_not_a_traceback():
