@@ -12,7 +12,7 @@ import bellopt
 from bellopt.classify import Classification
 from bellopt.diagram import Diagram, Grid
 from bellopt.diagram.compute import table_status
-from bellopt.optimize import LaunchResult
+from bellopt.optimize import LaunchResult, LaunchSettings
 from bellopt.params import heart_of_lodz
 from bellopt.sim.schedules import PiecewiseConstant
 
@@ -68,3 +68,61 @@ def test_import_bellopt_leaves_the_task_layers_unloaded():
             "(['bellopt', 'control'], ['bellopt', 'optimize'], ['bellopt', 'design'])))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_design_stability_and_selecting_launch_keep_their_file_keys():
+    from bellopt.continuation.design import DesignStability, SelectingLaunch
+
+    margin = {"margin": 63.3, "lower_bound": False,
+              "below": {"value": 166.3, "kind": "branch_point"}, "above": None}
+    ok = {"stability_margin_T": 63.3, "stability_margin_lr": 0.059,
+          "stability_margin_is_lower_bound": False, "basin_stability": 0.75,
+          "margin_T": margin, "margin_lr": dict(margin, lower_bound=True, below=None),
+          "basin": {"share": 0.75}}
+    got = DesignStability.from_dict(ok)
+    assert got.status == "ok" and got.margin_T.below.kind == "branch_point"
+    assert got.margin_lr.status == "lower_bound" and got.margin_T.above is None
+    assert list(got.to_dict().items()) == list(ok.items())
+    none = {"stability_margin_T": math.nan, "stability_margin_lr": math.nan,
+            "stability_margin_is_lower_bound": False, "basin_stability": math.nan,
+            "error": "no orbit"}
+    got = DesignStability.from_dict(none)
+    assert got.status == "no_orbit" and got.message == "no orbit" and got.margin_T is None
+    assert list(got.to_dict()) == list(none) and got.to_dict()["error"] == "no orbit"
+    sel = {"launch": None, "hold_torque": math.nan, "hold_time": math.nan, "validated": False}
+    got = SelectingLaunch.from_dict(sel)
+    assert got.status == "not_found" and list(got.to_dict()) == list(sel)
+    assert SelectingLaunch.from_dict(dict(sel, launch="constant", validated=True)).status == "ok"
+
+
+def test_robustness_entry_and_robust_search_render_the_report_keys():
+    from dataclasses import fields
+
+    from bellopt.optimize.results import RobustnessEntry, RobustSearch, Validation
+    from bellopt.robust.evaluate import LaunchRobustness
+
+    s = LaunchRobustness(launch="optimised", nominal=20.0, median=21.0, p95=25.0, worst=26.0,
+                         on_target_2min_share=1.0, on_target_settled_share=1.0, n_plants=2,
+                         n_missed=0, worst_peak_torque=400.0, robust=True, reason="within")
+    rows = ({"launch": "optimised", "plant": "nominal"},)
+    entry = RobustnessEntry(status="ok", message="", summary=s, uncertainty={"plants": 2},
+                            criterion={"ratio_to_nominal": 1.5, "limit_s": 120.0}, plants=rows)
+    d = entry.to_dict()
+    assert list(d) == [f.name for f in fields(LaunchRobustness)] + ["uncertainty", "criterion",
+                                                                    "plants"]
+    assert d["plants"] == list(rows) and d["worst"] == 26.0
+    v = Validation(passed=True, transient_time=20.0, scheme_2min="a", scheme_settled="a")
+    assert v.to_dict()["robustness"] == {} and v.robust is None
+    v = v.with_robustness(entry)
+    assert v.robust is True and v.to_dict()["robustness"] == d
+    search = RobustSearch(status="ok", message="", objective="o", scenarios=("nominal",),
+                          dropped_scenarios=(), selection_plants=("c1",), solves=({"passes": 7},),
+                          candidates=({"candidate": "a", "selection_worst": 30.0,
+                                       "selection_p95": 29.0, "nominal": 20.0, "missed": 0},),
+                          kept="a", k_periods=6)
+    settings = LaunchSettings(amax=400.0, amin=0.0, extra={"robust": search}).to_dict()
+    assert list(settings)[-1] == "robust" and settings["robust"] == search.to_dict()
+    assert list(search.to_dict()) == ["objective", "scenarios", "dropped_scenarios",
+                                      "selection_plants", "solves", "candidates", "kept",
+                                      "k_periods"]
+    assert list(search.to_pandas()["candidate"]) == ["a"]
