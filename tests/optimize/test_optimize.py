@@ -158,10 +158,10 @@ def test_optimised_launch_is_validated_by_simulation(dk_launch):
     assert np.all(r.amplitudes <= default_amax(275.0, 0.15)) and np.all(r.amplitudes >= 0)
     assert r.bound.time <= r.transient_time
     # robustness was run on the default set's 64 plants and is reported per plant
-    rob = v.robustness
-    assert rob["n_plants"] == 64 and len(rob["plants"]) == 65 and v.robust in (True, False)
-    assert rob["nominal"] == pytest.approx(r.transient_time)
-    assert rob["median"] <= rob["p95"] <= rob["worst"]
+    rob = v.robustness.summary
+    assert rob.n_plants == 64 and len(v.robustness.plants) == 65 and v.robust in (True, False)
+    assert rob.nominal == pytest.approx(r.transient_time)
+    assert rob.median <= rob.p95 <= rob.worst
     d = r.to_dict()
     assert d["status"] == "ok" and d["schedule"] and d["solver"]["status"] == "Solve_Succeeded"
 
@@ -177,10 +177,11 @@ def test_transcription_can_be_swapped_without_touching_the_problem():
     for tr in (MultipleShooting(), MultipleShooting(node_dt=0.5, substeps=10)):
         sol = solve_launch_nlp(BELL, **DK, phases=phases, orbit=orbit, amp_guess=guess, amin=0.0,
                                amax=amax, transcription=tr)
-        assert sol["success"], sol["status"]
+        assert sol.success and sol.status == "Solve_Succeeded", sol.status
+        assert sol.objective == pytest.approx(sol.durations.sum())
         out.append(sol)
-    assert out[0]["n_variables"] > out[1]["n_variables"]
-    assert out[0]["objective"] == pytest.approx(out[1]["objective"], abs=1e-3)
+    assert out[0].n_variables > out[1].n_variables
+    assert out[0].objective == pytest.approx(out[1].objective, abs=1e-3)
 
 
 def test_ipopt_failure_gives_status_and_hint_not_a_traceback():
