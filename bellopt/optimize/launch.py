@@ -429,26 +429,6 @@ def launch_peak_loads(bell, *, lr: float, torque: float, schedule, t_end: float)
     return {**ld.peaks(0.0, t_end), "weight": ld.weight, "t_end": float(t_end)}
 
 
-def launch_peak_horizontal(bell, *, lr: float, torque: float, schedule, t_end: float) -> float:
-    """Peak ``|H|`` (N) of a launch from rest over ``[0, t_end]`` (200 Hz samples and events).
-
-    Parameters
-    ----------
-    bell : Bell
-    lr, torque : float
-        m, N m.
-    schedule : Schedule
-    t_end : float
-        End of the launch, s.
-
-    Returns
-    -------
-    float
-    """
-    return launch_peak_loads(bell, lr=lr, torque=torque, schedule=schedule,
-                             t_end=t_end)["peak_horizontal"]
-
-
 def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
                     target: str | None = None, amax: float | None = None, amin: float = 0.0,
                     braking: bool = False, free_lr=None, transcription=None,

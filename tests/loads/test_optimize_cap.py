@@ -3,7 +3,7 @@ import pytest
 
 from bellopt import heart_of_lodz
 from bellopt.optimize import optimize_launch
-from bellopt.optimize.launch import launch_peak_horizontal
+from bellopt.optimize.launch import launch_peak_loads
 from bellopt.params import ParameterError
 
 BELL = heart_of_lodz()
@@ -15,8 +15,8 @@ DK = dict(lr=0.15, torque=275.0, passes=7, time_limit=60.0, robustness=False)
 def test_a_cap_above_the_orbit_gives_a_validated_launch_within_it():
     r = optimize_launch(BELL, **DK, max_horizontal=300.0)
     assert r.status == "ok", r.message
-    peak = launch_peak_horizontal(BELL, lr=0.15, torque=275.0, schedule=r.schedule,
-                                  t_end=r.objective)
+    peak = launch_peak_loads(BELL, lr=0.15, torque=275.0, schedule=r.schedule,
+                             t_end=r.objective)["peak_horizontal"]
     assert 290.0 < peak <= 300.0 * 1.02
 
 
