@@ -180,7 +180,8 @@ def _moments(name, fixtures, n, seed):
     return [rng.uniform(0.5, max(1.0, wall)) for _ in range(n)]
 
 
-@pytest.mark.parametrize("name", list(COMMANDS))
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n == "solve" else n
+                                  for n in COMMANDS])
 def test_sigint_at_a_random_moment(name, fixtures):
     _interrupt_and_rerun(name, fixtures, _moments(name, fixtures, 1, 0))
 

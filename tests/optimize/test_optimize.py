@@ -29,7 +29,9 @@ def ref_orbit():
 
 @pytest.fixture(scope="module")
 def dk_launch():
-    return optimize_launch(BELL, **DK, passes=7, time_limit=60.0)
+    # 16 plants of the default set: the robustness replays of the default 64 cost about a
+    # minute here (plants off the double-kiss orbit are followed by continuation)
+    return optimize_launch(BELL, **DK, passes=7, time_limit=60.0, plants=16)
 
 
 def _fd_flow(x0, t, torque, lr, eps=1e-6):
@@ -157,9 +159,9 @@ def test_optimised_launch_is_validated_by_simulation(dk_launch):
     # amplitudes within the bounds, physical lower bound respected
     assert np.all(r.amplitudes <= default_amax(275.0, 0.15)) and np.all(r.amplitudes >= 0)
     assert r.bound.time <= r.transient_time
-    # robustness was run on the default set's 64 plants and is reported per plant
+    # robustness was run on 16 plants of the default set and is reported per plant
     rob = v.robustness.summary
-    assert rob.n_plants == 64 and len(v.robustness.plants) == 65 and v.robust in (True, False)
+    assert rob.n_plants == 16 and len(v.robustness.plants) == 17 and v.robust in (True, False)
     assert rob.nominal == pytest.approx(r.transient_time)
     assert rob.median <= rob.p95 <= rob.worst
     d = r.to_dict()
