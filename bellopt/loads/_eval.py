@@ -7,6 +7,7 @@ import numpy as np
 from numba import njit
 
 from ..sim import _generated_loads as G
+from ..sim._generated import params_tuple
 from ..sim.events import EVENT_CODE
 from ..sim.model import MOTOR_WAVENUMBER
 
@@ -45,6 +46,8 @@ def run_loads(st, sx, et, ek, es, exb, exa, p, breaks, coefs, zone0, s0, out_s, 
     ``out_e`` (e, 4): ``H, V`` before and after each event.
     """
     mode, sigma, zone = 0, 1.0, zone0
+    # the parameters and states as tuples: kept in registers, no array view per sample
+    p = params_tuple(p)
     ks, ke = 0, 0
     n, ne = st.shape[0], et.shape[0]
     i = 0
@@ -53,7 +56,7 @@ def run_loads(st, sx, et, ek, es, exb, exa, p, breaks, coefs, zone0, s0, out_s, 
         # Samples up to event j (a sample at its time is the state before it): the
         # discrete state after event j - 1.
         while i < n and st[i] <= t_next:
-            x = sx[i]
+            x = (sx[i, 0], sx[i, 1], sx[i, 2], sx[i, 3])
             a, ks = _amp(st[i], breaks, coefs, ks)
             s = 1.0 if x[2] >= 0.0 else -1.0
             if x[2] == 0.0 and j == 0:
@@ -68,7 +71,8 @@ def run_loads(st, sx, et, ek, es, exb, exa, p, breaks, coefs, zone0, s0, out_s, 
             break
         kind = ek[j]
         a, ke = _amp(et[j], breaks, coefs, ke)
-        xb, xa = exb[j], exa[j]
+        xb = (exb[j, 0], exb[j, 1], exb[j, 2], exb[j, 3])
+        xa = (exa[j, 0], exa[j, 1], exa[j, 2], exa[j, 3])
         sb = 1.0 if xb[2] >= 0.0 else -1.0
         if kind == _REVERSE:
             sb = -float(es[j])
