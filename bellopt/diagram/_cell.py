@@ -313,7 +313,7 @@ def _load_columns(res, c, keep, spec: CellSpec) -> dict:
     n = int(math.floor((t1 - t0) * rate + 1e-9)) + 1
     run = sim.fork(sample_t=t0 + np.arange(n) / rate)
     run.advance(t1)
-    ld = loads(run.result())
+    ld = loads(run.result(), events_from=t0)
     pk = window_peaks(ld, t0, t1)
     return {"peak_horizontal": pk["peak_horizontal"], "peak_vertical": pk["peak_vertical"],
             "horizontal_factor": pk["peak_horizontal"] / ld.weight,

@@ -38,12 +38,14 @@ def _hv(x, p, u, mode, sigma):
 
 
 @njit(cache=True)
-def run_loads(st, sx, et, ek, es, exb, exa, p, breaks, coefs, zone0, s0, out_s, out_e):
+def run_loads(st, sx, et, ek, es, exb, exa, p, breaks, coefs, zone0, s0, out_s, out_e,
+              t_events):
     """Loads of a run in one pass over its samples and events (both in time order).
 
     The discrete state (phase, contact side, motor zone) is the simulator's: that after
     the last event before a sample. ``out_s`` (n, 3): ``H, V, M_t`` at the samples;
-    ``out_e`` (e, 4): ``H, V`` before and after each event.
+    ``out_e`` (e, 4): ``H, V`` before and after each event at or after ``t_events`` (NaN
+    before it: those events only carry the discrete state forward).
     """
     mode, sigma, zone = 0, 1.0, zone0
     # the parameters and states as tuples: kept in registers, no array view per sample
@@ -76,7 +78,9 @@ def run_loads(st, sx, et, ek, es, exb, exa, p, breaks, coefs, zone0, s0, out_s, 
         sb = 1.0 if xb[2] >= 0.0 else -1.0
         if kind == _REVERSE:
             sb = -float(es[j])
-        rb = _hv(xb, p, a * zone * sb, mode, sigma)
+        wanted = et[j] >= t_events
+        if wanted:
+            rb = _hv(xb, p, a * zone * sb, mode, sigma)
         if kind == _STICK:
             mode, sigma = 1, float(es[j])
         elif kind == _RELEASE:
@@ -88,6 +92,10 @@ def run_loads(st, sx, et, ek, es, exb, exa, p, breaks, coefs, zone0, s0, out_s, 
         sa = 1.0 if xa[2] >= 0.0 else -1.0
         if kind == _REVERSE:
             sa = float(es[j])
+        if not wanted:
+            for q in range(4):
+                out_e[j, q] = np.nan
+            continue
         ra = _hv(xa, p, a * zone * sa, mode, sigma)
         out_e[j, 0] = rb[0]
         out_e[j, 1] = rb[1]

@@ -156,13 +156,17 @@ def window_peaks(ld: Loads, t0: float, t1: float) -> dict:
             "min_vertical": float(v.min())}
 
 
-def loads(result) -> Loads:
+def loads(result, *, events_from: float = -math.inf) -> Loads:
     """Bearing loads of a run at every dense sample and every logged event.
 
     Parameters
     ----------
     result : SimulationResult
         A run of :func:`bellopt.simulate` (its samples, if any, and its event log).
+    events_from : float, optional
+        Evaluate the loads at the events from this time on only, s (earlier events get
+        NaN and no impulse; they still give the phase and motor state at later samples).
+        A window of a long run needs only its own events.
 
     Returns
     -------
@@ -202,11 +206,11 @@ def loads(result) -> Loads:
                     np.ascontiguousarray(ev.side, dtype=np.int64),
                     np.ascontiguousarray(ev.x_before, dtype=float),
                     np.ascontiguousarray(ev.x_after, dtype=float), p, breaks, coefs, zone0, s0,
-                    out_s, out_e)
+                    out_s, out_e, float(events_from))
     hv = out_s
     mt = out_s[:, 2]
     hb, ha = out_e[:, 0:2], out_e[:, 2:4]
-    contact = (ev.kind == _IMPACT) | (ev.kind == _STICK)
+    contact = ((ev.kind == _IMPACT) | (ev.kind == _STICK)) & (ev.t >= events_from)
     J = _eval.impulses(ev.x_before[contact], ev.x_after[contact], p)
     return Loads(status=result.status, message=result.message, weight=float(weight),
                  lr=float(result.lr), torque=float(result.torque), t=np.asarray(t, float),
