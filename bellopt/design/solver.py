@@ -312,6 +312,7 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         if f"transient_{k}" not in frame:
             frame[f"transient_{k}"] = math.nan
     frame["plants_without_target_orbit"] = math.nan
+    frame["launch_schemes"] = ""
     for idx in frame.index:  # without replays: the fastest on the nominal bell
         nominal = {k: {"nominal": frame.loc[idx, f"transient_{k}"]}
                    for k in ("constant", "quadratic")}
@@ -504,6 +505,9 @@ def _fill_launches(frame, idx, comp) -> None:
             frame.loc[idx, f"worst_{k}"] = _inf(w)
     frame.loc[idx, "plants_without_target_orbit"] = max(
         [int(s.get("n_no_target_orbit") or 0) for s in rob.values()] or [0])
+    # where schemes coexist, a launch may settle on another one than the row's
+    frame.loc[idx, "launch_schemes"] = "; ".join(
+        f"{r['launch']} {r.get('scheme_settled') or 'none'}" for r in comp.get("launches", []))
     if comp["status"] == "ok":
         frame.loc[idx, "transient_best"] = min(frame.loc[idx, "transient_best"],
                                                comp["transient_time"])

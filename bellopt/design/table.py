@@ -23,12 +23,13 @@ DESIGN_COLUMNS = ("l_r", "T", "scheme", "scheme_2min", "scheme_38min", "robustne
                   "peak_motor_torque", "recommended_launch", "transient_worst", "transient_p95",
                   "on_target_2min_share")
 #: Every launch kind's nominal and worst transient (s), the plants without a stable target
-#: orbit, why the launch is recommended, and the design ranking.
+#: orbit, the scheme each launch lands on (nominal bell), why the launch is recommended,
+#: and the design ranking.
 LAUNCH_COLUMNS = ("transient_energy_pumping", "transient_robust_open_loop",
                   "transient_zone_switch", "transient_closed_loop", "worst_constant",
                   "worst_quadratic", "worst_energy_pumping", "worst_optimised",
                   "worst_robust_open_loop", "worst_zone_switch", "worst_closed_loop",
-                  "plants_without_target_orbit", "recommended_why")
+                  "plants_without_target_orbit", "launch_schemes", "recommended_why")
 RANKING_COLUMNS = ("meets_limits", "pareto", "design_score", "recommended_design")
 DESIGN_COLUMNS = DESIGN_COLUMNS + LAUNCH_COLUMNS + RANKING_COLUMNS
 

@@ -169,6 +169,15 @@ def test_shipped_tables_recommend_the_worst_case_best(folder):
                 assert worst <= other, (folder.name, row["l_r"], row["T"], rec, k)
                 checked += 1
     assert checked > 0
+    # each evaluated launch says where it lands; one that reaches the row's scheme on the
+    # nominal bell (a finite nominal transient) lands on it
+    assert "launch_schemes" in t, f"{folder.name}: regenerate it with bellopt solve"
+    for _, row in t[t["launch_schemes"].fillna("") != ""].iterrows():
+        lands = dict(item.split(" ") for item in row["launch_schemes"].split("; "))
+        for k, scheme in lands.items():
+            nominal = row.get(f"transient_{k}")
+            if isinstance(nominal, float) and math.isfinite(nominal):
+                assert scheme == row["scheme"], (folder.name, k, scheme, row["scheme"])
 
 
 def test_cli_exits_2_on_a_bad_sensor_and_on_unmet_limits(tmp_path, monkeypatch, capsys):
