@@ -495,8 +495,10 @@ def _fill_launches(frame, idx, comp) -> None:
     rob = comp.get("robustness", {})
     nominal = {r["launch"]: r for r in comp.get("launches", [])}
     for k in LAUNCH_KINDS:
-        if k in nominal:
-            frame.loc[idx, f"transient_{k}"] = _nan(nominal[k]["transient_time"])
+        if k in nominal:  # the time to the row's scheme: none where it lands on another
+            reached = nominal[k].get("reaches_target", True)
+            frame.loc[idx, f"transient_{k}"] = _nan(nominal[k]["transient_time"]) if reached \
+                else math.nan
         if k in rob:
             s = rob[k]
             checked = (s.get("n_target_exists", -1) or 0) >= 0 and \
