@@ -6,7 +6,7 @@
 
 bellopt's simulator, its classifier and its load evaluation are compiled by
 numba the first time they run and cached next to the package; later processes
-load them in milliseconds. Compiling takes about two and a half minutes of one
+load them in milliseconds. Compiling takes 2.5 to 4 minutes of one
 core (the simulator's event-driven DOP853 kernel is nearly all of it). This
 command does it once, right after installing (the README's quick start runs it),
 so that no later command waits; run again, it finds the cache and returns in a
@@ -62,7 +62,7 @@ def compile_kernels(*, say=None) -> dict:
 
     if say is not None:
         say("the simulator is in the cache: loading" if kernel_cached() else
-            "compiling the simulator (about 2.5 min of one core, once after installing) ...")
+            "compiling the simulator (2.5-4 min of one core, once after installing) ...")
     times = {}
     for name, run in _parts():
         t0 = time.perf_counter()
@@ -78,7 +78,7 @@ def register(sub) -> None:
         "compile", help="compile the simulator, classifier and load kernels once, ahead",
         description="Compile bellopt's numba kernels (simulator, classifier, loads) into the "
         "cache next to the package, so that no later command waits for it. Takes about "
-        "2.5 min of one core on a fresh install and a second or two once cached.")
+        "2.5-4 min of one core on a fresh install and a second or two once cached.")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.set_defaults(func=cmd_compile)
 

@@ -185,7 +185,7 @@ class SimulationResult:
 
 def kernel_cached() -> bool:
     """True if the simulator's compiled kernel is loaded or in numba's cache (False: the
-    next run compiles it, about 2.5 min of one core)."""
+    next run compiles it, 2.5-4 min of one core)."""
     try:
         return bool(K.run.signatures) or bool(K.run._cache._cache_file._load_index())
     except Exception:  # numba's cache internals moved: say nothing rather than guess
