@@ -312,7 +312,7 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         if f"transient_{k}" not in frame:
             frame[f"transient_{k}"] = math.nan
     frame["plants_without_target_orbit"] = math.nan
-    frame["launch_schemes"] = ""
+    frame["launch_schemes"] = "not evaluated"  # a word, not "": it must survive a CSV round trip
     for idx in frame.index:  # without replays: the fastest on the nominal bell
         nominal = {k: {"nominal": frame.loc[idx, f"transient_{k}"]}
                    for k in ("constant", "quadratic")}

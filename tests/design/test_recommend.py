@@ -172,7 +172,7 @@ def test_shipped_tables_recommend_the_worst_case_best(folder):
     # each evaluated launch says where it lands; one that reaches the row's scheme on the
     # nominal bell (a finite nominal transient) lands on it
     assert "launch_schemes" in t, f"{folder.name}: regenerate it with bellopt solve"
-    for _, row in t[t["launch_schemes"].fillna("") != ""].iterrows():
+    for _, row in t[t["launch_schemes"] != "not evaluated"].iterrows():
         lands = dict(item.split(" ") for item in row["launch_schemes"].split("; "))
         for k, scheme in lands.items():
             nominal = row.get(f"transient_{k}")
