@@ -43,6 +43,8 @@ def pytest_configure(config):
     from bellopt.cli.compile import compile_kernels
     from bellopt.sim.simulator import kernel_cached
 
+    installed = _installed_copy_compile()
+
     if not kernel_cached():
         out = Path(tempfile.mkdtemp(prefix="bellopt-tests-")) / "compiled.npz"
         script = "from bellopt.cli.compile import compile_kernels\ncompile_kernels()\n" + CELLS_SCRIPT
@@ -51,6 +53,26 @@ def pytest_configure(config):
         subprocess.run([sys.executable, "-c", script, str(out)], check=True)
         os.environ[_COMPILED_RUN] = str(out)  # the workers inherit it
     compile_kernels()  # loads them here (and compiles any part the subprocess did not)
+    if installed is not None and installed.wait() != 0:
+        raise RuntimeError("bellopt compile of the installed package failed")
+
+
+def _installed_copy_compile():
+    """Start ``bellopt compile`` of the installed package when it is another copy than the one
+    imported here (``python -m pytest`` in a checkout imports the checkout; the ``bellopt``
+    program and ``python -m bellopt`` run elsewhere import the installed one, with its own
+    numba cache). Returns the process, or None."""
+    import bellopt
+
+    script = Path(sys.executable).with_name("bellopt")
+    if not script.is_file():
+        return None
+    where = subprocess.run([sys.executable, "-c", "import bellopt; print(bellopt.__file__)"],
+                           capture_output=True, text=True, cwd=tempfile.gettempdir())
+    other = where.stdout.strip()
+    if where.returncode != 0 or not other or Path(other).resolve() == Path(bellopt.__file__).resolve():
+        return None
+    return subprocess.Popen([str(script), "compile", "--quiet"], cwd=tempfile.gettempdir())
 
 
 @pytest.fixture(scope="session")
