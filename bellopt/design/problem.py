@@ -127,6 +127,9 @@ class Problem:
     robust_open_loop : bool
         Compute the robust open-loop launch for the best candidates (default: when
         the objective is robustness).
+    min_margin : tuple of float
+        ``(l_r, T)``, m and N m: the smallest from-rest robustness margins a design must
+        have (``[target]`` ``min_margin_lr``, ``min_margin_T``; 0: no requirement).
     """
 
     name: str
@@ -153,6 +156,7 @@ class Problem:
     weights: dict = field(default_factory=dict)
     limits: dict = field(default_factory=dict)
     robust_open_loop: bool = False
+    min_margin: tuple = (0.0, 0.0)
 
     @property
     def wants_loads(self) -> bool:
@@ -174,7 +178,7 @@ _SCHEMA = {
     "design": {"lr": (_NUM, list), "lr_step": _NUM, "torque": (_NUM, list), "torque_step": _NUM},
     "motor": {"amax": _NUM, "amin": _NUM, "braking": bool, "quadratic_D1": _NUM,
               "quadratic_D2": _NUM, "sensor": str},
-    "target": {"schemes": list},
+    "target": {"schemes": list, "min_margin_lr": _NUM, "min_margin_T": _NUM},
     "objective": {"minimise": str, "maximise": str, "candidates": int, "weights": dict,
                   **{k: _NUM for k in LIMIT_KEYS}},
     "outputs": {"optimise_launch": bool, "figures": bool, "settled_at": _NUM,
@@ -332,6 +336,13 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
                                f"allowed: {', '.join(x for x in SCHEMES if x != 'other')}")
     if len(set(schemes)) != len(schemes):
         raise ProblemError(f"{where}: target.schemes lists a scheme twice")
+    min_margin = []
+    for key, unit in (("min_margin_lr", "m"), ("min_margin_T", "N m")):
+        v = target.get(key, 0.0)
+        if not (math.isfinite(v) and v >= 0):
+            raise ProblemError(f"{where}: target.{key} must be a number of {unit} >= 0, "
+                               f"got {v!r}")
+        min_margin.append(float(v))
 
     obj = data.get("objective", {})
     words = [(k, obj[k]) for k in ("minimise", "maximise") if k in obj]
@@ -387,7 +398,8 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
                    belfry=belfry, bell_note=bell_file.note, quadratic=quad,
                    weights={k: float(v) for k, v in weights.items()}, limits=limits,
                    robust_open_loop=out.get("robust_open_loop",
-                                            objective == "largest_robustness"))
+                                            objective == "largest_robustness"),
+                   min_margin=tuple(min_margin))
 
 
 def _uncertainty(table, where: str, bell: Bell, lr: Range, path: Path | None = None):

@@ -187,8 +187,9 @@ def _sort(frame, objective: str, after_launches: bool = False):
         col = "transient_worst"  # the worst case over the plants, where it was measured
     ascending = objective != "largest_robustness"
     keys, asc = [col], [ascending]
-    if "belfry_ok" in frame.columns:  # designs that break a belfry limit go last, never first
-        keys, asc = ["belfry_ok"] + keys, [False] + asc
+    for ok in ("margin_ok", "belfry_ok"):  # designs that break a limit go last, never first
+        if ok in frame.columns:
+            keys, asc = [ok] + keys, [False] + asc
     if col != "transient_best":
         keys.append("transient_best")
         asc.append(True)
@@ -304,6 +305,9 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     frame["robustness_score"] = np.minimum(frame["robustness_margin_lr"] / steps[0],
                                            frame["robustness_margin_T"] / steps[1])
     frame["transient_best"] = frame[["transient_constant", "transient_quadratic"]].min(axis=1)
+    if any(problem.min_margin):
+        columns.append("margin_ok")
+        frame["margin_ok"] = _margin_ok(frame, problem.min_margin)
     frame = _sort(frame, problem.objective)
 
     frame["recommended_why"] = ""
@@ -369,10 +373,10 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     status = "ok" if len(table) else "no_candidates"
     message = (f"{len(table)} candidate design(s)" if len(table) else
                f"no cell of the design range gives {' and '.join(problem.schemes)}")
-    n_ok = int(table.frame["belfry_ok"].sum()) if "belfry_ok" in table.frame else len(table)
+    n_ok = int(_acceptable(table.frame).sum())
     if len(table) and not n_ok:
         status, message = "no_candidates", (f"{len(table)} candidate design(s), none within the "
-                                            f"[belfry] limits (see belfry_violations)")
+                                            f"{_limits_text(table.frame)}")
     if limits_error is not None:
         status, message = "limits_not_met", str(limits_error)
     yokes = _yoke_summary(table, problem.schemes) if len(problem.schemes) > 1 else None
@@ -469,6 +473,34 @@ def _add_loads(problem: Problem, frame, cache, say) -> list:
     return list(LOAD_DESIGN_COLUMNS)
 
 
+def _margin_ok(frame, min_margin):
+    """True where both from-rest margins reach ``min_margin`` (m, N m). A margin that is a
+    lower bound (the grid's edge is nearer than another scheme) and falls short is not
+    known to be enough: False."""
+    return ((frame["robustness_margin_lr"] >= min_margin[0] - 1e-12)
+            & (frame["robustness_margin_T"] >= min_margin[1] - 1e-9)).astype(bool)
+
+
+def _acceptable(frame) -> np.ndarray:
+    """True (bool array, one per row) for the designs within every limit of the problem
+    that every row has a figure for (the ``[belfry]`` limits, the ``[target]`` margins)."""
+    ok = np.ones(len(frame), dtype=bool)
+    for col in ("belfry_ok", "margin_ok"):
+        if col in frame.columns:
+            ok &= frame[col].to_numpy(dtype=bool)
+    return ok
+
+
+def _limits_text(frame) -> str:
+    parts = [] if "belfry_ok" not in frame.columns else ["[belfry] limits (see belfry_violations)"]
+    if "margin_ok" in frame.columns:
+        parts.append("[target] margins (see margin_ok)")
+        if "belfry_ok" in frame.columns and not (frame["belfry_ok"].astype(bool)
+                                                 & frame["margin_ok"].astype(bool)).any():
+            parts[-1] += " together"
+    return " and ".join(parts)
+
+
 def _rank(problem, frame):
     """Judge the replayed candidates (:func:`~bellopt.design.recommend.rank_designs`) and put
     the recommended design first. Returns ``(frame, ranking dict, LimitsError or None)``."""
@@ -477,8 +509,9 @@ def _rank(problem, frame):
         frame[col] = False
     frame["design_score"] = math.nan
     scored = problem.objective == "largest_robustness" or bool(problem.weights)
-    try:
-        r = rank_designs(frame, weights=problem.weights, limits=problem.limits, scored=scored)
+    try:  # a design outside the belfry limits or the wanted margins is never recommended
+        r = rank_designs(frame[_acceptable(frame)], weights=problem.weights,
+                         limits=problem.limits, scored=scored)
     except LimitsError as exc:
         return frame, {"status": "limits_not_met", "message": str(exc),
                        "closest": exc.closest, "limits": dict(problem.limits)}, exc

@@ -28,12 +28,16 @@ STOP_LIMIT = 2.0
 #: Interrupts per command in the slow sweep.
 SWEEP = 10
 
-SMALL_PROBLEM = """
+#: One design of the 150 kg catalogue bell: every stage of ``solve`` in about 40 s (the
+#: reference bell's launch search and margins take 60 s).
+SMALL_PROBLEM = f"""
 name = "small"
 description = "fault tests"
+[bell]
+file = {json.dumps(str(ROOT / "problems" / "bells" / "bell_150kg.toml"))}
 [design]
-lr = 0.0
-torque = 229.6
+lr = 0.02
+torque = 14.0
 [target]
 schemes = ["falling_2"]
 [objective]
@@ -303,23 +307,41 @@ def test_full_disk_long_commands(name, fixtures):
     _full_disk(name, SLOW_WRITERS[name], fixtures)
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def _read_only(d: Path, on: bool) -> None:
+    """Make the folder ``d`` read-only (or writable again). Root writes into a 0555 folder,
+    so as root the folder is also made immutable (``chattr +i``: not even root may add,
+    rename or remove its entries); where that is not allowed the test is skipped."""
+    if not on and os.geteuid() == 0:
+        subprocess.run(["chattr", "-i", str(d)], capture_output=True, check=True)
+    os.chmod(d, 0o555 if on else 0o755)
+    if on and os.geteuid() == 0:
+        r = subprocess.run(["chattr", "+i", str(d)], capture_output=True)
+        if r.returncode != 0:
+            os.chmod(d, 0o755)
+            pytest.skip(f"running as root and chattr +i is refused here: {r.stderr!r}")
+
+
 @pytest.mark.parametrize("name", list(WRITERS) + list(SLOW_WRITERS))
 def test_read_only_folder_refused_before_any_work(name, fixtures):
     d = fixtures["_dir"] / f"ro-{name}"
     old = _seed_old(d)
+    folders = [d]
     if name == "solve":
         (d / "small").mkdir()
-        os.chmod(d / "small", 0o555)
-    os.chmod(d, 0o555)
+        folders.insert(0, d / "small")
+    done = []
     try:
+        for f in folders:
+            _read_only(f, True)
+            done.append(f)
         argv_t = {**WRITERS, **SLOW_WRITERS}[name]
         argv = [a.format(d=d, **fixtures) for a in argv_t]
         t0 = time.perf_counter()
         code, _, err = run(argv, cwd=fixtures["_dir"])
         wall = time.perf_counter() - t0
     finally:
-        os.chmod(d, 0o755)
+        for f in done:
+            _read_only(f, False)
     assert code == 2, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("bellopt: error: ") and str(d) in lines[0]
