@@ -96,7 +96,12 @@ def run_loads(st, sx, et, ek, es, exb, exa, p, breaks, coefs, zone0, s0, out_s, 
             for q in range(4):
                 out_e[j, q] = np.nan
             continue
-        ra = _hv(xa, p, a * zone * sa, mode, sigma)
+        # A turning point or a passage jumps neither the state nor the discrete state (about
+        # half of a full recording's events): the loads after it are those before it.
+        same = (kind != _STICK and kind != _RELEASE and kind != _ZONE_ENTER
+                and kind != _ZONE_EXIT and kind != _REVERSE and sa == sb and xa[0] == xb[0]
+                and xa[1] == xb[1] and xa[2] == xb[2] and xa[3] == xb[3])
+        ra = rb if same else _hv(xa, p, a * zone * sa, mode, sigma)
         out_e[j, 0] = rb[0]
         out_e[j, 1] = rb[1]
         out_e[j, 2] = ra[0]
