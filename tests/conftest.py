@@ -8,6 +8,7 @@ independent reference integration, written without importing bellopt.
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -35,44 +36,61 @@ def pytest_configure(config):
 
     Without it, every worker and every command-line test's subprocess finding a cold cache
     compiles the kernel at the same time (about 2.5 min of a core each). Where the cache is
-    cold, the compiling process also runs :data:`CELLS_SCRIPT`: the compiled-against-cached
-    test then needs only the cached run (:func:`compiled_run`).
+    cold, two processes compile at once: the simulator (which then runs
+    :data:`CELLS_SCRIPT`, so the compiled-against-cached test needs only the cached run,
+    :func:`compiled_run`) and the classifier with the loads. The installed copy of the
+    package, where it is another copy than the one imported here, gets the same cache.
     """
     if hasattr(config, "workerinput"):  # an xdist worker: its controller did it
         return
     from bellopt.cli.compile import compile_kernels
     from bellopt.sim.simulator import kernel_cached
 
-    installed = _installed_copy_compile()
-
     if not kernel_cached():
         out = Path(tempfile.mkdtemp(prefix="bellopt-tests-")) / "compiled.npz"
-        script = "from bellopt.cli.compile import compile_kernels\ncompile_kernels()\n" + CELLS_SCRIPT
+        head = "from bellopt.cli.compile import compile_kernels\n"
         print("conftest: compiling the kernels once for every test (about 2.5-4 min) ...",
               file=sys.stderr, flush=True)
-        subprocess.run([sys.executable, "-c", script, str(out)], check=True)
+        procs = [subprocess.Popen([sys.executable, "-c", head + "compile_kernels(parts=('simulator',))\n"
+                                   + CELLS_SCRIPT, str(out)]),
+                 subprocess.Popen([sys.executable, "-c", head +
+                                   "compile_kernels(parts=('classifier', 'loads'))"])]
+        if any(p.wait() != 0 for p in procs):
+            raise RuntimeError("compiling the kernels failed (see above)")
         os.environ[_COMPILED_RUN] = str(out)  # the workers inherit it
-    compile_kernels()  # loads them here (and compiles any part the subprocess did not)
-    if installed is not None and installed.wait() != 0:
-        raise RuntimeError("bellopt compile of the installed package failed")
+    compile_kernels()  # loads them here (and compiles any part the subprocesses did not)
+    _installed_copy_cache()
 
 
-def _installed_copy_compile():
-    """Start ``bellopt compile`` of the installed package when it is another copy than the one
-    imported here (``python -m pytest`` in a checkout imports the checkout; the ``bellopt``
-    program and ``python -m bellopt`` run elsewhere import the installed one, with its own
-    numba cache). Returns the process, or None."""
+def _installed_copy_cache() -> None:
+    """Give the installed package the kernels compiled here, where it is another copy than
+    the one imported (``python -m pytest`` in a checkout imports the checkout; the
+    ``bellopt`` program and ``python -m bellopt`` run elsewhere import the installed one,
+    with its own numba cache next to it). numba keys its cache on the source's content,
+    so the cache files of each module whose source is byte-identical are copied; then
+    ``bellopt compile`` of that copy loads them (or compiles what differs)."""
     import bellopt
 
     script = Path(sys.executable).with_name("bellopt")
     if not script.is_file():
-        return None
+        return
     where = subprocess.run([sys.executable, "-c", "import bellopt; print(bellopt.__file__)"],
                            capture_output=True, text=True, cwd=tempfile.gettempdir())
-    other = where.stdout.strip()
-    if where.returncode != 0 or not other or Path(other).resolve() == Path(bellopt.__file__).resolve():
-        return None
-    return subprocess.Popen([str(script), "compile", "--quiet"], cwd=tempfile.gettempdir())
+    here = Path(bellopt.__file__).resolve().parent
+    other = Path(where.stdout.strip()).resolve().parent if where.returncode == 0 else None
+    if other is None or other == here:
+        return
+    for cache in here.rglob("__pycache__"):
+        folder = cache.parent.relative_to(here)
+        for f in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
+            src = cache.parent / (f.name.split(".")[0] + ".py")
+            dst_src = other / folder / src.name
+            if src.is_file() and dst_src.is_file() and src.read_bytes() == dst_src.read_bytes():
+                (other / folder / "__pycache__").mkdir(exist_ok=True)
+                shutil.copy2(f, other / folder / "__pycache__" / f.name)
+    r = subprocess.run([str(script), "compile", "--quiet"], cwd=tempfile.gettempdir())
+    if r.returncode != 0:
+        raise RuntimeError("bellopt compile of the installed package failed")
 
 
 @pytest.fixture(scope="session")

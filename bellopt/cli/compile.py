@@ -20,7 +20,37 @@ import time
 
 from ._common import EXIT_OK
 
-__all__ = ["register", "compile_kernels"]
+__all__ = ["register", "compile_kernels", "PARTS"]
+
+
+def _synthetic_run():
+    """A made-up run (a falling-clapper-like log: impacts on alternate sides, zone
+    crossings, 100 Hz samples) in the simulator's array types, so that the classifier's
+    and the loads' kernels compile without the simulator's."""
+    # lazy: import time (a command loads only what it runs)
+    import numpy as np
+
+    from ..params import heart_of_lodz
+    from ..sim.events import EVENT_CODE, EventLog
+    from ..sim.schedules import Constant
+    from ..sim.simulator import SimulationOptions, SimulationResult
+
+    n, period = 40, 1.5
+    t = np.arange(1, n + 1) * (period / 4)
+    kinds = np.array([EVENT_CODE[k] for k in ("zone_enter", "zone_exit", "impact", "impact")]
+                     * (n // 4), dtype=np.int64)
+    side = np.tile(np.array([1, 1, 1, -1], dtype=np.int64), n // 4)
+    phase = 2 * np.pi * t / period
+    xb = np.ascontiguousarray(np.c_[0.8 * np.sin(phase), 0.8 * np.sin(phase) + 0.3,
+                                    np.cos(phase), np.cos(phase) + 0.5])
+    xa = xb.copy()
+    xa[kinds == EVENT_CODE["impact"], 3] *= -0.2
+    events = EventLog(t, kinds, side, xb, xa, np.zeros(n))
+    st = np.arange(0.0, t[-1], 0.01)
+    sx = np.ascontiguousarray(np.c_[0.8 * np.sin(2 * np.pi * st / period), np.zeros((len(st), 3))])
+    return SimulationResult("ok", "", float(t[-1]), xa[-1].copy(), events, st, sx,
+                            heart_of_lodz(), 0.0, 229.6, Constant(), np.zeros(4),
+                            SimulationOptions())
 
 
 def _parts():
@@ -29,28 +59,35 @@ def _parts():
     from ..diagram._cell import _maybe_periodic
     from ..loads import loads
 
-    state = {}
-
     def sim():
-        state["res"] = simulate(t_end=0.5)
+        simulate(t_end=0.5)
 
     def cls():
-        classify(state["res"])
-        _maybe_periodic(state["res"].events, 1e-5, 1)
+        res = _synthetic_run()
+        classify(res)
+        _maybe_periodic(res.events, 1e-5, 1)
 
     def lds():
-        loads(simulate(t_end=0.5, sample_rate=100.0))
+        loads(_synthetic_run())
 
     return [("simulator", sim), ("classifier", cls), ("loads", lds)]
 
 
-def compile_kernels(*, say=None) -> dict:
+#: The parts :func:`compile_kernels` compiles, in its order. Each compiles on its own (the
+#: classifier and the loads on a made-up run, not the simulator's), so that separate
+#: processes can compile them at the same time.
+PARTS = ("simulator", "classifier", "loads")
+
+
+def compile_kernels(*, say=None, parts=PARTS) -> dict:
     """Compile (or load from numba's cache) every compiled kernel the commands use.
 
     Parameters
     ----------
     say : callable, optional
         Called with one line per part before and after it (None: silent).
+    parts : sequence of str, optional
+        Which of :data:`PARTS` (default: all).
 
     Returns
     -------
@@ -60,11 +97,16 @@ def compile_kernels(*, say=None) -> dict:
     # lazy: import time (a command loads only what it runs)
     from ..sim.simulator import kernel_cached
 
-    if say is not None:
+    unknown = set(parts) - set(PARTS)
+    if unknown:
+        raise ValueError(f"compile_kernels: unknown part(s) {sorted(unknown)}; parts: {PARTS}")
+    if say is not None and "simulator" in parts:
         say("the simulator is in the cache: loading" if kernel_cached() else
             "compiling the simulator (2.5-4 min of one core, once after installing) ...")
     times = {}
     for name, run in _parts():
+        if name not in parts:
+            continue
         t0 = time.perf_counter()
         run()
         times[name] = time.perf_counter() - t0

@@ -282,3 +282,37 @@ def test_compile_command_reports_each_part(run_cli):
         assert f"  {part}: " in err
     code, out, err = run_cli("compile", "--quiet")
     assert code == 0 and out == "" and err == ""
+
+
+_SIGNATURES = """
+import json, sys
+from numba.core.registry import CPUDispatcher
+from bellopt.cli.compile import compile_kernels
+
+def signatures():
+    return {f"{m}.{k}": sorted(map(str, v.signatures))
+            for m, mod in list(sys.modules.items()) if m.startswith("bellopt")
+            for k, v in vars(mod).items() if isinstance(v, CPUDispatcher) and v.__module__ == m}
+
+compile_kernels()
+before = signatures()
+from bellopt import classify, simulate
+from bellopt.loads import loads
+r = simulate(t_end=600.0)
+classify(r)
+classify(r, judge="perceived")
+loads(r)
+loads(simulate(t_end=60.0, sample_rate=100.0))
+after = signatures()
+print(json.dumps({k: v for k, v in after.items() if v != before.get(k, [])}))
+"""
+
+
+def test_compile_covers_what_commands_run():
+    """The classifier's and the loads' parts of ``bellopt compile`` run on a made-up run
+    (so they compile apart from the simulator): a real run's classification and loads
+    afterwards need no kernel signature they did not already produce."""
+    p = subprocess.run([sys.executable, "-c", _SIGNATURES], capture_output=True, text=True,
+                       timeout=600, cwd=Path(__file__).resolve().parents[2])
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout) == {}
