@@ -25,7 +25,13 @@ on the residuals of the independent ``solve_ivp`` model of ``tests/``, started
 from the same point as bellopt's least squares after its physics start, same
 parameters) runs once per recording type on the 0.68 bell in the same process.
 
+With ``--launch``, each case's first identified bell gets its optimised launch
+(``optimize_launch``, at its identified delivered torque, the drive's amplitude limit
+``default_amax`` of the true bell), commanded as the identified model says and run on
+the true bell; its transient there is set against the true bell's own optimum.
+
     python benchmarks/bench_identify.py [--trials N] [--bells 0.55,0.68,1.4] [--json OUT]
+                                        [--launch]
 """
 from __future__ import annotations
 
@@ -46,7 +52,11 @@ from bellopt import classify, simulate  # noqa: E402
 from bellopt.control.staged import audible  # noqa: E402
 from bellopt.identify import Recording, identify, model_angles  # noqa: E402
 from bellopt.identify.fit import IdentifyOptions, _physics_start, _Problem  # noqa: E402
+from bellopt.optimize import optimize_launch  # noqa: E402
+from bellopt.optimize.launch import default_amax  # noqa: E402
 from bellopt.params import Bell  # noqa: E402
+from bellopt.replay import replay  # noqa: E402
+from bellopt.sim.schedules import PiecewiseConstant  # noqa: E402
 
 GAIN = 0.95
 
@@ -112,6 +122,30 @@ def _scheme(bell, T, gain):
     return classify(res, judge="settled").scheme
 
 
+def _launch(bell, T, gain, amax_cmd, scheme):
+    """The optimised launch of ``bell`` whose motor delivers ``gain`` times what it is
+    commanded (amplitudes delivered, N m), or None."""
+    res = optimize_launch(bell, lr=0.0, torque=gain * T, target=scheme, amax=gain * amax_cmd,
+                          robustness=False)
+    return res if res.ok else None
+
+
+def _launch_check(truth, T, identified, gain_id, scheme, true_opt):
+    """The launch optimised for the identified bell (with its identified delivered torque),
+    commanded as that model says and run on the true bell: ``(transient on the truth, its
+    settled scheme, identified bell's own optimum)``. ``true_opt``: the true optimum."""
+    amax_cmd = default_amax(T, 0.0, truth)
+    got = _launch(identified, T, gain_id, amax_cmd, scheme)
+    if got is None:
+        return math.nan, "no launch", math.nan
+    # the drive commands the model's delivered amplitudes divided by its gain; the true
+    # motor delivers GAIN times that
+    sched = PiecewiseConstant(tuple((a, b, GAIN / gain_id * amp) for a, b, amp in got.schedule.rows))
+    run = replay(truth, lr=0.0, torque=GAIN * T, schedule=sched)
+    ok = run.scheme_settled == scheme
+    return (run.transient_time if ok else math.inf), run.scheme_settled, got.transient_time
+
+
 def _scipy_fit(rec, truth, prior, prior_gain, T, case, params):
     """Plain scipy: least_squares on the solve_ivp model's angle and strike residuals."""
     from scipy.optimize import least_squares
@@ -163,6 +197,9 @@ def main(argv=None):
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--scipy", action="store_true", help="run the plain scipy reference")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--launch", action="store_true",
+                    help="also optimise a launch for each case's first identified bell and run "
+                         "it on the true bell, against the true bell's own optimum")
     args = ap.parse_args(argv)
     sizes = [float(v) for v in args.bells.split(",")]
     cases = [c.strip() for c in args.cases.split(",")]
@@ -171,6 +208,12 @@ def main(argv=None):
         truth = scaled(s)
         T = 229.6 * s ** 4
         true_scheme = _scheme(truth, T, GAIN)
+        true_opt = None
+        if args.launch:
+            got = _launch(truth, T, GAIN, default_amax(T, 0.0, truth), true_scheme)
+            true_opt = got.transient_time if got is not None else math.nan
+            print(f"  s={s}: true bell's optimised launch {true_opt:.2f} s ({true_scheme})",
+                  flush=True)
         for name in cases:
             case = CASES[name]
             params = FIT[case["drive"]]
@@ -178,7 +221,7 @@ def main(argv=None):
             rng = np.random.default_rng(int(1000 * s) + len(name))
             per = {p: [] for p in params}
             cover = {p: [] for p in params}
-            walls, statuses, kept, scheme = [], [], {}, None
+            walls, statuses, kept, scheme, launch = [], [], {}, None, None
             for k in range(args.trials):
                 t, ang, heard, _ = _truth_run(truth, T, case, rng.uniform(0, 1 / case["rate"]))
                 rec = _noisy(t, ang, heard, case, rng)
@@ -195,8 +238,19 @@ def main(argv=None):
                     else:
                         kept[p] = kept.get(p, 0) + 1
                 if k == 0:
+                    # a swing-down (motor off) does not determine the motor: its bell is
+                    # judged with the motor's true gain, as from a separate drive test
                     gain = res.torque_gain if res.torque_gain is not None else GAIN
                     scheme = _scheme(res.bell, T, gain)
+                    if args.launch:
+                        on_truth, settled, own = _launch_check(truth, T, res.bell, gain,
+                                                               true_scheme, true_opt)
+                        launch = {"true_optimum": true_opt, "identified_optimum": own,
+                                  "on_true_bell": on_truth, "settled_on_true_bell": settled,
+                                  "ratio": on_truth / true_opt, "gain_used": gain}
+                        print(f"  s={s} {name}: launch for the identified bell: {own:.2f} s on "
+                              f"it, {on_truth:.2f} s on the true bell ({settled}), "
+                              f"{on_truth / true_opt:.3f}x the true optimum", flush=True)
                 print(f"  s={s} {name} trial {k}: {res.status} {res.stats['wall_time']:.1f} s "
                       + " ".join(f"{p}={100 * (res.estimates[p] / _true_value(truth, p) - 1):+.2f}%"
                                  f"{'' if cover[p][-1] else '(out)'}"
@@ -212,7 +266,8 @@ def main(argv=None):
             summary.append({"bell": s, "recording": name, "trials": args.trials,
                             "converged": statuses.count("ok"),
                             "wall_median": float(np.median(walls)), "wall_max": float(np.max(walls)),
-                            "true_scheme": true_scheme, "identified_scheme": scheme})
+                            "true_scheme": true_scheme, "identified_scheme": scheme,
+                            "launch": launch})
             print(f"  case done: {json.dumps(summary[-1])}", flush=True)
             if args.json:  # after every case, so that a long run killed keeps what it did
                 args.json.write_text(json.dumps({"rows": rows, "summary": summary}, indent=2))
@@ -222,6 +277,15 @@ def main(argv=None):
         print(f"| {r['bell']} | {r['recording']} | {r['parameter']} | {_pct(r['median_abs_err'])} | "
               f"{_pct(r['max_abs_err'])} | {_pct(r['coverage_95'])} of {r['n_fitted']} | "
               f"{r['kept_at_prior']} |")
+    if args.launch:
+        print("\n| bell | recording | true optimum | identified bell's launch: on it / on the "
+              "true bell | ratio |")
+        print("|---|---|---|---|---|")
+        for r in summary:
+            la = r["launch"]
+            print(f"| {r['bell']} | {r['recording']} | {la['true_optimum']:.2f} s | "
+                  f"{la['identified_optimum']:.2f} / {la['on_true_bell']:.2f} s | "
+                  f"{la['ratio']:.3f} |")
     print("\n| bell | recording | converged | wall median / max | settled scheme: true / identified |")
     print("|---|---|---|---|---|")
     for r in summary:

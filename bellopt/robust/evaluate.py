@@ -459,9 +459,15 @@ def _local_pool_map(func, tasks, workers, done=None):
     return out
 
 
-def _check_targets(rows, plants, bell, lr, torque, target):
+def _existence_one(task):
+    plant, start, bell, lr, torque = task
+    return target_orbit_on_plant(plant, start=start, bell=bell, lr=lr, torque=torque)
+
+
+def _check_targets(rows, plants, bell, lr, torque, target, workers=1):
     """Labels of the plants on which the target has a stable orbit; relabels the missed rows
-    of the plants on which it has none (``rows`` is changed in place)."""
+    of the plants on which it has none (``rows`` is changed in place). The plants are
+    checked in ``workers`` processes; the verdicts do not depend on it."""
 
     reached = {r["plant"] for r in rows if r["status"] == "ok"}
     missed = [p for p in plants if p.label not in reached]
@@ -474,8 +480,11 @@ def _check_targets(rows, plants, bell, lr, torque, target):
         for r in rows:
             r.setdefault("target_orbit", f"not checked: {exc}")
         return exists | {p.label for p in missed}
-    verdicts = {p.label: target_orbit_on_plant(p, start=start, bell=bell, lr=lr, torque=torque)
-                for p in missed}
+    tasks = [(p, start, bell, lr, torque) for p in missed]
+    with _progress.bar(f"target orbit on {len(missed)} missed plant(s)", total=len(tasks),
+                       unit=" plants") as bar:
+        got = _local_pool_map(_existence_one, tasks, workers, done=lambda: bar.update(1))
+    verdicts = {p.label: v for p, v in zip(missed, got)}
     for r in rows:
         v = verdicts.get(r["plant"])
         r["target_orbit"] = "stable" if v is None else v.status
@@ -537,8 +546,8 @@ def evaluate_launches(launches, plants, *, torque: float, target: str, bell,
     tasks = [(launch, p, float(torque), target, float(t_settle), bell, lr)
              for launch in launches for p in everyone]
     rows = _run(tasks, int(workers))
-    exists = _check_targets(rows, plants, bell, lr, float(torque), target) if check_target \
-        else None
+    exists = _check_targets(rows, plants, bell, lr, float(torque), target, int(workers)) \
+        if check_target else None
     summaries = tuple(_summarise(n, [r for r in rows if r["launch"] == n], exists)
                       for n in names)
     errors = sum(r["status"] == "error" for r in rows)
