@@ -69,6 +69,10 @@ REPLAY_TOL = 1e-3
 GUESS_TAILS = (0, 1, 2, 3)
 #: Step of the upward search over the number of passes.
 SEARCH_STEP = 2
+#: Where the quick search starts, above the energy-pumping launch's pass count: on the
+#: eleven launches of the shipped results that count itself never solved and the fewest
+#: passes were 1, 2 or 4 above it. The thorough search, if needed, starts at the count.
+SEARCH_START = 1
 #: CPU-time cap of one IPOPT solve inside the search, s.
 SOLVE_LIMIT = 15.0
 #: Guess variants of the first, quick search (the two that solved every benchmark problem).
@@ -577,8 +581,8 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
             if best is not None:
                 break
     else:
-        # Upwards from the energy-pumping launch's pass count in steps of SEARCH_STEP
-        # (each count with the guess variants ``tails``) to the first solution, then
+        # Upwards from SEARCH_START above the energy-pumping launch's pass count in steps of
+        # SEARCH_STEP (each count with the guess variants ``tails``) to the first solution, then
         # downwards one pass at a time while solutions are found: first quick (two
         # variants, few iterations), then, if that found nothing, thorough.
         def first_of(n, tails, max_iter):
@@ -588,8 +592,9 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
                     return got
             return None
 
-        for tails, max_iter in ((SEARCH_TAILS, SEARCH_MAX_ITER), (GUESS_TAILS, MAX_ITER)):
-            n = n_pump
+        for tails, max_iter, n0 in ((SEARCH_TAILS, SEARCH_MAX_ITER, n_pump + SEARCH_START),
+                                    (GUESS_TAILS, MAX_ITER, n_pump)):
+            n = n0
             while best is None and n <= n_pump + max_extra_passes:
                 if time.process_time() > deadline - 1.0:
                     break
