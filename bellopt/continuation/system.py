@@ -96,8 +96,10 @@ def _flow_function(mode: str, n_calls: int, with_jac: bool) -> ca.Function:
 @functools.cache
 def _event_functions(mode: str, sigma: int, zone: int, sign: int, end: str, end_side: int,
                      nmode: str, nsigma: int, nzone: int, nsign: int) -> ca.Function:
-    """``(x_end, q) -> (x_plus, g, dR/dx, dR/dq, dg/dx, dg/dq, S)`` of an event: the reset,
-    the guard and their Jacobians, and the saltation matrix."""
+    """``(x_end, q) -> v`` of an event: the reset ``x_plus`` (4,), the guard ``g`` (1,) and
+    their Jacobians ``dR/dx`` (4, 4), ``dR/dq`` (4, nq), ``dg/dx`` (1, 4), ``dg/dq`` (1, nq)
+    and the saltation matrix ``S`` (4, 4), each flattened column-major into one vector
+    (:func:`_unpack_event`): one output converts to numpy at a seventh of the cost."""
     ph = Phase(mode, sigma, zone, sign, 0, 0, end, end_side, 0.0, 0.0, (), ())
     nxt = Phase(nmode, nsigma, nzone, nsign, 0, 0, "zone_exit", 1, 0.0, 0.0, (), ())
     x, q = ca.SX.sym("x", 4), ca.SX.sym("q", len(PARAM_ORDER) + 1)
@@ -108,7 +110,19 @@ def _event_functions(mode: str, sigma: int, zone: int, sign: int, end: str, end_
     fm = phase_rhs(ph, x, p, amp)
     fp = ca.substitute(phase_rhs(nxt, x, p, amp), x, R)
     S = DR + ca.mtimes(fp - ca.mtimes(DR, fm), gh) / ca.mtimes(gh, fm)
-    return ca.Function("event", [x, q], [R, g, DR, ca.jacobian(R, q), gh, ca.jacobian(g, q), S])
+    parts = [R, g, DR, ca.jacobian(R, q), gh, ca.jacobian(g, q), S]
+    return ca.Function("event", [x, q], [ca.vertcat(*(ca.vec(v) for v in parts))])
+
+
+def _unpack_event(v, nq: int):
+    """``(R, g, DR, Rq, gh, gq, S)`` as arrays from the packed output of :func:`_event_functions`."""
+    v = np.asarray(v, float).ravel()
+    shapes = ((4, 1), (1, 1), (4, 4), (4, nq), (1, 4), (1, nq), (4, 4))
+    out, i = [], 0
+    for r, c in shapes:
+        out.append(v[i:i + r * c].reshape((r, c), order="F"))
+        i += r * c
+    return out
 
 
 def _event_of(ph: Phase, nxt: Phase) -> ca.Function:
@@ -198,8 +212,8 @@ class PhaseSystem:
         for i, ph in enumerate(self.phases):
             xe, X, jac = _flow(ph, self.n_calls[i], Y[i], D[i], q, k)
             traj.append(X)
-            R, g, DR, Rq, gh, gq, S = (np.asarray(v) for v in
-                                       _event_of(ph, self.phases[(i + 1) % n])(xe, q))
+            R, g, DR, Rq, gh, gq, S = _unpack_event(
+                _event_of(ph, self.phases[(i + 1) % n])(xe, q), len(q))
             j = (i + 1) % n
             r[5 * i:5 * i + 4] = R.ravel() - Y[j]
             r[5 * i + 4] = g.item()
