@@ -3,8 +3,8 @@
 For one launch problem (default: the double kiss, problems/launch_double_kiss.toml)
 and the default uncertainty set (64 plants, seed 0, as bench_robust.py), continues
 the nominal orbit of the target to every plant's parameters
-(bellopt.robust.existence.target_orbit_on_plant: one parameter at a time, and in
-the reverse order when the branch ends on the way; Floquet multipliers at the
+(bellopt.robust.existence.target_orbit_on_plant: along the straight line from the
+nominal parameters to the plant's, every parameter at once; Floquet multipliers at the
 plant; a simulation started on the continued orbit and one started on the
 nominal orbit's state) and prints the verdict per plant. A plant without a
 stable target orbit cannot be brought onto the target by any launch.

@@ -69,16 +69,26 @@ class _Pt:
 class _Branch:
     """One continuation run (state shared by the steps; not public)."""
 
-    def __init__(self, bell, q0, param, target, opts: ContinuationOptions, h: float):
-        self.bell, self.q0, self.k = bell, np.asarray(q0, float), PARAM_INDEX[param]
+    def __init__(self, bell, q0, param, target, opts: ContinuationOptions, h: float,
+                 direction=None):
+        self.bell, self.q0 = bell, np.asarray(q0, float)
+        # a parameter of q, or the distance along a straight path q0 + lam * direction
+        self.k = PARAM_INDEX[param] if direction is None else np.asarray(direction, float)
         self.param, self.target, self.opts, self.h = param, float(target), opts, h
-        self.dir = 1.0 if target >= q0[self.k] else -1.0
+        self.dir = 1.0 if target >= self.lam0 else -1.0
         self.systems: list[PhaseSystem] = []
         self.theta = 1.0
         self.ltol = opts.locate_tol if opts.locate_tol is not None else 1e-3 * h
 
     # -- parameters and equations ----------------------------------------
+    @property
+    def lam0(self) -> float:
+        """The parameter's start value (0 on a straight path)."""
+        return float(self.q0[self.k]) if isinstance(self.k, int) else 0.0
+
     def q(self, lam: float) -> np.ndarray:
+        if not isinstance(self.k, int):
+            return self.q0 + lam * self.k
         q = self.q0.copy()
         q[self.k] = lam
         return q
@@ -260,7 +270,7 @@ def _admissible_crossings(a: _Pt, b: _Pt) -> list:
 
 def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
                scheme: str, start_info: str, options: ContinuationOptions | None = None,
-               progress=None) -> ContinuationResult:
+               progress=None, direction=None) -> ContinuationResult:
     """Continue the orbit ``(system, z0)`` at parameters ``q0`` in ``param`` to ``target``.
 
     Parameters
@@ -269,9 +279,9 @@ def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
         The bell (``q0`` carries its fields, ``l_r`` and ``T``).
     q0 : ndarray, shape (14,)
     param : str
-        ``torque``, ``lr`` or a bell field.
+        ``torque``, ``lr`` or a bell field; with ``direction``, a label of the path.
     target : float
-        End value of the parameter.
+        End value of the parameter (with ``direction``: of ``lam``, from 0).
     system : PhaseSystem
     z0 : ndarray
         A converged orbit of ``system`` at ``q0``.
@@ -280,6 +290,9 @@ def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
     options : ContinuationOptions, optional
     progress : callable, optional
         Called with each accepted :class:`BranchPoint`.
+    direction : ndarray, shape (14,), optional
+        Continue along the straight path ``q0 + lam * direction`` in all the parameters
+        at once, ``lam`` from 0 to ``target``, instead of in ``param`` alone.
 
     Returns
     -------
@@ -287,10 +300,11 @@ def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
     """
     opts = ContinuationOptions() if options is None else options
     t_wall = time.perf_counter()
-    k = PARAM_INDEX[param]
-    lam0 = float(q0[k])
+    br = _Branch(bell, q0, param, target, opts, 1.0, direction)
+    lam0 = br.lam0
     h = opts.step if opts.step is not None else max(abs(target - lam0) / 50, 1e-9)
-    br = _Branch(bell, q0, param, target, opts, h)
+    br.h = h
+    br.ltol = opts.locate_tol if opts.locate_tol is not None else 1e-3 * h
     br.systems.append(system)
     # first tangent: along the parameter, in the direction of the target
     t0 = np.zeros(len(z0) + 1)

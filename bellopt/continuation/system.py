@@ -130,9 +130,18 @@ def _event_of(ph: Phase, nxt: Phase) -> ca.Function:
                             nxt.mode, nxt.sigma, nxt.zone, nxt.sign)
 
 
-def _flow(ph: Phase, n_calls: int, x0, d, q, k: int | None):
+def _seed(k, nq: int):
+    """The direction in ``q`` that a derivative is taken along: the unit vector of index
+    ``k``, or ``k`` itself when it is a vector (a straight path in parameter space)."""
+    if isinstance(k, (int, np.integer)):
+        return np.eye(nq)[k]
+    return np.asarray(k, float)
+
+
+def _flow(ph: Phase, n_calls: int, x0, d, q, k):
     """The phase's flow: end state, the states at the call boundaries (n_calls + 1, 4) and,
-    if ``k`` is given, ``d x_end / d (x0, d, q_k)`` as (4, 4), (4,), (4,) arrays."""
+    if ``k`` is given (an index into ``q`` or a direction, :func:`_seed`), ``d x_end / d
+    (x0, d, q along k)`` as (4, 4), (4,), (4,) arrays."""
     gate = float(ph.sign * ph.zone)
     u, h = float(q[-1]) * gate, float(d) / n_calls
     x0 = np.asarray(x0, float)
@@ -141,7 +150,7 @@ def _flow(ph: Phase, n_calls: int, x0, d, q, k: int | None):
         a0 = x0
     else:
         a0 = np.concatenate([x0, np.eye(4).ravel(), np.zeros(8)])
-        args.append(np.eye(len(q))[k])
+        args.append(_seed(k, len(q)))
     out = np.asarray(_flow_function(ph.mode, n_calls, k is not None)(a0, *args))
     X = np.vstack([x0, out[:4].T])
     jac = None
@@ -199,10 +208,12 @@ class PhaseSystem:
         z = np.asarray(z, float)
         return z[:4 * self.n].reshape(self.n, 4), z[4 * self.n:]
 
-    def _eval(self, z, q, k: int | None):
+    def _eval(self, z, q, k):
         key = (np.asarray(z, float).tobytes(), np.asarray(q, float).tobytes())
+        seed = None if k is None else _seed(k, len(q))
         hit = self._cache.get(key)
-        if hit is not None and (k is None or hit[0] == k):
+        if hit is not None and (k is None or (hit[0] is not None
+                                              and np.array_equal(hit[0], seed))):
             return hit[1]
         n, need_jac = self.n, k is not None
         Y, D = self.unpack(z)
@@ -225,12 +236,16 @@ class PhaseSystem:
                 Jz[5 * i:5 * i + 4, 4 * n + i] = DR @ b
                 Jz[5 * i + 4, 4 * i:4 * i + 4] = gh @ A
                 Jz[5 * i + 4, 4 * n + i] = gh @ b
-                Jq[5 * i:5 * i + 4] = DR @ C + Rq[:, k]
-                Jq[5 * i + 4] = gh @ C + gq.ravel()[k]
+                if isinstance(k, (int, np.integer)):  # one parameter: its column
+                    Jq[5 * i:5 * i + 4] = DR @ C + Rq[:, k]
+                    Jq[5 * i + 4] = gh @ C + gq.ravel()[k]
+                else:
+                    Jq[5 * i:5 * i + 4] = DR @ C + Rq @ seed
+                    Jq[5 * i + 4] = gh @ C + gq.ravel() @ seed
                 mono = S @ A @ mono
         out = (r, Jz, Jq, traj, mono)
         self._cache.clear()  # one point at a time: callers ask several things of it
-        self._cache[key] = (k, out)
+        self._cache[key] = (seed, out)  # the direction its Jq is along (None: none)
         return out
 
     def residual(self, z, q) -> np.ndarray:
@@ -246,7 +261,8 @@ class PhaseSystem:
         return self._eval(z, q, None)[0]
 
     def jacobians(self, z, q, k: int):
-        """Residual (5 n,), its Jacobian in ``z`` (5 n, 5 n) and its derivative in ``q[k]`` (5 n,).
+        """Residual (5 n,), its Jacobian in ``z`` (5 n, 5 n) and its derivative in ``q[k]`` (5 n,)
+        (or along the direction ``k``).
 
         Parameters
         ----------
@@ -254,8 +270,9 @@ class PhaseSystem:
             Unknowns: the phases' start states (rad, rad/s), then their durations (s).
         q : ndarray, shape (14,)
             Model parameters in the model's order, then the torque amplitude ``T`` (N m).
-        k : int
-            Index into ``q`` of the parameter to differentiate by.
+        k : int or ndarray, shape (14,)
+            Index into ``q`` of the parameter to differentiate by, or a direction in ``q``
+            (the derivative along it).
         """
         r, Jz, Jk, _, _ = self._eval(z, q, k)
         return r, Jz, Jk

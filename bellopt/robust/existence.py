@@ -3,11 +3,12 @@
 A launch can only reach a scheme whose periodic orbit exists and is stable on
 the plant. :func:`target_orbit_on_plant` continues the nominal plant's orbit of
 the target (:func:`bellopt.continuation.start_orbit`) to the plant's
-parameters, one parameter at a time (the bell fields that differ, then
-``l_r``, then the delivered torque ``gain * T``), with pseudo-arclength
-continuation that follows phase-sequence changes; it then checks by
-simulation: the plant started on the continued orbit's state must stay on the
-target. Verdicts:
+parameters with pseudo-arclength continuation that follows phase-sequence
+changes: along the straight line from the nominal parameters to the plant's,
+every parameter that differs at once (or, ``route="axes"``, one parameter at a
+time: the bell fields, then ``l_r``, then the delivered torque ``gain * T``, and
+in the reverse order if a branch ends); it then checks by simulation: the plant
+started on the continued orbit's state must stay on the target. Verdicts:
 
 ``"stable"``
     The continued orbit at the plant's parameters is of the target scheme, all
@@ -56,8 +57,9 @@ class OrbitExistence:
     max_modulus : float
         Largest Floquet multiplier modulus at the plant's parameters (NaN when lost).
     path : tuple of dict
-        One per continued parameter: ``param, start, target, status, message, scheme,
-        stable, max_modulus`` at the branch's last point.
+        One per continued branch (one for the straight route, one per parameter for the
+        axes): ``param, start, target, status, message, scheme, stable, max_modulus`` at
+        the branch's last point.
     on_orbit_run : str or None
         Scheme settled from the continued orbit's state on the plant (None when lost).
     from_nominal_state : str
@@ -102,6 +104,30 @@ def _path(plant, nominal_bell, torque):
     return steps + [("lr", float(plant.lr)), ("torque", plant.torque_gain * float(torque))]
 
 
+def _straight(steps, start, bell, step_fraction):
+    """Continue ``start`` along the straight path from its parameters to the plant's, all
+    parameters at once; (system, z, q, path, reason lost or None)."""
+    q0 = np.array(start.q, float)
+    q1 = q0.copy()
+    for param, value in steps:
+        q1[PARAM_INDEX[param]] = value
+    if np.array_equal(q1, q0):
+        return start.system, start.z, q0, [], None
+    opts = ContinuationOptions(step=step_fraction, max_points=400)
+    res = run_branch(bell, q0, "path", 1.0, start.system, start.z, scheme=start.scheme,
+                     start_info="", options=opts, direction=q1 - q0)
+    last = res.points[-1]
+    changed = ", ".join(p for p, _ in steps)
+    path = [{"param": f"straight path ({changed})", "start": 0.0, "target": 1.0,
+             "status": res.status, "message": res.message, "scheme": last.scheme,
+             "stable": bool(last.stable), "max_modulus": last.max_modulus}]
+    if res.status != "ok":
+        return start.system, start.z, q0, path, (
+            f"the branch ends at {last.value:.3g} of the straight path from the nominal "
+            f"plant's parameters to this plant's: {res.message}")
+    return res.systems[last.segment], last.z, q1, path, None
+
+
 def _follow(steps, start, bell, step_fraction):
     """Continue ``start`` along ``steps``; (system, z, q, path, reason lost or None)."""
     system, z, q = start.system, start.z, np.array(start.q, float)
@@ -127,7 +153,7 @@ def _follow(steps, start, bell, step_fraction):
 
 
 def target_orbit_on_plant(plant, *, start, bell, lr: float, torque: float,
-                          step_fraction: float = 0.05) -> OrbitExistence:
+                          step_fraction: float = 0.05, route: str = "straight") -> OrbitExistence:
     """Continue the nominal orbit of the target to ``plant`` and judge its stability there.
 
     Parameters
@@ -144,6 +170,10 @@ def target_orbit_on_plant(plant, *, start, bell, lr: float, torque: float,
         The nominal torque ``T``, N m (the plant receives ``gain * T``).
     step_fraction : float
         Largest continuation step as a fraction of each parameter's change.
+    route : str
+        ``"straight"``: one branch along the straight line from the nominal parameters to
+        the plant's, all of them at once; ``"axes"``: one parameter at a time (the bell
+        fields, ``l_r``, the torque), and in the reverse order if that order ends.
 
     Returns
     -------
@@ -154,15 +184,19 @@ def target_orbit_on_plant(plant, *, start, bell, lr: float, torque: float,
     T = plant.torque_gain * float(torque)
     from_nom = _settle_from(plant, T, start_state(start.system, start.z, start.q))
     steps = _path(plant, bell, torque)
-    # a branch can end on one path and not on another: the reverse order is tried too
-    reasons = []
-    for order in (steps, steps[::-1]) if len(steps) > 1 else (steps,):
-        system, z, q, path, lost = _follow(order, start, bell, step_fraction)
-        if lost is None:
-            break
-        reasons.append(lost)
-    if lost is not None:
-        lost = "; in the reverse order, ".join(reasons)
+    if route not in ("straight", "axes"):
+        raise ValueError(f"route must be 'straight' or 'axes', got {route!r}")
+    if route == "straight":
+        system, z, q, path, lost = _straight(steps, start, bell, step_fraction)
+    else:
+        reasons = []  # a branch can end on one path and not on another: both orders
+        for order in (steps, steps[::-1]) if len(steps) > 1 else (steps,):
+            system, z, q, path, lost = _follow(order, start, bell, step_fraction)
+            if lost is None:
+                break
+            reasons.append(lost)
+        if lost is not None:
+            lost = "; in the reverse order, ".join(reasons)
     wall = time.perf_counter() - t0
     common = dict(plant=plant.label, path=tuple(path), from_nominal_state=from_nom)
     if lost is not None:

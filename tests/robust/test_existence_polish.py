@@ -24,18 +24,33 @@ def dk_start():
     return start_orbit(BELL, scheme="double_kiss", **DK)
 
 
-def test_double_kiss_orbit_is_lost_one_cm_of_lr_up_and_kept_nearby(dk_start):
+@pytest.mark.parametrize("route", ["straight", "axes"])
+def test_double_kiss_orbit_is_lost_one_cm_of_lr_up_and_kept_nearby(dk_start, route):
     # l_r + 1 cm: the double-kiss branch ends at a grazing before 0.16 m
     far = Plant(BELL.replace(D_b=BELL.D_b * 0.8), 0.16, 1.05, "far")
-    v = target_orbit_on_plant(far, start=dk_start, bell=BELL, **DK)
+    v = target_orbit_on_plant(far, start=dk_start, bell=BELL, route=route, **DK)
     assert v.status == "lost" and not v.exists and "grazing" in v.message
     assert v.from_nominal_state != "double_kiss"  # the independent check agrees
     near = Plant(BELL.replace(D_b=BELL.D_b * 0.9), 0.145, 0.97, "near")
-    v = target_orbit_on_plant(near, start=dk_start, bell=BELL, **DK)
+    v = target_orbit_on_plant(near, start=dk_start, bell=BELL, route=route, **DK)
     assert v.status == "stable" and v.max_modulus < 1.0
     assert v.on_orbit_run == "double_kiss"
-    assert [p["param"] for p in v.path] == ["D_b", "lr", "torque"]
-    assert v.path[-1]["target"] == pytest.approx(0.97 * 275.0)
+    if route == "axes":
+        assert [p["param"] for p in v.path] == ["D_b", "lr", "torque"]
+        assert v.path[-1]["target"] == pytest.approx(0.97 * 275.0)
+    else:  # one branch, all three at once
+        assert len(v.path) == 1 and v.path[0]["param"] == "straight path (D_b, lr, torque)"
+        assert v.path[0]["target"] == 1.0 and v.path[0]["status"] == "ok"
+
+
+def test_both_routes_reach_the_same_orbit(dk_start):
+    """The straight route and the axes route end on the same orbit at the plant."""
+    near = Plant(BELL.replace(D_b=BELL.D_b * 0.9), 0.145, 0.97, "near")
+    a = target_orbit_on_plant(near, start=dk_start, bell=BELL, route="straight", **DK)
+    b = target_orbit_on_plant(near, start=dk_start, bell=BELL, route="axes", **DK)
+    assert a.max_modulus == pytest.approx(b.max_modulus, rel=1e-7)
+    with pytest.raises(ValueError, match="route"):
+        target_orbit_on_plant(near, start=dk_start, bell=BELL, route="diagonal", **DK)
 
 
 def test_missed_plant_without_target_orbit_is_reported_not_dropped():
