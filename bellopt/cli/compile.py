@@ -15,6 +15,8 @@ so once on a terminal.
 """
 from __future__ import annotations
 
+import os
+import subprocess
 import sys
 import time
 
@@ -125,12 +127,40 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_compile)
 
 
+_HELPER = ("from bellopt.cli.compile import compile_kernels\n"
+           "compile_kernels(parts=('classifier', 'loads'))\n")
+
+
+def _start_helper():
+    """On a cold cache and more than one core, a second process compiles the classifier
+    and the loads while this one compiles the simulator (about 45 s less to wait). It
+    runs in its own session, so a Ctrl-C reaches only this process, which stops it."""
+    # lazy: import time (a command loads only what it runs)
+    from ..sim.simulator import kernel_cached
+
+    if kernel_cached() or (os.cpu_count() or 1) < 2:
+        return None
+    return subprocess.Popen([sys.executable, "-c", _HELPER], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+
+
 def cmd_compile(args) -> int:
     def say(line):
         print(line, file=sys.stderr, flush=True)
 
     t0 = time.perf_counter()
-    compile_kernels(say=None if args.quiet else say)
+    helper = _start_helper()
+    try:
+        if helper is not None and not args.quiet:
+            say("compiling the classifier and the loads alongside, in a second process")
+        compile_kernels(say=None if args.quiet else say, parts=("simulator",))
+        if helper is not None:
+            helper.wait()  # its failure is not fatal: the next line compiles what is missing
+        compile_kernels(say=None if args.quiet else say, parts=("classifier", "loads"))
+    finally:
+        if helper is not None and helper.poll() is None:
+            helper.kill()
+            helper.wait()
     if not args.quiet:
         print(f"compiled kernels ready ({time.perf_counter() - t0:.1f} s)")
     return EXIT_OK
