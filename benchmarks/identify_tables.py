@@ -70,6 +70,25 @@ def main(argv=None):
         cells = [f"{pool[(rec, p)][0]}/{pool[(rec, p)][1]}" if (rec, p) in pool else "n/a"
                  for p in PARAMS]
         print(f"| {rec} | " + " | ".join(cells) + " |")
+    launches = [r for r in summary if r.get("launch")]
+    if launches:
+        print()
+        print("| recording | bell | true optimum | launch for the identified bell: on it / on "
+              "the true bell (settles in) | ratio |")
+        print("|---|---|---|---|---|")
+        for r in launches:
+            la = r["launch"]
+            print(f"| {r['recording']} | {r['bell']} | {la['true_optimum']:.2f} s | "
+                  f"{la['identified_optimum']:.2f} / {la['on_true_bell']:.2f} s "
+                  f"({la['settled_on_true_bell']}) | {la['ratio']:.4f} |")
+    hits = sum(a[0] for a in pool.values())
+    total = sum(a[1] for a in pool.values())
+    low = [(rec, bell, p, by[(rec, bell)][p]["coverage_95"]) for (rec, bell) in by
+           for p in PARAMS if p in by[(rec, bell)] and by[(rec, bell)][p]["coverage_95"] < 0.9]
+    print()
+    print(f"{hits} of {total} intervals ({100 * hits / max(total, 1):.0f} %) hold the truth; "
+          f"below 90 %: " + (", ".join(f"{rec} {bell} {p} {100 * c:.0f} %"
+                                      for rec, bell, p, c in low) or "none"))
 
 
 if __name__ == "__main__":
