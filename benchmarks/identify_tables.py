@@ -2,7 +2,7 @@
 
 A case (bell, recording type) in a later file replaces the same case in an earlier one.
 
-    python benchmarks/identify_tables.py results/identify/bench_055_drive.json ...
+    python benchmarks/identify_tables.py results/identify/calibration_*.json
 """
 from __future__ import annotations
 
