@@ -29,9 +29,9 @@ def _synthetic_run():
     """A made-up run (a falling-clapper-like log: impacts on alternate sides, zone
     crossings, 100 Hz samples) in the simulator's array types, so that the classifier's
     and the loads' kernels compile without the simulator's."""
-    # lazy: import time (a command loads only what it runs)
     import numpy as np
 
+    # lazy: import time (a command loads only what it runs)
     from ..params import heart_of_lodz
     from ..sim.events import EVENT_CODE, EventLog
     from ..sim.schedules import Constant
