@@ -71,7 +71,8 @@ GUESS_TAILS = (0, 1, 2, 3)
 SEARCH_STEP = 2
 #: Where the quick search starts, above the energy-pumping launch's pass count: on the
 #: eleven launches of the shipped results that count itself never solved and the fewest
-#: passes were 1, 2 or 4 above it. The thorough search, if needed, starts at the count.
+#: passes were 1, 2 or 4 above it. The thorough search, if needed, starts at the count;
+#: so does the quick one from a coexisting-scheme seed (which ends near the orbit).
 SEARCH_START = 1
 #: CPU-time cap of one IPOPT solve inside the search, s.
 SOLVE_LIMIT = 15.0
@@ -592,7 +593,9 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
                     return got
             return None
 
-        for tails, max_iter, n0 in ((SEARCH_TAILS, SEARCH_MAX_ITER, n_pump + SEARCH_START),
+        # a coexisting-scheme seed ends near the target orbit: its own count comes first
+        start = n_pump + (SEARCH_START if coexist is None else 0)
+        for tails, max_iter, n0 in ((SEARCH_TAILS, SEARCH_MAX_ITER, start),
                                     (GUESS_TAILS, MAX_ITER, n_pump)):
             n = n0
             while best is None and n <= n_pump + max_extra_passes:
