@@ -46,6 +46,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
+from identify_tables import print_launch_table  # noqa: E402
 from independent_scipy import simulate_scipy  # noqa: E402
 
 from bellopt import classify, simulate  # noqa: E402
@@ -278,14 +279,8 @@ def main(argv=None):
               f"{_pct(r['max_abs_err'])} | {_pct(r['coverage_95'])} of {r['n_fitted']} | "
               f"{r['kept_at_prior']} |")
     if args.launch:
-        print("\n| bell | recording | true optimum | identified bell's launch: on it / on the "
-              "true bell | ratio |")
-        print("|---|---|---|---|---|")
-        for r in summary:
-            la = r["launch"]
-            print(f"| {r['bell']} | {r['recording']} | {la['true_optimum']:.2f} s | "
-                  f"{la['identified_optimum']:.2f} / {la['on_true_bell']:.2f} s | "
-                  f"{la['ratio']:.3f} |")
+        print()
+        print_launch_table(summary)
     print("\n| bell | recording | converged | wall median / max | settled scheme: true / identified |")
     print("|---|---|---|---|---|")
     for r in summary:

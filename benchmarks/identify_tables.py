@@ -24,6 +24,19 @@ def _latest(items, key):
     return sorted(out.values(), key=lambda r: (ORDER.index(r["recording"]), r["bell"]))
 
 
+def print_launch_table(summary) -> None:
+    """The ``--launch`` check of each case (``summary`` rows of ``bench_identify.py``)."""
+    print("| recording | bell | true optimum | launch for the identified bell: on it / on "
+          "the true bell (settles in) | ratio |")
+    print("|---|---|---|---|---|")
+    for r in summary:
+        la = r.get("launch")
+        if la:
+            print(f"| {r['recording']} | {r['bell']} | {la['true_optimum']:.2f} s | "
+                  f"{la['identified_optimum']:.2f} / {la['on_true_bell']:.2f} s "
+                  f"({la['settled_on_true_bell']}) | {la['ratio']:.4f} |")
+
+
 def main(argv=None):
     files = sys.argv[1:] if argv is None else argv
     rows, summary = [], []
@@ -70,17 +83,9 @@ def main(argv=None):
         cells = [f"{pool[(rec, p)][0]}/{pool[(rec, p)][1]}" if (rec, p) in pool else "n/a"
                  for p in PARAMS]
         print(f"| {rec} | " + " | ".join(cells) + " |")
-    launches = [r for r in summary if r.get("launch")]
-    if launches:
+    if any(r.get("launch") for r in summary):
         print()
-        print("| recording | bell | true optimum | launch for the identified bell: on it / on "
-              "the true bell (settles in) | ratio |")
-        print("|---|---|---|---|---|")
-        for r in launches:
-            la = r["launch"]
-            print(f"| {r['recording']} | {r['bell']} | {la['true_optimum']:.2f} s | "
-                  f"{la['identified_optimum']:.2f} / {la['on_true_bell']:.2f} s "
-                  f"({la['settled_on_true_bell']}) | {la['ratio']:.4f} |")
+        print_launch_table(summary)
     hits = sum(a[0] for a in pool.values())
     total = sum(a[1] for a in pool.values())
     low = [(rec, bell, p, by[(rec, bell)][p]["coverage_95"]) for (rec, bell) in by
