@@ -317,9 +317,10 @@ def _parent(pid, interrupted_line, grace, flag) -> int:
     def ended(status):
         code = os.waitstatus_to_exitcode(status)
         code = code if code >= 0 else 128 - code
-        if code - 128 in _SIGNALS and flag[0] == 0:
-            # stopped by a signal without its line (killed where its handler was the
-            # default one, e.g. inside a native library): say it here
+        if os.WIFSIGNALED(status) and code - 128 in _SIGNALS and flag[0] == 0:
+            # killed by the signal without its line (where its handler was the default
+            # one, e.g. inside a native library): say it here. A child that exited with
+            # 128 + signal itself has said it.
             print(interrupted_line(Interrupted(code - 128)), file=sys.stderr)
         return code
 
