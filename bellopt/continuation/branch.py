@@ -300,11 +300,9 @@ def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
     """
     opts = ContinuationOptions() if options is None else options
     t_wall = time.perf_counter()
-    br = _Branch(bell, q0, param, target, opts, 1.0, direction)
-    lam0 = br.lam0
+    lam0 = 0.0 if direction is not None else float(q0[PARAM_INDEX[param]])
     h = opts.step if opts.step is not None else max(abs(target - lam0) / 50, 1e-9)
-    br.h = h
-    br.ltol = opts.locate_tol if opts.locate_tol is not None else 1e-3 * h
+    br = _Branch(bell, q0, param, target, opts, h, direction)
     br.systems.append(system)
     # first tangent: along the parameter, in the direction of the target
     t0 = np.zeros(len(z0) + 1)
