@@ -223,8 +223,10 @@ class _Branch:
         """Zero of test ``name`` between ``a`` (s = 0) and ``b`` (s = ``b_s``), to the parameter
         tolerance: ``(s, point)``, the bracket end on ``b``'s side."""
         def val(p):
+            # a test that is not defined at a point (inf: its feature is absent) counts as
+            # positive; a secant through it means nothing, so such a bracket is bisected
             f = self.test_value(p, name)
-            return f if math.isfinite(f) else 1.0
+            return f if math.isfinite(f) else math.inf
 
         s0, f0, p0 = 0.0, val(a), a
         s1, f1, p1 = b_s, val(b), b
@@ -232,7 +234,10 @@ class _Branch:
         for _ in range(40):
             if abs(p1.lam - p0.lam) < self.ltol or abs(s1 - s0) < 1e-9:
                 break
-            s = s1 - f1 * (s1 - s0) / (f1 - f0) if f1 != f0 else 0.5 * (s0 + s1)
+            if math.isfinite(f0) and math.isfinite(f1) and f1 != f0:
+                s = s1 - f1 * (s1 - s0) / (f1 - f0)
+            else:
+                s = 0.5 * (s0 + s1)
             if not (min(s0, s1) < s < max(s0, s1)):
                 s = 0.5 * (s0 + s1)
             p = self.point_at(a, s)

@@ -20,6 +20,7 @@ Floquet multipliers; the orbit is stable when all have modulus below 1.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 
@@ -208,10 +209,28 @@ def flow_jacobian(ph: Phase, x0, duration: float, p, amp: float):
     x_end : ndarray, shape (4,)
     Phi : ndarray, shape (4, 4)
     """
-    xs = ca.SX.sym("x", 4)
-    xe = _flow(ph, xs, p, amp, duration, _calls(duration))
-    x_end, J = ca.Function("phi", [xs], [xe, ca.jacobian(xe, xs)])(x0)
-    return np.asarray(x_end).ravel(), np.asarray(J)
+    # The chain rule over the integrator's calls, each with its compiled Jacobian: building
+    # the symbolic Jacobian of the whole unrolled flow instead costs seconds per phase.
+    fun = _interval_jacobian(ph.mode)
+    n = _calls(duration)
+    u, sigma, h = amp * ph.sign * ph.zone, float(ph.sigma), duration / n
+    x, Phi = np.asarray(x0, float), np.eye(4)
+    for _ in range(n):
+        x, J = fun(x, p, u, sigma, h)
+        x = np.asarray(x).ravel()
+        Phi = np.asarray(J) @ Phi
+    return x, Phi
+
+
+@functools.cache
+def _interval_jacobian(mode: str) -> ca.Function:
+    """``(x[4], p[13], u, sigma, h) -> (x_next[4], d x_next / d x [4x4])`` of one call of the
+    orbit's integrator."""
+    fun = _ORBIT_TRANSCRIPTION.interval_function(mode)
+    x, p = ca.SX.sym("x", 4), ca.SX.sym("p", 13)
+    u, sigma, h = ca.SX.sym("u"), ca.SX.sym("sigma"), ca.SX.sym("h")
+    xe = fun(x, p, u, sigma, h)[0]
+    return ca.Function(f"interval_jacobian_{mode}", [x, p, u, sigma, h], [xe, ca.jacobian(xe, x)])
 
 
 def saltation(ph: Phase, nxt: Phase, x_end, p, amp: float):
