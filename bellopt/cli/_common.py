@@ -101,8 +101,9 @@ def add_launch(p) -> None:
 def add_bell(p) -> None:
     """Add ``--bell BELL.toml`` (read by :func:`bell_option`)."""
     p.add_argument("--bell", type=Path, default=None, metavar="BELL.toml",
-                   help="bell parameters (TOML, SI units; missing keys take the reference "
-                        "bell's values); default: the reference bell, The Heart of Lodz")
+                   help="bell parameters (TOML, SI units; every field, or base = \"reference\" "
+                        "or scale_from = \"reference\" to borrow the missing ones); default: "
+                        "the reference bell, The Heart of Lodz")
 
 
 def add_model_options(p: argparse.ArgumentParser) -> None:
