@@ -75,6 +75,7 @@ class _State:
     quiet = 0  # > 0 inside native() or deferred(): record, do not raise
     child_flag = None  # in a supervised child: the byte shared with the parent
     stopping = False  # an Interrupted was raised: ignore repeated signals
+    before_reporting = None  # the handlers that reporting() replaced, restored by reported()
 
 
 _state = _State()
@@ -164,6 +165,15 @@ def deferred():
     return _recording()
 
 
+def reporting() -> None:
+    """The command is stopping on a signal and is about to print its interrupted line: a
+    further signal (a supervising parent forwards the one the process group also got)
+    must not kill it between the line and :func:`reported`, or the parent would print
+    the line a second time."""
+    if _main_thread():
+        _state.before_reporting = {s: signal.signal(s, signal.SIG_IGN) for s in _SIGNALS}
+
+
 def reported(code: int) -> None:
     """The interrupted line is printed: tell a supervising parent, and (in a
     supervised child) exit at once -- every file is already closed, and the
@@ -173,6 +183,9 @@ def reported(code: int) -> None:
     if _state.child_flag is not None:
         _state.child_flag[0] = 1
         os._exit(code)
+    for s, h in (_state.before_reporting or {}).items():  # in-process: as it was
+        signal.signal(s, h)
+    _state.before_reporting = None
 
 
 def worker_init() -> None:

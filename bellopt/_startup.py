@@ -30,6 +30,12 @@ def _stop(signum, frame):
     # the real stderr: the signal may come while the program parses its arguments with
     # sys.stderr redirected (bellopt.cli.main)
     err = sys.__stderr__ or sys.stderr
+    # in a supervised child that has not started its command yet: tell the parent the
+    # line is said (bellopt._interrupt.supervise), or it would say it again
+    mod = sys.modules.get("bellopt._interrupt")
+    flag = getattr(getattr(mod, "_state", None), "child_flag", None)
+    if flag is not None:
+        flag[0] = 1
     try:
         err.write(f"bellopt: interrupted ({name}): nothing was written (stopped while "
                   f"starting); to run it again: bellopt {args}\n")

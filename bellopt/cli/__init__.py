@@ -101,6 +101,7 @@ def _main(argv) -> int:
             with _progress.showing(None if not quiet else False):
                 return args.func(args)
     except _interrupt.Interrupted as exc:
+        _interrupt.reporting()
         print(interrupted_line(exc, args, argv), file=sys.stderr)
         _interrupt.reported(exc.exit_code)
         return exc.exit_code
@@ -116,6 +117,7 @@ def _main(argv) -> int:
         intr = _interrupt_cause(exc)
         if intr is None:
             raise
+        _interrupt.reporting()
         print(interrupted_line(intr, args, argv), file=sys.stderr)
         _interrupt.reported(intr.exit_code)
         return intr.exit_code

@@ -422,3 +422,26 @@ def test_launch_replay_runs_as_printed(fixtures):
     assert code == 0, err
     sim = json.loads(got)
     assert len([i for i in sim["impacts"] if i["kind"] == "impact"]) == rep["impacts"]
+
+
+_EARLY_CHILD = """
+import os, signal, sys, time
+from bellopt import _interrupt, _startup
+signal.signal(signal.SIGINT, _startup._stop)  # as in the bellopt program, before its command
+
+def run():  # the signal reaches the child before its command installs its own handlers
+    os.kill(os.getpid(), signal.SIGINT)
+    time.sleep(10)
+    return 0
+
+sys.exit(_interrupt.supervise(run, interrupted_line=lambda exc: "the parent's line"))
+"""
+
+
+def test_a_child_stopped_while_starting_is_reported_once():
+    p = subprocess.run([sys.executable, "-c", _EARLY_CHILD], env=_env(), capture_output=True,
+                       text=True, timeout=60)
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 130, p.stderr
+    assert len(lines) == 1 and lines[0].startswith("bellopt: interrupted (SIGINT): nothing was "
+                                                   "written (stopped while starting)"), p.stderr
