@@ -126,3 +126,16 @@ def test_robustness_entry_and_robust_search_render_the_report_keys():
                                       "selection_plants", "solves", "candidates", "kept",
                                       "k_periods"]
     assert list(search.to_pandas()["candidate"]) == ["a"]
+
+
+def test_ipopt_solution_is_typed_with_status_message_and_to_dict():
+    import numpy as np
+
+    from bellopt.optimize.nlp import IPOPT_HINTS, IpoptSolution
+
+    sol = IpoptSolution(w=np.array([1.0, 2.5]), f=3.0, status="Infeasible_Problem_Detected",
+                        success=False, iterations=12, wall_time=0.5, n_variables=2,
+                        n_constraints=1, g_violation=0.1)
+    assert sol.message == "Infeasible_Problem_Detected: " + IPOPT_HINTS[sol.status]
+    d = sol.to_dict()
+    assert d["w"] == [1.0, 2.5] and d["status"] == sol.status and d["iterations"] == 12

@@ -347,13 +347,13 @@ def solve_launch_nlp(bell: Bell, *, lr: float, torque: float, phases, orbit: Per
     sol = solve_ipopt(b, time_limit=time_limit, print_level=print_level, max_iter=max_iter)
     w = ca.vertcat(*b.w)
     out = ca.Function("out", [w], [ca.vertcat(*chain.durations), ca.vertcat(*amps), lr_var])
-    d, A, lr_opt = (np.asarray(v).ravel() for v in out(sol["w"]))
+    d, A, lr_opt = (np.asarray(v).ravel() for v in out(sol.w))
     return LaunchNLPSolution(
-        status=sol["status"], success=sol["success"],
-        message="" if sol["success"] else IPOPT_HINTS.get(sol["status"], ""), w=sol["w"],
-        f=sol["f"], iterations=sol["iterations"], wall_time=sol["wall_time"],
-        n_variables=sol["n_variables"], n_constraints=sol["n_constraints"],
-        g_violation=sol["g_violation"], durations=d, amplitudes=A, lr=float(lr_opt[0]),
+        status=sol.status, success=sol.success,
+        message="" if sol.success else IPOPT_HINTS.get(sol.status, ""), w=sol.w,
+        f=sol.f, iterations=sol.iterations, wall_time=sol.wall_time,
+        n_variables=sol.n_variables, n_constraints=sol.n_constraints,
+        g_violation=sol.g_violation, durations=d, amplitudes=A, lr=float(lr_opt[0]),
         objective=float(d.sum()))
 
 

@@ -21,7 +21,7 @@ from ..orbit.phases import Phase, phase_guard, phase_reset
 from ..sim.events import CONTACT_KINDS
 from ..sim.model import MOTOR_ZONE, build_model
 
-__all__ = ["NLPBuilder", "add_phase_chain", "PhaseChain", "IPOPT_HINTS", "solve_ipopt",
+__all__ = ["NLPBuilder", "add_phase_chain", "PhaseChain", "IPOPT_HINTS", "IpoptSolution", "solve_ipopt",
            "integrate_phase"]
 
 INF = math.inf
@@ -224,6 +224,55 @@ IPOPT_HINTS = {
 }
 
 
+@dataclass(frozen=True)
+class IpoptSolution:
+    """What :func:`solve_ipopt` returns.
+
+    Attributes
+    ----------
+    w : ndarray, shape (n_variables,)
+        The decision variables at the end of the solve.
+    f : float
+        The objective there.
+    status : str
+        IPOPT's return status, e.g. ``"Solve_Succeeded"``.
+    success : bool
+        IPOPT's own verdict.
+    iterations : int
+    wall_time : float
+        s.
+    n_variables, n_constraints : int
+    g_violation : float
+        Largest constraint violation, in the constraints' units.
+    """
+
+    w: np.ndarray
+    f: float
+    status: str
+    success: bool
+    iterations: int
+    wall_time: float
+    n_variables: int
+    n_constraints: int
+    g_violation: float
+
+    @property
+    def message(self) -> str:
+        """IPOPT's status with the hint of :data:`IPOPT_HINTS` where it fails."""
+        hint = "" if self.success else IPOPT_HINTS.get(self.status, "")
+        return self.status + (f": {hint}" if hint else "")
+
+    def to_dict(self) -> dict:
+        """Plain-type fields (``w`` as a list).
+
+        Returns
+        -------
+        dict
+        """
+        return {**{k: getattr(self, k) for k in self.__dataclass_fields__ if k != "w"},
+                "w": [float(v) for v in self.w]}
+
+
 def solve_ipopt(b: NLPBuilder, *, time_limit: float, w0=None, print_level: int = 0,
                 max_iter: int = 200, tol: float = 1e-8):
     """Solve the built NLP with IPOPT.
@@ -235,10 +284,7 @@ def solve_ipopt(b: NLPBuilder, *, time_limit: float, w0=None, print_level: int =
 
     Returns
     -------
-    dict
-        ``w`` (ndarray), ``f``, ``status`` (IPOPT's return status), ``success``,
-        ``iterations``, ``wall_time`` (s), ``n_variables``, ``n_constraints``,
-        ``g_violation`` (largest constraint violation).
+    IpoptSolution
     """
     prob = b.problem()
     opts = {"ipopt.print_level": print_level, "print_time": False, "ipopt.sb": "yes",
@@ -255,7 +301,9 @@ def solve_ipopt(b: NLPBuilder, *, time_limit: float, w0=None, print_level: int =
     w = np.asarray(res["x"]).ravel()
     g = np.asarray(res["g"]).ravel()
     viol = float(np.max(np.maximum(np.asarray(b.lbg) - g, g - np.asarray(b.ubg)), initial=0.0))
-    return {"w": w, "f": float(res["f"]), "status": st.get("return_status", "unknown"),
-            "success": bool(st.get("success", False)), "iterations": int(st.get("iter_count", -1)),
-            "wall_time": time.perf_counter() - start, "n_variables": int(prob["x"].shape[0]),
-            "n_constraints": int(prob["g"].shape[0]), "g_violation": viol}
+    return IpoptSolution(w=w, f=float(res["f"]), status=st.get("return_status", "unknown"),
+                         success=bool(st.get("success", False)),
+                         iterations=int(st.get("iter_count", -1)),
+                         wall_time=time.perf_counter() - start,
+                         n_variables=int(prob["x"].shape[0]),
+                         n_constraints=int(prob["g"].shape[0]), g_violation=viol)

@@ -185,17 +185,17 @@ def _solve(scen, n_pass, amp_guess, amin, amax, torque, t_end, tr, time_limit):
     b.objective = z
     b.finalize()
     sol = solve_ipopt(b, time_limit=time_limit)
-    info = {k: sol[k] for k in ("status", "iterations", "wall_time", "n_variables",
-                                "n_constraints", "g_violation")}
-    info.update(passes=n_pass, estimated_worst=float(sol["f"]),
+    info = {k: getattr(sol, k) for k in ("status", "iterations", "wall_time", "n_variables",
+                                         "n_constraints", "g_violation")}
+    info.update(passes=n_pass, estimated_worst=float(sol.f),
                 scenarios=[{"plant": lab, "slowest_multiplier": r, "period": P,
                             "calibration_offset": c} for lab, r, P, c in est])
-    if not sol["success"]:
+    if not sol.success:
         return None, info
     w = ca.vertcat(*b.w)
     ph, ch = nominal_chain
     out = ca.Function("out", [w], [a * amax, ca.vertcat(*ch.durations)])
-    A, d = (np.asarray(v).ravel() for v in out(sol["w"]))
+    A, d = (np.asarray(v).ravel() for v in out(sol.w))
     A = np.clip(A, amin, amax)
     t0 = np.concatenate([[0.0], np.cumsum(d)[:-1]])
     return schedule_from_pushes(ph, t0, d, A), info

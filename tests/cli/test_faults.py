@@ -190,7 +190,8 @@ def test_sigint_at_a_random_moment(name, fixtures):
     _interrupt_and_rerun(name, fixtures, _moments(name, fixtures, 1, 0))
 
 
-@pytest.mark.parametrize("name", ["optimize", "diagram"])
+# SIGTERM takes the path of SIGINT with another code: one command by default
+@pytest.mark.parametrize("name", [pytest.param("optimize", marks=pytest.mark.slow), "diagram"])
 def test_sigterm(name, fixtures):
     _interrupt_and_rerun(name, fixtures, _moments(name, fixtures, 1, 1), sig=signal.SIGTERM)
 

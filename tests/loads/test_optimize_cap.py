@@ -20,6 +20,7 @@ def test_a_cap_above_the_orbit_gives_a_validated_launch_within_it():
     assert 290.0 < peak <= 300.0 * 1.02
 
 
+@pytest.mark.slow  # the command line's test_a_cap_as_a_factor_below_the_orbit_finds_no_launch
 def test_a_cap_below_the_orbit_is_infeasible():
     r = optimize_launch(BELL, **DK, max_horizontal=250.0)
     assert r.status != "ok"

@@ -68,8 +68,9 @@ def test_optimize_writes_schedule_report_and_figure(tmp_path, capsys):
 def test_a_cap_as_a_factor_below_the_orbit_finds_no_launch(tmp_path, capsys):
     # 0.0095 x 26.39 kN = 250.7 N, below the double kiss orbit's own 296 N
     out = tmp_path / "low"
+    # no cap-respecting launch exists: a short budget ends the search sooner, as surely
     code = main(["optimize", *SMALL, "--no-robustness", "--max-horizontal-factor", "0.0095",
-                 "--out", str(out)])
+                 "--time-limit", "8", "--out", str(out)])
     text = capsys.readouterr().out
     rep = json.loads((out / "report.json").read_text())
     bell = heart_of_lodz()

@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 from conftest import CELLS_SCRIPT
 
 import bellopt
@@ -66,15 +67,7 @@ def test_passages_are_logged_in_time_order_on_their_guards():
     assert np.max(np.abs(zero.x_before[:, 1])) < 1e-9
 
 
-def test_compiled_and_cached_kernels_agree(tmp_path, compiled_run):
-    """A process that compiles the kernel and one that loads it from numba's cache give
-    the same events bit for bit (fused multiply-adds must not depend on inlining across
-    compiled functions: bellopt/sim/_jit.py). Both run chaotic-enough cells for 1200 s,
-    where a last-bit difference shows.
-
-    Where this session compiled the package's kernel (a fresh install, as in CI), the
-    compiling process's run is that one and a process loading the package's cache is run
-    here; otherwise both run here on a fresh cache of their own (one compile, ~2.5 min)."""
+def _compiled_and_cached_agree(tmp_path, compiled_run):
     runs, env = [], dict(os.environ)
     if compiled_run is not None:
         runs.append(np.load(compiled_run))
@@ -91,6 +84,28 @@ def test_compiled_and_cached_kernels_agree(tmp_path, compiled_run):
         assert len(list((tmp_path / "cache").rglob("*.nbc"))) > 5  # the second run had a cache
     for key in runs[0].files:
         assert np.array_equal(runs[0][key], runs[1][key]), key
+
+
+def test_compiled_and_cached_kernels_agree(tmp_path, compiled_run):
+    """A process that compiles the kernel and one that loads it from numba's cache give
+    the same events bit for bit (fused multiply-adds must not depend on inlining across
+    compiled functions: bellopt/sim/_jit.py). Both run chaotic-enough cells for 1200 s,
+    where a last-bit difference shows.
+
+    The compiling process is the one that compiled the package's kernel for this test
+    session (a fresh install, as in CI); a process loading the package's cache is run
+    here. On a warm cache there is no such process: the test with a compile of its own is
+    ``test_compiled_and_cached_kernels_agree_on_a_fresh_cache`` (slow)."""
+    if compiled_run is None:
+        pytest.skip("the kernel was cached when the session started; the same check with a "
+                    "compile of its own (about 3 min) runs with -m slow")
+    _compiled_and_cached_agree(tmp_path, compiled_run)
+
+
+@pytest.mark.slow
+def test_compiled_and_cached_kernels_agree_on_a_fresh_cache(tmp_path):
+    """As above, both processes here on a fresh cache of their own (one compile)."""
+    _compiled_and_cached_agree(tmp_path, None)
 
 
 def test_step_factor_is_err_to_the_minus_one_eighth():
