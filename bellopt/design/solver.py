@@ -280,7 +280,7 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
             q = _quadratic_transient(problem, lr, T, scheme)
             cache.put(key, list(q))
         rows.append({"l_r": lr, "T": T, "scheme": scheme, "scheme_2min": c["scheme_2min"],
-                     "scheme_38min": scheme, "robustness_margin_lr": m_lr,
+                     "scheme_settled": scheme, "robustness_margin_lr": m_lr,
                      "robustness_margin_T": m_T, "margin_is_lower_bound": lower,
                      "stability_margin_T": math.nan, "stability_margin_lr": math.nan,
                      "stability_margin_is_lower_bound": math.nan,  # 1.0 / 0.0 once computed

@@ -14,7 +14,7 @@ __all__ = ["DesignTable", "robustness_margins", "DESIGN_COLUMNS", "LAUNCH_COLUMN
            "RANKING_COLUMNS"]
 
 #: Columns of a design table, in order (units: docs/guide/outputs.rst).
-DESIGN_COLUMNS = ("l_r", "T", "scheme", "scheme_2min", "scheme_38min", "robustness_margin_lr",
+DESIGN_COLUMNS = ("l_r", "T", "scheme", "scheme_2min", "scheme_settled", "robustness_margin_lr",
                   "robustness_margin_T", "margin_is_lower_bound", "stability_margin_T",
                   "stability_margin_lr", "stability_margin_is_lower_bound",
                   "coexisting_schemes", "basin_stability",
@@ -34,7 +34,7 @@ RANKING_COLUMNS = ("meets_limits", "pareto", "design_score", "recommended_design
 DESIGN_COLUMNS = DESIGN_COLUMNS + LAUNCH_COLUMNS + RANKING_COLUMNS
 
 
-def robustness_margins(cells, lr0: float, T0: float, scheme: str, *, column="scheme_38min"):
+def robustness_margins(cells, lr0: float, T0: float, scheme: str, *, column="scheme_settled"):
     """Distance from a design to the nearest grid cell of another scheme.
 
     Along the ``l_r`` axis at the design's ``T``, and along ``T`` at its ``l_r``.

@@ -45,7 +45,7 @@ def test_outputs_and_table(solved):
         assert (out / f).stat().st_size > 0
     t = pd.read_csv(out / "design_table.csv")
     assert tuple(t.columns) == DESIGN_COLUMNS
-    assert len(t) >= 2 and set(t["scheme_38min"]) == {"falling_2"}
+    assert len(t) >= 2 and set(t["scheme_settled"]) == {"falling_2"}
     # sorted by the objective: smallest impact energy first
     assert t["max_energy_dissipated"].is_monotonic_increasing
     assert (t["robustness_margin_lr"] >= 0).all() and (t["robustness_margin_T"] >= 0).all()
