@@ -434,6 +434,116 @@ def launch_peak_loads(bell, *, lr: float, torque: float, schedule, t_end: float)
     return {**ld.peaks(0.0, t_end), "weight": ld.weight, "t_end": float(t_end)}
 
 
+@dataclass(frozen=True)
+class _Found:
+    """A replay-checked solution of the search: the NLP's, its schedule, its number of
+    passes and the phase sequence it was solved on."""
+
+    solution: LaunchNLPSolution
+    schedule: PiecewiseConstant
+    passes: int
+    phases: list
+
+
+@dataclass
+class _PassSearch:
+    """The pass-count search of :func:`optimize_launch`: what stays fixed during it, the
+    attempts made (memoised: a solution, or a failure with at most as many iterations)
+    and their log (the solver report's ``attempts``)."""
+
+    bell: Bell
+    lr: float
+    torque: float
+    orbit: PeriodicOrbit
+    guess: object  # the guess run (SimulationResult) whose events give the phases
+    pump: object  # its schedule
+    amin: float
+    amax: float
+    transcription: object
+    deadline: float  # process time, s
+    print_level: int
+    max_horizontal: float | None
+    guess_name: str
+    log: list = field(default_factory=list)
+    tried: dict = field(default_factory=dict)
+
+    def time_left(self) -> bool:
+        return time.process_time() < self.deadline - 1.0
+
+    def attempt(self, n: int, periods: int, max_iter: int = MAX_ITER) -> _Found | None:
+        """The solution with ``n`` passes, the guess ending with ``periods`` orbit periods,
+        at most ``max_iter`` IPOPT iterations; None if none."""
+        key = (n, periods)
+        done = self.tried.get(key)
+        if done is not None and (done[0] is not None or done[1] >= max_iter):
+            return done[0]
+        self.tried[key] = (None, max_iter)
+        head = n - 2 * periods
+        if head < 1 or not self.time_left():
+            return None
+        phases = phases_from_events(self.guess.events, n_passes=head)
+        if sum(ph.end == "zone_exit" for ph in phases) < head:
+            return None
+        if periods:
+            phases = append_orbit(phases, self.orbit.phases, periods)
+        amp_guess = push_amplitudes(phases, self.pump, self.torque, self.lr)
+        n_log = len(self.log)
+        got = _attempt(self.bell, self.lr, self.torque, phases, self.orbit, amp_guess,
+                       self.amin, self.amax, self.transcription, None, self.deadline,
+                       self.print_level, self.log, self.max_horizontal, max_iter=max_iter)
+        for e in self.log[n_log:]:
+            e["guess"] = f"{self.guess_name}, {head} passes" + (
+                f" + {periods} orbit period(s)" if periods else "")
+        found = None if got is None else _Found(got[0], got[1], n, got[2])
+        self.tried[key] = (found, max_iter)
+        return found
+
+    def first_of(self, n: int, tails, max_iter: int) -> _Found | None:
+        """The first solution with ``n`` passes over the guess variants ``tails``."""
+        for periods in tails:
+            got = self.attempt(n, periods, max_iter)
+            if got is not None:
+                return got
+        return None
+
+    def run(self, start: int, n_pump: int, last: int) -> _Found | None:
+        """Upwards from ``start`` in steps of SEARCH_STEP to the first solution (at most
+        ``last`` passes), then downwards one pass at a time while solutions are found:
+        first quick (two guess variants, few iterations), then, if that found nothing,
+        thorough (every variant, from the energy-pumping count ``n_pump``)."""
+        best = None
+        for tails, max_iter, n in ((SEARCH_TAILS, SEARCH_MAX_ITER, start),
+                                   (GUESS_TAILS, MAX_ITER, n_pump)):
+            while best is None and n <= last and self.time_left():
+                best = self.first_of(n, tails, max_iter)
+                n += SEARCH_STEP
+            while best is not None and best.passes > 1 and self.time_left():
+                got = self.first_of(best.passes - 1, tails, max_iter)
+                if got is None:
+                    break
+                best = got
+            if best is not None:
+                return best
+        return None
+
+
+def _free_lr(search: _PassSearch, best: _Found, free_lr) -> _Found:
+    """Joint design: from the best fixed-l_r launch, l_r free and the orbit in the NLP; the
+    fixed-l_r launch where that fails or is not shorter."""
+    n_log = len(search.log)
+    got = _attempt(search.bell, search.lr, search.torque, best.phases, search.orbit,
+                   push_amplitudes(best.phases, best.schedule, search.torque, search.lr),
+                   search.amin, search.amax, search.transcription, free_lr, search.deadline,
+                   search.print_level, search.log, search.max_horizontal)
+    for e in search.log[n_log:]:
+        e["guess"] = "best fixed-l_r launch, l_r free"
+    if got is not None and got[0].objective <= best.solution.objective:
+        return _Found(got[0], got[1], best.passes, got[2])
+    search.log.append({"passes": best.passes, "status": "kept the fixed-l_r launch",
+                       "note": "the free-l_r solve failed or was not shorter"})
+    return best
+
+
 def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
                     target: str | None = None, amax: float | None = None, amin: float = 0.0,
                     braking: bool = False, free_lr=None, transcription=None,
@@ -545,84 +655,21 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
     if coexist is not None:  # a scheme that coexists with the one reached from rest
         pump, guess, n_pump = coexist.schedule, coexist.run, coexist.passes
     orbit = _pick_mirror(orbit, guess, n_pump)
-    log, tried = [], {}
-    guess_name = ("energy pumping" if coexist is None
-                  else f"coexisting-scheme seed: {coexist.note}")
-
-    def attempt(n, periods, max_iter=MAX_ITER):
-        """Solution (replay-checked) with ``n`` passes, the guess ending with ``periods``
-        orbit periods, at most ``max_iter`` IPOPT iterations; None if none. Memoised
-        (a solution, or a failure with at least as many iterations allowed)."""
-        key = (n, periods)
-        if key in tried and (tried[key][0] is not None or tried[key][1] >= max_iter):
-            return tried[key][0]
-        tried[key] = (None, max_iter)
-        head = n - 2 * periods
-        if head < 1 or time.process_time() > deadline - 1.0:
-            return None
-        phases = phases_from_events(guess.events, n_passes=head)
-        if sum(ph.end == "zone_exit" for ph in phases) < head:
-            return None
-        if periods:
-            phases = append_orbit(phases, orbit.phases, periods)
-        amp_guess = push_amplitudes(phases, pump, torque, lr)
-        n_log = len(log)
-        got = _attempt(bell, lr, torque, phases, orbit, amp_guess, amin, amax, tr, None,
-                       deadline, print_level, log, max_horizontal, max_iter=max_iter)
-        for e in log[n_log:]:
-            e["guess"] = f"{guess_name}, {head} passes" + (
-                f" + {periods} orbit period(s)" if periods else "")
-        tried[key] = (None if got is None else (got[0], got[1], n, got[2]), max_iter)
-        return tried[key][0]
-
-    best = None
+    search = _PassSearch(
+        bell=bell, lr=lr, torque=torque, orbit=orbit, guess=guess, pump=pump, amin=amin,
+        amax=amax, transcription=tr, deadline=deadline, print_level=print_level,
+        max_horizontal=max_horizontal,
+        guess_name=("energy pumping" if coexist is None
+                    else f"coexisting-scheme seed: {coexist.note}"))
     if passes is not None:
-        for periods in GUESS_TAILS:
-            best = attempt(passes, periods)
-            if best is not None:
-                break
+        best = search.first_of(passes, GUESS_TAILS, MAX_ITER)
     else:
-        # Upwards from SEARCH_START above the energy-pumping launch's pass count in steps of
-        # SEARCH_STEP (each count with the guess variants ``tails``) to the first solution, then
-        # downwards one pass at a time while solutions are found: first quick (two
-        # variants, few iterations), then, if that found nothing, thorough.
-        def first_of(n, tails, max_iter):
-            for periods in tails:
-                got = attempt(n, periods, max_iter)
-                if got is not None:
-                    return got
-            return None
-
         # a coexisting-scheme seed ends near the target orbit: its own count comes first
-        start = n_pump + (SEARCH_START if coexist is None else 0)
-        for tails, max_iter, n0 in ((SEARCH_TAILS, SEARCH_MAX_ITER, start),
-                                    (GUESS_TAILS, MAX_ITER, n_pump)):
-            n = n0
-            while best is None and n <= n_pump + max_extra_passes:
-                if time.process_time() > deadline - 1.0:
-                    break
-                best = first_of(n, tails, max_iter)
-                n += SEARCH_STEP
-            while best is not None and best[2] > 1 and time.process_time() < deadline - 1.0:
-                got = first_of(best[2] - 1, tails, max_iter)
-                if got is None:
-                    break
-                best = got
-            if best is not None:
-                break
+        best = search.run(n_pump + (SEARCH_START if coexist is None else 0), n_pump,
+                          n_pump + max_extra_passes)
+    log = search.log
     if best is not None and free_lr is not None:
-        # Joint design: from the best fixed-l_r launch, l_r free and the orbit in the NLP.
-        n_log = len(log)
-        got = _attempt(bell, lr, torque, best[3], orbit,
-                       push_amplitudes(best[3], best[1], torque, lr), amin, amax, tr, free_lr,
-                       deadline, print_level, log, max_horizontal)
-        for e in log[n_log:]:
-            e["guess"] = "best fixed-l_r launch, l_r free"
-        if got is not None and got[0].objective <= best[0].objective:
-            best = (got[0], got[1], best[2], got[2])
-        else:
-            log.append({"passes": best[2], "status": "kept the fixed-l_r launch",
-                        "note": "the free-l_r solve failed or was not shorter"})
+        best = _free_lr(search, best, free_lr)
     if best is None:
         last = next((e for e in reversed(log) if "status" in e), {"status": "not_run"})
         st = last["status"]
@@ -634,7 +681,7 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
         return LaunchResult(status="solver_failed", solver=SolverStats(attempts=tuple(log)),
                             wall_time=time.perf_counter() - start,
                             message=f"no launch found (IPOPT status {st}): {hint}", **base)
-    sol, sched, n, _ = best
+    sol, sched, n = best.solution, best.schedule, best.passes
     lr_opt = sol.lr
     solver = SolverStats(attempts=tuple(log), **{k: getattr(sol, k) for k in (
         "status", "iterations", "wall_time", "n_variables", "n_constraints", "g_violation")})
