@@ -200,6 +200,18 @@ def _launch_entry(summary: dict, best: dict):
     return None
 
 
+@dataclass(frozen=True)
+class _Page:
+    """What every section of the page reads: the folder, its summary and design table, the
+    figure maker, and the recommended design's row (None when no design was judged)."""
+
+    folder: Path
+    summary: dict
+    table: object  # pandas.DataFrame
+    figs: _Figs
+    best: dict | None
+
+
 def write_report(folder, *, out=None, interactive: bool | None = None) -> ReportResult:
     """Write ``folder/report.html`` from what ``bellopt solve`` left in ``folder``.
 
@@ -223,16 +235,52 @@ def write_report(folder, *, out=None, interactive: bool | None = None) -> Report
         For a folder without results (the message says which command makes them), or
         ``interactive=True`` without plotly.
     """
-    import pandas as pd
-
     t0 = time.perf_counter()
     folder = Path(folder)
     summary, table = _load(folder)
     figs = _Figs(interactive)
     best = _records(table.head(1))[0] if len(table) else None
-    parts = []
+    pg = _Page(folder, summary, table, figs, best)
+    parts = [_section("The problem and the bell", _problem_section(pg), "problem")]
+    if best is None:
+        parts.append(_section("The recommended design", _p(summary.get("message", "")),
+                              "design"))
+    else:
+        entry = _launch_entry(summary, best)
+        parts += [_section("The recommended design", _design_section(pg), "design"),
+                  _section("The scheme and its margins", _scheme_section(pg), "scheme"),
+                  _section("The launch", _launch_section(pg, entry), "launch"),
+                  _section("Robustness", _robustness_section(pg, entry), "robustness"),
+                  _section("Loads on the belfry", _loads_section(pg), "loads")]
+    parts.append(_section("Assumptions", _assumptions_section(pg), "assumptions"))
+    page = _page(summary, parts)
+    path = Path(out) if out is not None else folder / "report.html"
+    write_atomic(path, page)
+    dt = time.perf_counter() - t0
+    return ReportResult("ok", f"wrote {path} ({'interactive' if figs.on else 'static'})",
+                        path, figs.on, dt)
 
-    # -- the problem and the bell ------------------------------------------
+
+def _page(summary: dict, parts) -> str:
+    """The whole page around its sections."""
+    title = f"bellopt report: {summary.get('problem')}"
+    desc = summary.get("description") or ""
+    page = (f"<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>"
+            f"<h1>{html.escape(title)}</h1>"
+            + (_p(desc) if desc else "") + _p(f"{summary.get('status')}: "
+                                                f"{summary.get('message')}")
+            + "<nav>" + " ".join(f'<a href="#{i}">{html.escape(t)}</a>' for i, t in (
+                ("problem", "problem"), ("design", "design"), ("scheme", "scheme"),
+                ("launch", "launch"), ("robustness", "robustness"), ("loads", "loads"),
+                ("assumptions", "assumptions"))) + "</nav>"
+            + "".join(parts) + "</body></html>")
+    return page
+
+
+def _problem_section(pg: _Page) -> str:
+    """The problem, the bell with its provenance, the uncertainty set."""
+    summary = pg.summary
     st = summary.get("settings", {})
     prov = summary.get("provenance", {})
     rows = [{"k": "problem", "v": summary.get("problem")},
@@ -268,203 +316,222 @@ def write_report(folder, *, out=None, interactive: bool | None = None) -> Report
         body += _table([{"k": k, "v": v} for k, v in unc["ranges"].items()] +
                        [{"k": "plants", "v": unc.get("plants")},
                         {"k": "seed", "v": unc.get("seed")}], ["k", "v"], ["", "+-"])
-    parts.append(_section("The problem and the bell", body, "problem"))
+    return body
 
-    # -- the recommended design --------------------------------------------
-    if best is None:
-        parts.append(_section("The recommended design", _p(summary.get("message", "")),
-                              "design"))
-    else:
-        rk = summary.get("design_ranking") or {}
-        rows = [{"k": k, "v": best.get(c)} for k, c in (
-            ("l_r, m", "l_r"), ("T, N m", "T"), ("scheme", "scheme"),
-            ("recommended launch", "recommended_launch"),
-            ("its worst transient over the plants, s", "transient_worst"),
-            ("its p95 transient, s", "transient_p95"),
-            ("on target at the perceived judgement, share", "on_target_2min_share"),
-            ("peak motor torque, N m", "peak_motor_torque"),
-            ("design score", "design_score"), ("on the Pareto front", "pareto"))]
-        body = _table(rows, ["k", "v"], ["", ""], "kv")
-        body += _p("Why this design: " + (rk.get("message") or "the first candidate of the "
-                                           "objective's order"))
-        body += _p("Why this launch: " + fmt(best.get("recommended_why")))
-        body += "<h3>The rules</h3>" + _p(summary.get("design_rule", "")) + _p(
-            summary.get("launch_rule", ""))
-        if rk.get("limits") or rk.get("weights"):
-            body += _table([{"k": k, "v": v} for k, v in {**rk.get("limits", {}),
-                                                             **rk.get("weights", {})}.items()],
-                           ["k", "v"], ["limit / weight", "value"])
-        judged = table[table["transient_worst"].notna()] if "transient_worst" in table else \
-            table.iloc[0:0]
-        cols = [c for c in ("l_r", "T", "scheme", "recommended_launch", "transient_worst",
-                            "stability_margin_T", "stability_margin_lr", "basin_stability",
-                            "peak_motor_torque", *[c for c in LOADS_COLUMNS if c in table],
-                            "meets_limits", "pareto", "design_score") if c in table]
-        judged = judged.copy()
-        for col in ("recommended_design", "pareto"):  # results older than the ranking
-            if col not in judged:
-                judged[col] = False
-        if len(judged):
-            body += "<h3>The candidates compared in full</h3>" + _table(_records(judged[cols]),
-                                                                       cols)
-            if figs.on:
-                go = figs.go
-                hover = [
-                    "<br>".join(f"{c}: {fmt(r.get(c))}" for c in cols)
-                    for r in _records(judged[cols])]
-                y = [v if math.isfinite(v) else None for v in judged["transient_worst"]]
-                fig = go.Figure(go.Scatter(
-                    x=judged["stability_margin_T"], y=y, mode="markers",
-                    marker=dict(size=14, color=judged["basin_stability"], colorscale="Viridis",
-                                cmin=0, cmax=1, colorbar=dict(title="basin"),
-                                symbol=["star" if r else ("circle" if p else "circle-open")
-                                        for r, p in zip(judged["recommended_design"],
-                                                        judged["pareto"])],
-                                line=dict(width=1, color="black")),
-                    hovertext=hover, hoverinfo="text"))
-                fig.update_layout(title="Candidates: hover for a design's figures",
-                                  xaxis_title="stability margin in T, N m",
-                                  yaxis_title="recommended launch: worst transient, s")
-                body += figs.html(fig)
-        body += _img(folder / "pareto_front.png", "Pareto front (static)")
-        parts.append(_section("The recommended design", body, "design"))
 
-        # -- scheme and margins --------------------------------------------
-        rows = [{"k": k, "v": best.get(c)} for k, c in (
-            ("scheme (settled)", "scheme"), ("scheme at the perceived judgement", "scheme_2min"),
-            ("stability margin in T, N m", "stability_margin_T"),
-            ("stability margin in l_r, m", "stability_margin_lr"),
-            ("stability margin only a lower bound", "stability_margin_is_lower_bound"),
-            ("basin stability", "basin_stability"),
-            ("coexisting stable schemes", "coexisting_schemes"),
-            ("grid margin in l_r, m", "robustness_margin_lr"),
-            ("grid margin in T, N m", "robustness_margin_T"),
-            ("largest energy dissipated at one impact, J", "max_energy_dissipated"))]
-        body = _table(rows, ["k", "v"], ["", ""], "kv")
-        cells = folder / "diagram_cells.csv"
-        if figs.on and cells.is_file():
-            c = pd.read_csv(cells)
-            schemes = sorted(c["scheme"].astype(str).unique())
-            code = {s: i for i, s in enumerate(schemes)}
-            lrs = sorted(c["lr"].unique())
-            Ts = sorted(c["torque"].unique())
-            z = [[None] * len(lrs) for _ in Ts]
-            text = [[""] * len(lrs) for _ in Ts]
-            for r in c.to_dict("records"):
-                i, j = Ts.index(r["torque"]), lrs.index(r["lr"])
-                z[i][j] = code[str(r["scheme"])]
-                text[i][j] = (f"l_r {fmt(r['lr'])} m, T {fmt(r['torque'])} N m<br>settled: "
-                              f"{r['scheme']}, transient {fmt(r['transient_time'])} s<br>"
-                              f"perceived: {r.get('scheme_2min')}")
-            n = max(len(schemes) - 1, 1)
-            fig = figs.go.Figure(figs.go.Heatmap(
-                x=lrs, y=Ts, z=z, text=text, hoverinfo="text", zmin=-0.5, zmax=n + 0.5,
-                colorscale="Turbo", colorbar=dict(tickvals=list(range(len(schemes))),
-                                                  ticktext=schemes)))
-            fig.add_trace(figs.go.Scatter(x=[best["l_r"]], y=[best["T"]], mode="markers",
-                                          marker=dict(symbol="star", size=16, color="white",
-                                                      line=dict(color="black", width=1)),
-                                          hovertext=["recommended design"], hoverinfo="text"))
-            fig.update_layout(title="Settled scheme: hover on a cell", xaxis_title="l_r, m",
-                              yaxis_title="T, N m", showlegend=False)
+def _design_section(pg: _Page) -> str:
+    """The recommended design, why, the rules and the candidates compared in full."""
+    summary, table, figs, best, folder = pg.summary, pg.table, pg.figs, pg.best, pg.folder
+    rk = summary.get("design_ranking") or {}
+    rows = [{"k": k, "v": best.get(c)} for k, c in (
+        ("l_r, m", "l_r"), ("T, N m", "T"), ("scheme", "scheme"),
+        ("recommended launch", "recommended_launch"),
+        ("its worst transient over the plants, s", "transient_worst"),
+        ("its p95 transient, s", "transient_p95"),
+        ("on target at the perceived judgement, share", "on_target_2min_share"),
+        ("peak motor torque, N m", "peak_motor_torque"),
+        ("design score", "design_score"), ("on the Pareto front", "pareto"))]
+    body = _table(rows, ["k", "v"], ["", ""], "kv")
+    body += _p("Why this design: " + (rk.get("message") or "the first candidate of the "
+                                       "objective's order"))
+    body += _p("Why this launch: " + fmt(best.get("recommended_why")))
+    body += "<h3>The rules</h3>" + _p(summary.get("design_rule", "")) + _p(
+        summary.get("launch_rule", ""))
+    if rk.get("limits") or rk.get("weights"):
+        body += _table([{"k": k, "v": v} for k, v in {**rk.get("limits", {}),
+                                                         **rk.get("weights", {})}.items()],
+                       ["k", "v"], ["limit / weight", "value"])
+    judged = table[table["transient_worst"].notna()] if "transient_worst" in table else \
+        table.iloc[0:0]
+    cols = [c for c in ("l_r", "T", "scheme", "recommended_launch", "transient_worst",
+                        "stability_margin_T", "stability_margin_lr", "basin_stability",
+                        "peak_motor_torque", *[c for c in LOADS_COLUMNS if c in table],
+                        "meets_limits", "pareto", "design_score") if c in table]
+    judged = judged.copy()
+    for col in ("recommended_design", "pareto"):  # results older than the ranking
+        if col not in judged:
+            judged[col] = False
+    if len(judged):
+        body += "<h3>The candidates compared in full</h3>" + _table(_records(judged[cols]),
+                                                                   cols)
+        if figs.on:
+            go = figs.go
+            hover = [
+                "<br>".join(f"{c}: {fmt(r.get(c))}" for c in cols)
+                for r in _records(judged[cols])]
+            y = [v if math.isfinite(v) else None for v in judged["transient_worst"]]
+            fig = go.Figure(go.Scatter(
+                x=judged["stability_margin_T"], y=y, mode="markers",
+                marker=dict(size=14, color=judged["basin_stability"], colorscale="Viridis",
+                            cmin=0, cmax=1, colorbar=dict(title="basin"),
+                            symbol=["star" if r else ("circle" if p else "circle-open")
+                                    for r, p in zip(judged["recommended_design"],
+                                                    judged["pareto"])],
+                            line=dict(width=1, color="black")),
+                hovertext=hover, hoverinfo="text"))
+            fig.update_layout(title="Candidates: hover for a design's figures",
+                              xaxis_title="stability margin in T, N m",
+                              yaxis_title="recommended launch: worst transient, s")
             body += figs.html(fig)
-        body += _img(folder / "diagram_settled.png", "settled diagram")
-        body += _img(folder / "diagram_perceived.png", "perceived diagram")
-        parts.append(_section("The scheme and its margins", body, "scheme"))
+    body += _img(folder / "pareto_front.png", "Pareto front (static)")
+    return body
 
-        # -- the launch ----------------------------------------------------
-        entry = _launch_entry(summary, best)
-        body = ""
-        if entry is None:
-            body = _p("The launches of this design were not compared (outputs.optimise_launch "
-                      "or not among the best candidates): recommended by its nominal "
-                      "transient only.")
-        else:
-            rob = entry.get("robustness") or {}
-            rows = []
-            for r in entry.get("launches", []):
-                s = dict(rob.get(r["launch"], {}))
-                if s.get("n_missed"):  # JSON writes a missed plant's inf as null
-                    for k in ("median", "p95", "worst", "worst_target_exists"):
-                        if s.get(k) is None and k in s:
-                            s[k] = math.inf
-                rows.append({"launch": r["launch"], "nominal": r.get("transient_time"),
-                             "median": s.get("median"), "p95": s.get("p95"),
-                             "worst": s.get("worst"),
-                             "worst_target_exists": s.get("worst_target_exists"),
-                             "missed": s.get("n_missed"), "peak": r.get("peak_torque"),
-                             "energy": r.get("motor_energy"),
-                             "rank": next((x["rank"] for x in (entry.get("recommendation") or
-                                                                {}).get("ranking", [])
-                                           if x["launch"] == r["launch"]), None)})
-            body += _table(rows, ["launch", "rank", "nominal", "median", "p95", "worst",
-                                  "worst_target_exists", "missed", "peak", "energy"],
-                           ["launch", "rank for this drive", "nominal, s", "median, s",
-                            "p95, s", "worst, s", "worst where the target orbit exists, s",
-                            "plants missed", "peak amplitude, N m", "motor energy, J"])
-            for k, v in (entry.get("extra_launches") or {}).items():
-                body += _p(f"{k}: {v}")
-            rec = best.get("recommended_launch")
-            pf = folder / entry["pushes_file"] if entry.get("pushes_file") else None
-            if pf is not None and pf.is_file():
-                p = pd.read_csv(pf)
-                p = p[p["launch"] == rec]
-                body += f"<h3>The recommended launch ({html.escape(str(rec))}), push by push</h3>"
-                if len(p):
-                    body += _p("On the nominal bell; after the last push the drive runs at T.")
-                    body += _push_table(_records(p))
-                    if figs.on:
-                        xs, ys = [], []
-                        for r in _records(p):
-                            xs += [r["t_start"], r["t_end"], None]
-                            ys += [r["amplitude_start"], r["amplitude_end"], None]
-                        fig = figs.go.Figure(figs.go.Scatter(x=xs, y=ys, mode="lines+markers"))
-                        fig.update_layout(title="Motor amplitude per push", xaxis_title="t, s",
-                                          yaxis_title="amplitude, N m")
-                        body += figs.html(fig)
-                else:
-                    body += _p("This launch is not a time table (the constant drive, or a "
-                               "feedback law that decides each push on the bell): no pushes "
-                               "to list.")
-            if entry.get("figure"):
-                body += _img(folder / entry["figure"], "launches on the nominal bell")
-        parts.append(_section("The launch", body, "launch"))
 
-        # -- robustness ----------------------------------------------------
-        body = ""
-        if entry is not None:
-            pl = folder / entry["plants_file"] if entry.get("plants_file") else None
-            if figs.on and pl is not None and pl.is_file():
-                d = pd.read_csv(pl)
-                d = d[d["in_set"].astype(str) == "True"]
-                fig = figs.go.Figure()
-                for name, g in d.groupby("launch", sort=False):
-                    ok = g[g["status"] == "ok"]
-                    fig.add_trace(figs.go.Box(
-                        y=ok["transient_time"], name=str(name), boxpoints="all", jitter=0.4,
-                        pointpos=0, hovertext=[f"plant {p}: {fmt(t)} s" for p, t in
-                                               zip(ok["plant"], ok["transient_time"])],
-                        hoverinfo="text"))
-                fig.update_layout(title="Transient on each plant that reaches the target "
-                                        "(hover: the plant)", yaxis_title="transient, s",
-                                  yaxis_type="log", showlegend=False)
-                body += figs.html(fig)
-            if entry.get("robustness_figure"):
-                body += _img(folder / entry["robustness_figure"], "robustness over the plants")
-        if not body:
-            body = _p("Not computed for this design.")
-        parts.append(_section("Robustness", body, "robustness"))
+def _scheme_section(pg: _Page) -> str:
+    """The recommended design's scheme, its margins and the diagrams."""
+    import pandas as pd
 
-        # -- loads -----------------------------------------------------------
-        loads = [c for c in LOADS_COLUMNS if c in table and best.get(c) is not None]
-        if loads:
-            body = _table([{"k": c, "v": best.get(c)} for c in loads], ["k", "v"],
-                          ["", ""], "kv")
-        else:
-            body = _p("Not computed: this version of the results has no loads columns.")
-        parts.append(_section("Loads on the belfry", body, "loads"))
+    figs, best, folder = pg.figs, pg.best, pg.folder
+    rows = [{"k": k, "v": best.get(c)} for k, c in (
+        ("scheme (settled)", "scheme"), ("scheme at the perceived judgement", "scheme_2min"),
+        ("stability margin in T, N m", "stability_margin_T"),
+        ("stability margin in l_r, m", "stability_margin_lr"),
+        ("stability margin only a lower bound", "stability_margin_is_lower_bound"),
+        ("basin stability", "basin_stability"),
+        ("coexisting stable schemes", "coexisting_schemes"),
+        ("grid margin in l_r, m", "robustness_margin_lr"),
+        ("grid margin in T, N m", "robustness_margin_T"),
+        ("largest energy dissipated at one impact, J", "max_energy_dissipated"))]
+    body = _table(rows, ["k", "v"], ["", ""], "kv")
+    cells = folder / "diagram_cells.csv"
+    if figs.on and cells.is_file():
+        c = pd.read_csv(cells)
+        schemes = sorted(c["scheme"].astype(str).unique())
+        code = {s: i for i, s in enumerate(schemes)}
+        lrs = sorted(c["lr"].unique())
+        Ts = sorted(c["torque"].unique())
+        z = [[None] * len(lrs) for _ in Ts]
+        text = [[""] * len(lrs) for _ in Ts]
+        for r in c.to_dict("records"):
+            i, j = Ts.index(r["torque"]), lrs.index(r["lr"])
+            z[i][j] = code[str(r["scheme"])]
+            text[i][j] = (f"l_r {fmt(r['lr'])} m, T {fmt(r['torque'])} N m<br>settled: "
+                          f"{r['scheme']}, transient {fmt(r['transient_time'])} s<br>"
+                          f"perceived: {r.get('scheme_2min')}")
+        n = max(len(schemes) - 1, 1)
+        fig = figs.go.Figure(figs.go.Heatmap(
+            x=lrs, y=Ts, z=z, text=text, hoverinfo="text", zmin=-0.5, zmax=n + 0.5,
+            colorscale="Turbo", colorbar=dict(tickvals=list(range(len(schemes))),
+                                              ticktext=schemes)))
+        fig.add_trace(figs.go.Scatter(x=[best["l_r"]], y=[best["T"]], mode="markers",
+                                      marker=dict(symbol="star", size=16, color="white",
+                                                  line=dict(color="black", width=1)),
+                                      hovertext=["recommended design"], hoverinfo="text"))
+        fig.update_layout(title="Settled scheme: hover on a cell", xaxis_title="l_r, m",
+                          yaxis_title="T, N m", showlegend=False)
+        body += figs.html(fig)
+    body += _img(folder / "diagram_settled.png", "settled diagram")
+    body += _img(folder / "diagram_perceived.png", "perceived diagram")
+    return body
 
-    # -- assumptions ---------------------------------------------------------
+
+def _launch_section(pg: _Page, entry) -> str:
+    """Every launch kind's figures for the recommended design and the recommended one push by push."""
+    import pandas as pd
+
+    figs, best, folder = pg.figs, pg.best, pg.folder
+    body = ""
+    if entry is None:
+        body = _p("The launches of this design were not compared (outputs.optimise_launch "
+                  "or not among the best candidates): recommended by its nominal "
+                  "transient only.")
+    else:
+        rob = entry.get("robustness") or {}
+        rows = []
+        for r in entry.get("launches", []):
+            s = dict(rob.get(r["launch"], {}))
+            if s.get("n_missed"):  # JSON writes a missed plant's inf as null
+                for k in ("median", "p95", "worst", "worst_target_exists"):
+                    if s.get(k) is None and k in s:
+                        s[k] = math.inf
+            rows.append({"launch": r["launch"], "nominal": r.get("transient_time"),
+                         "median": s.get("median"), "p95": s.get("p95"),
+                         "worst": s.get("worst"),
+                         "worst_target_exists": s.get("worst_target_exists"),
+                         "missed": s.get("n_missed"), "peak": r.get("peak_torque"),
+                         "energy": r.get("motor_energy"),
+                         "rank": next((x["rank"] for x in (entry.get("recommendation") or
+                                                            {}).get("ranking", [])
+                                       if x["launch"] == r["launch"]), None)})
+        body += _table(rows, ["launch", "rank", "nominal", "median", "p95", "worst",
+                              "worst_target_exists", "missed", "peak", "energy"],
+                       ["launch", "rank for this drive", "nominal, s", "median, s",
+                        "p95, s", "worst, s", "worst where the target orbit exists, s",
+                        "plants missed", "peak amplitude, N m", "motor energy, J"])
+        for k, v in (entry.get("extra_launches") or {}).items():
+            body += _p(f"{k}: {v}")
+        rec = best.get("recommended_launch")
+        pf = folder / entry["pushes_file"] if entry.get("pushes_file") else None
+        if pf is not None and pf.is_file():
+            p = pd.read_csv(pf)
+            p = p[p["launch"] == rec]
+            body += f"<h3>The recommended launch ({html.escape(str(rec))}), push by push</h3>"
+            if len(p):
+                body += _p("On the nominal bell; after the last push the drive runs at T.")
+                body += _push_table(_records(p))
+                if figs.on:
+                    xs, ys = [], []
+                    for r in _records(p):
+                        xs += [r["t_start"], r["t_end"], None]
+                        ys += [r["amplitude_start"], r["amplitude_end"], None]
+                    fig = figs.go.Figure(figs.go.Scatter(x=xs, y=ys, mode="lines+markers"))
+                    fig.update_layout(title="Motor amplitude per push", xaxis_title="t, s",
+                                      yaxis_title="amplitude, N m")
+                    body += figs.html(fig)
+            else:
+                body += _p("This launch is not a time table (the constant drive, or a "
+                           "feedback law that decides each push on the bell): no pushes "
+                           "to list.")
+        if entry.get("figure"):
+            body += _img(folder / entry["figure"], "launches on the nominal bell")
+    return body
+
+
+def _robustness_section(pg: _Page, entry) -> str:
+    """The transients over the sampled plants."""
+    import pandas as pd
+
+    figs, folder = pg.figs, pg.folder
+    body = ""
+    if entry is not None:
+        pl = folder / entry["plants_file"] if entry.get("plants_file") else None
+        if figs.on and pl is not None and pl.is_file():
+            d = pd.read_csv(pl)
+            d = d[d["in_set"].astype(str) == "True"]
+            fig = figs.go.Figure()
+            for name, g in d.groupby("launch", sort=False):
+                ok = g[g["status"] == "ok"]
+                fig.add_trace(figs.go.Box(
+                    y=ok["transient_time"], name=str(name), boxpoints="all", jitter=0.4,
+                    pointpos=0, hovertext=[f"plant {p}: {fmt(t)} s" for p, t in
+                                           zip(ok["plant"], ok["transient_time"])],
+                    hoverinfo="text"))
+            fig.update_layout(title="Transient on each plant that reaches the target "
+                                    "(hover: the plant)", yaxis_title="transient, s",
+                              yaxis_type="log", showlegend=False)
+            body += figs.html(fig)
+        if entry.get("robustness_figure"):
+            body += _img(folder / entry["robustness_figure"], "robustness over the plants")
+    if not body:
+        body = _p("Not computed for this design.")
+    return body
+
+
+def _loads_section(pg: _Page) -> str:
+    """The recommended design's loads on the belfry, where computed."""
+    table, best = pg.table, pg.best
+    loads = [c for c in LOADS_COLUMNS if c in table and best.get(c) is not None]
+    if loads:
+        body = _table([{"k": c, "v": best.get(c)} for c in loads], ["k", "v"],
+                      ["", ""], "kv")
+    else:
+        body = _p("Not computed: this version of the results has no loads columns.")
+    return body
+
+
+def _assumptions_section(pg: _Page) -> str:
+    """What the figures assume."""
+    st = pg.summary.get("settings", {})
     body = "<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in (
         f"The scheme is judged on a run from rest of {fmt(st.get('settled_at'))} s (settled) "
         f"and at {fmt(st.get('perceived_at'))} s (perceived).",
@@ -479,25 +546,7 @@ def write_report(folder, *, out=None, interactive: bool | None = None) -> Report
         "bounded by the problem's [motor] settings.",
         "Nothing here is a structural approval: the loads section, where present, is the "
         "model's estimate.")) + "</ul>"
-    parts.append(_section("Assumptions", body, "assumptions"))
-
-    title = f"bellopt report: {summary.get('problem')}"
-    desc = summary.get("description") or ""
-    page = (f"<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">"
-            f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>"
-            f"<h1>{html.escape(title)}</h1>"
-            + (_p(desc) if desc else "") + _p(f"{summary.get('status')}: "
-                                                f"{summary.get('message')}")
-            + "<nav>" + " ".join(f'<a href="#{i}">{html.escape(t)}</a>' for i, t in (
-                ("problem", "problem"), ("design", "design"), ("scheme", "scheme"),
-                ("launch", "launch"), ("robustness", "robustness"), ("loads", "loads"),
-                ("assumptions", "assumptions"))) + "</nav>"
-            + "".join(parts) + "</body></html>")
-    path = Path(out) if out is not None else folder / "report.html"
-    write_atomic(path, page)
-    dt = time.perf_counter() - t0
-    return ReportResult("ok", f"wrote {path} ({'interactive' if figs.on else 'static'})",
-                        path, figs.on, dt)
+    return body
 
 
 def _push_table(rows) -> str:
