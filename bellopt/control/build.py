@@ -4,12 +4,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..classify import classify
+from ..orbit.poincare import OrbitNotFound, poincare_orbit
 from ..params import ParameterError
 from ..sim.simulator import simulate
 from .controller import ClosedLoopLaunch, ControllerSettings
 from .estimator import EstimatorSettings
 from .staged import PUSH_STARTS
-from .target import OrbitNotFound, poincare_orbit
 
 __all__ = ["controller_from_schedule", "push_plan"]
 

@@ -3,7 +3,7 @@
 At each push start (zone entry, motor reversal, or rest at ``t = 0``) the
 controller (1) refits the bell to the encoder samples seen so far
 (:mod:`~bellopt.control.estimator`), (2) finds the estimated bell's target
-orbit at the estimated delivered ``T`` (:mod:`~bellopt.control.target`),
+orbit at the estimated delivered ``T`` (:mod:`~bellopt.orbit.poincare`),
 (3) estimates the full state now (bell angle and rate measured, clapper from
 the fitted model run), (4) improves the plan of the remaining pushes so the
 estimated bell lands on that orbit (:mod:`~bellopt.control.replan`),
@@ -21,13 +21,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..classify import classify
+from ..orbit.poincare import OrbitNotFound, TargetOrbit, poincare_orbit, target_orbit
 from ..params import Bell, ParameterError
 from ..sim.schedules import PiecewiseConstant
 from ..sim.simulator import LEAN, Simulator
 from .estimator import EstimatorSettings, estimate, model_run
 from .replan import improve_plan
 from .staged import nudge_into_zone, run_staged, table
-from .target import OrbitNotFound, TargetOrbit, poincare_orbit, target_orbit
 
 __all__ = [
     "VERSION",

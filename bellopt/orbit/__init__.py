@@ -5,7 +5,11 @@
 * :mod:`.transcription` -- the shooting transcription (:class:`MultipleShooting`);
 * :mod:`.periodic` -- :class:`PeriodicOrbit` (Newton on the Poincaré map, monodromy with
   saltation matrices, Floquet multipliers) and :class:`OrbitNotFound`, the one error for
-  "no usable orbit".
+  "no usable orbit";
+* :mod:`.poincare` -- :class:`TargetOrbit`: an orbit at its zone exits by Newton's method
+  on the event-driven simulator's Poincaré map (finite differences), with its slowest
+  multiplier's left eigenvector: fast enough for the closed-loop controller to re-find
+  its landing target while the bell swings.
 
 The finder that falls back on continuation, :func:`bellopt.continuation.find_orbit`,
 sits above this layer.

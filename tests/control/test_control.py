@@ -232,7 +232,8 @@ def test_a_controller_for_another_bell_or_torque_says_so(double_kiss, tmp_path, 
 
 
 MODULES = [control] + [importlib.import_module(f"bellopt.control.{m}") for m in
-                       ("staged", "replan", "target", "estimator", "plot", "io")]
+                       ("staged", "replan", "estimator", "plot", "io")] + [
+    importlib.import_module("bellopt.orbit.poincare")]
 
 
 @pytest.mark.parametrize("mod", MODULES, ids=lambda m: m.__name__)

@@ -1,9 +1,10 @@
-"""The landing target: the estimated bell's periodic orbit at its zone exits.
+"""A periodic orbit seen at its zone exits, found on the simulator's Poincaré map.
 
-Found by Newton's method on the Poincaré map from a zone exit to the next
-exit on the same edge, evaluated by the event-driven simulator (the model's
-generated kernel) with a finite-difference Jacobian, warm-started from the
-previous estimate's orbit. The map's Jacobian at the fixed point gives the
+The closed-loop controller's landing target (:mod:`bellopt.control`): the estimated
+bell's orbit, re-found while the bell swings. Found by Newton's method on the
+Poincaré map from a zone exit to the next exit on the same edge, evaluated by the
+event-driven simulator (the model's generated kernel) with a finite-difference
+Jacobian, warm-started from the previous estimate's orbit. The map's Jacobian at the fixed point gives the
 Floquet multipliers; the slowest one's left eigenvector measures the part of
 a miss that the bell itself removes only slowly.
 """
@@ -15,9 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..classify import classify
-from ..orbit.periodic import OrbitNotFound
 from ..sim.model import MOTOR_ZONE
 from ..sim.simulator import NO_PASSAGES, Simulator, simulate
+from .periodic import OrbitNotFound
 
 __all__ = ["OrbitNotFound", "TargetOrbit", "run_scheme", "poincare_orbit", "target_orbit"]
 
