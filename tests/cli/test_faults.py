@@ -25,6 +25,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 #: Seconds from the signal to the process's exit.
 STOP_LIMIT = 2.0
+#: A run that exits 0 this soon after the signal, with nothing on stderr, was ending as it
+#: came (the signal raced its exit); its outputs must then be whole.
+FINISHING = 0.5
 #: Interrupts per command in the slow sweep.
 SWEEP = 10
 
@@ -164,6 +167,10 @@ def _interrupt_and_rerun(name, fixtures, moments, sig=signal.SIGINT):
         d = fixtures["_dir"] / f"{name}-{sig}-{i}"
         argv, files = _argv(name, d, fixtures)
         code, err, stop = interrupt(argv, cwd=fixtures["_dir"], after=after, sig=sig)
+        if code == 0 and stop is not None and stop <= FINISHING and not err.strip():
+            # the signal came as the run was ending (its work done): it must be whole
+            assert {f: (d / f).read_bytes() for f in files} == want, name
+            stop = None
         assert_interrupted(code, err, stop, sig)
         if d.exists():
             _no_temporaries(d)
