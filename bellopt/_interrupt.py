@@ -81,14 +81,29 @@ class _State:
 _state = _State()
 
 
+#: Where an exception raised by the handler would be swallowed by a C callback and leave
+#: the process broken (numba compiling through llvmlite's ctypes callbacks: a segfault).
+_NO_RAISE = ("/llvmlite/", "/numba/core/")
+
+
+def _in_compiler(frame) -> bool:
+    while frame is not None:
+        if any(part in frame.f_code.co_filename for part in _NO_RAISE):
+            return True
+        frame = frame.f_back
+    return False
+
+
 def _raising_handler(signum, frame):
     if _state.stopping:  # a repeat (Ctrl-C reaches the group, and the parent forwards it)
         return
     _state.signum = signum
-    if not _state.quiet:
+    if not _state.quiet and not _in_compiler(frame):
         _state.signum = None
         _state.stopping = True
         raise Interrupted(signum)
+    # inside native code or the compiler: recorded; raised when the block ends, or (in the
+    # compiler) the supervising parent stops the process after its grace period
 
 
 def _main_thread() -> bool:

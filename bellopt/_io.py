@@ -45,7 +45,8 @@ def json_safe(obj, *, keep_nan: bool = False):
     Returns
     -------
     object
-        The same structure with dataclasses as dicts, numpy objects as Python
+        The same structure with dataclasses as dicts (without the fields marked
+        ``omit_default`` that hold their default), numpy objects as Python
         ones, non-finite floats as ``None`` (unless ``keep_nan``) and
         anything else unknown as its ``str``.
     """
@@ -54,7 +55,9 @@ def json_safe(obj, *, keep_nan: bool = False):
 
 
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: rec(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+        # a field marked omit_default is written only where it differs from its default
+        return {f.name: rec(getattr(obj, f.name)) for f in dataclasses.fields(obj)
+                if not (f.metadata.get("omit_default") and getattr(obj, f.name) == f.default)}
     if isinstance(obj, dict):
         return {str(k): rec(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):

@@ -44,7 +44,7 @@ UNITS = {
     "sway": "m", "max_sway": "mm",
     # bell fields
     "M": "kg", "m": "kg", "B_b": "kg m^2", "B_c": "kg m^2", "D_b": "N m s", "D_c": "N m s",
-    "g": "m/s^2",
+    "g": "m/s^2", "motor_zone": "rad", "motor_wavenumber": "1/rad",
 }
 
 #: Name prefixes and suffixes that carry a unit (checked after :data:`UNITS`).

@@ -10,14 +10,16 @@ import dataclasses
 import json
 import math
 import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
 from ._io import write_atomic
 
-__all__ = ["Bell", "heart_of_lodz", "ParameterError", "PARAM_ORDER",
+__all__ = ["Bell", "heart_of_lodz", "ParameterError", "PARAM_ORDER", "MOTOR_ZONE",
+           "MOTOR_WAVENUMBER", "MOTOR_PROFILES", "motor_wavenumber", "motor_zone_from_degrees",
+           "ZONE_INDEX", "WAVENUMBER_INDEX", "MOTOR_KEYS", "motor_fields", "MOTOR_FIELDS",
            "REFERENCE_TORQUE", "load_bell", "save_bell", "BellFile", "read_bell",
            "bell_from_table", "scale_bell", "REQUIRED_FIELDS", "DAMPING_EXPONENT",
            "BellScale", "bell_scale"]
@@ -28,6 +30,61 @@ REFERENCE_TORQUE = 229.6
 
 class ParameterError(ValueError):
     """An impossible or unreadable parameter value (a user error)."""
+
+
+#: The reference drive's motor zone: half-width, rad (12 degrees).
+MOTOR_ZONE = math.pi / 15
+#: The reference drive's torque profile is ``cos(MOTOR_WAVENUMBER * phi1)``, 1/rad: it
+#: vanishes at the zone's edges.
+MOTOR_WAVENUMBER = 7.5
+#: The motor's torque profiles over its zone, by name (:func:`motor_wavenumber`).
+MOTOR_PROFILES = ("cos", "flat")
+
+
+def motor_zone_from_degrees(zone_deg: float) -> float:
+    """A motor zone's half-width in rad from degrees (12 degrees: :data:`MOTOR_ZONE` exactly,
+    so that a file that states the reference drive computes what the default does).
+
+    Parameters
+    ----------
+    zone_deg : float
+        Half-width, degrees.
+
+    Returns
+    -------
+    float
+        rad.
+    """
+    return MOTOR_ZONE if zone_deg == 12 else math.radians(zone_deg)
+
+
+def motor_wavenumber(zone: float, profile: str = "cos") -> float:
+    """The wavenumber of a torque profile over a zone of half-width ``zone`` (rad).
+
+    Parameters
+    ----------
+    zone : float
+        Half-width of the motor zone, rad.
+    profile : {"cos", "flat"}
+        ``"cos"``: the push ``cos(pi phi1 / (2 zone))`` vanishes at the zone's edges (the
+        reference drive's); ``"flat"``: the full amplitude across the zone.
+
+    Returns
+    -------
+    float
+        1/rad (7.5 for the reference's 12-degree cos profile).
+
+    Raises
+    ------
+    ParameterError
+        For an unknown profile.
+    """
+    if profile == "flat":
+        return 0.0
+    if profile != "cos":
+        raise ParameterError(f"motor profile must be one of {', '.join(MOTOR_PROFILES)}, got "
+                             f"{profile!r}")
+    return MOTOR_WAVENUMBER if zone == MOTOR_ZONE else math.pi / (2.0 * zone)
 
 
 @dataclass(frozen=True)
@@ -64,6 +121,14 @@ class Bell:
         Gravitational acceleration, m/s^2.
     name : str
         A label, not used in any computation.
+    motor_zone : float
+        Half-width of the motor zone, rad: the motor pushes while ``|phi1|`` is at most
+        this (the reference drive's 12 degrees, ``pi / 15``).
+    motor_wavenumber : float
+        The motor's torque profile over the zone is ``cos(motor_wavenumber * phi1)``,
+        1/rad: ``pi / (2 motor_zone)`` (7.5 for the reference drive) for a push that
+        vanishes at the zone's edges (``profile = "cos"``), 0 for a constant one
+        (``profile = "flat"``); see :func:`motor_wavenumber`.
     """
 
     M: float = 2633.0
@@ -79,6 +144,15 @@ class Bell:
     k: float = 0.05
     g: float = 9.81
     name: str = "Heart of Lodz"
+    # the drive's fields are left out of repr and of json_safe where they are the reference
+    # drive's, so results keyed on a bell (solve's cache, diagram manifests) stay valid
+    motor_zone: float = field(default=MOTOR_ZONE, metadata={"omit_default": True})
+    motor_wavenumber: float = field(default=MOTOR_WAVENUMBER, metadata={"omit_default": True})
+
+    def __repr__(self) -> str:
+        parts = (f"{f.name}={getattr(self, f.name)!r}" for f in fields(self)
+                 if not (f.metadata.get("omit_default") and getattr(self, f.name) == f.default))
+        return f"Bell({', '.join(parts)})"
 
     def __post_init__(self):
         for f in fields(self):
@@ -102,6 +176,14 @@ class Bell:
             raise ParameterError(f"Bell.alpha must lie in (0, pi/2) rad, got {self.alpha!r}")
         if not 0 <= self.k <= 1:
             raise ParameterError(f"Bell.k must lie in [0, 1], got {self.k!r}")
+        if not 0 < self.motor_zone < math.pi / 2:
+            raise ParameterError(f"Bell.motor_zone must lie in (0, pi/2) rad (a half-width), got "
+                                 f"{self.motor_zone!r}")
+        if not 0 <= self.motor_wavenumber * self.motor_zone <= math.pi / 2 * (1 + 1e-12):
+            raise ParameterError(
+                f"Bell.motor_wavenumber must lie in [0, pi / (2 motor_zone)] = [0, "
+                f"{math.pi / 2 / self.motor_zone:.6g}] 1/rad (the push must not reverse inside "
+                f"the zone), got {self.motor_wavenumber!r}")
         if self.B_b - self.M * self.L ** 2 < 0:
             raise ParameterError(
                 f"Bell.B_b={self.B_b} is below M L^2={self.M * self.L ** 2:.6g}: "
@@ -165,7 +247,7 @@ class Bell:
                                    B_b=self.B_b - self.M * self.L ** 2 + self.M * L_r ** 2)
 
     def vector(self, lr: float = 0.0) -> np.ndarray:
-        """Parameter vector in the model's order :data:`PARAM_ORDER`, shape (13,).
+        """Parameter vector in the model's order :data:`PARAM_ORDER`, shape (15,).
 
         Parameters
         ----------
@@ -174,7 +256,7 @@ class Bell:
 
         Returns
         -------
-        ndarray, shape (13,)
+        ndarray, shape (15,)
         """
         lr = self.check_lr(lr)
         return np.array([getattr(self, n) for n in PARAM_ORDER[:-1]] + [lr], dtype=float)
@@ -249,7 +331,15 @@ def bell_scale(bell: Bell) -> BellScale:
 
 
 #: Order of the model's parameter vector ``p``; ``lr`` is the yoke offset, m.
-PARAM_ORDER = ("M", "m", "B_b", "B_c", "L", "l", "l_c", "alpha", "D_c", "D_b", "k", "g", "lr")
+PARAM_ORDER = ("M", "m", "B_b", "B_c", "L", "l", "l_c", "alpha", "D_c", "D_b", "k", "g",
+               "motor_zone", "motor_wavenumber", "lr")
+#: The :class:`Bell` fields that describe its drive, not the bell (the motor zone and profile).
+MOTOR_FIELDS = ("motor_zone", "motor_wavenumber")
+#: Indices of the motor zone's half-width and of its profile's wavenumber in the vector.
+ZONE_INDEX = PARAM_ORDER.index("motor_zone")
+WAVENUMBER_INDEX = PARAM_ORDER.index("motor_wavenumber")
+
+
 
 
 def heart_of_lodz() -> Bell:
@@ -378,6 +468,8 @@ def bell_from_table(table: dict, *, where: str = "<bell>", name: str = "bell") -
         Naming the missing or unknown fields, or an impossible value.
     """
     data = dict(table)
+    if "motor" in data:
+        data.update(motor_fields(data.pop("motor"), f"{where} [motor]"))
     allowed = {f.name for f in fields(Bell)} | {"alpha_deg", "base", "scale_from", "scale"}
     unknown = sorted(set(data) - allowed)
     if unknown:
@@ -426,6 +518,60 @@ def bell_from_table(table: dict, *, where: str = "<bell>", name: str = "bell") -
                     given=given, borrowed=borrowed, where=where)
 
 
+#: Keys of a ``[motor]`` table that describe the drive's zone and profile (bell files and
+#: problem files): the zone's half-width in degrees or rad, the profile's name.
+MOTOR_KEYS = ("zone_deg", "zone", "profile")
+
+
+def motor_fields(table, where: str = "[motor]") -> dict:
+    """The :class:`Bell` fields ``motor_zone`` and ``motor_wavenumber`` from a ``[motor]``
+    table: ``zone_deg`` (degrees) or ``zone`` (rad), the zone's half-width (default 12
+    degrees), and ``profile`` (``"cos"``, the default, or ``"flat"``).
+
+    Parameters
+    ----------
+    table : dict
+        Only the keys of :data:`MOTOR_KEYS`.
+    where : str
+        How the table is named in messages.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ParameterError
+        Naming the key: unknown, not a positive angle below 90 degrees, an unknown profile.
+    """
+    if not isinstance(table, dict):
+        raise ParameterError(f"{where}: must be a table (zone_deg = ..., profile = ...)")
+    unknown = sorted(set(table) - set(MOTOR_KEYS))
+    if unknown:
+        raise ParameterError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: "
+                             f"{', '.join(MOTOR_KEYS)}")
+    if "zone_deg" in table and "zone" in table:
+        raise ParameterError(f"{where}: give zone (rad) or zone_deg (degrees), not both")
+    zone = MOTOR_ZONE
+    for key in ("zone_deg", "zone"):
+        if key in table:
+            v = table[key]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                    or v <= 0:
+                raise ParameterError(f"{where}: {key} must be a positive number (the zone's "
+                                     f"half-width), got {v!r}")
+            zone = motor_zone_from_degrees(v) if key == "zone_deg" else float(v)
+    if not zone < math.pi / 2:
+        raise ParameterError(f"{where}: the zone's half-width must be below 90 degrees, got "
+                             f"{math.degrees(zone):.6g}")
+    profile = table.get("profile", "cos")
+    try:
+        k = motor_wavenumber(zone, profile)
+    except ParameterError as exc:
+        raise ParameterError(f"{where}: {exc}") from None
+    return {"motor_zone": zone, "motor_wavenumber": k}
+
+
 def read_bell(path) -> BellFile:
     """Read a bell file and say what it borrowed (see :func:`bell_from_table`).
 
@@ -454,7 +600,10 @@ def read_bell(path) -> BellFile:
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{path}: not valid TOML ({exc})") from None
     if "bell" in data and isinstance(data["bell"], dict):
-        data = data["bell"]
+        motor = data.get("motor")
+        data = dict(data["bell"])
+        if motor is not None:  # a [motor] table beside [bell]
+            data["motor"] = motor
     return bell_from_table(data, where=str(path), name=path.stem)
 
 
@@ -498,6 +647,8 @@ def save_bell(bell: Bell, path) -> None:
     lines = ["[bell]"]
     for f in fields(bell):
         v = getattr(bell, f.name)
+        if f.name in MOTOR_FIELDS and v == f.default:
+            continue  # the reference drive: the file needs no motor
         lines.append(f"{f.name} = {json.dumps(v) if isinstance(v, str) else repr(v)}")
 
     write_atomic(Path(path), "\n".join(lines) + "\n")

@@ -249,7 +249,8 @@ def _sign(v):
 
 def simulate_scipy(t_end, *, params=REFERENCE_BELL, lr=0.0, amplitude=229.6,
                    x0=(0.0, 0.0, 0.0, 0.0), rtol=1e-10, atol=1e-12,
-                   stick_speed=1e-4, max_events=1_000_000, sample_t=None):
+                   stick_speed=1e-4, max_events=1_000_000, sample_t=None, zone=None,
+                   wavenumber=7.5):
     """Simulate the hybrid yoke-bell-clapper model with ``solve_ivp(DOP853)``.
 
     Parameters
@@ -274,6 +275,10 @@ def simulate_scipy(t_end, *, params=REFERENCE_BELL, lr=0.0, amplitude=229.6,
         zone crossings, direction flips).
     sample_t : array_like, optional
         Sorted times at which to sample the bell's angle ``phi1`` (dense output).
+    zone : float, optional
+        Half-width of the motor zone, rad (default `ZONE`, 12 degrees).
+    wavenumber : float, optional
+        The motor's profile is ``cos(wavenumber phi1)`` inside the zone, 1/rad.
 
     Returns
     -------
@@ -290,6 +295,8 @@ def simulate_scipy(t_end, *, params=REFERENCE_BELL, lr=0.0, amplitude=229.6,
         If more than `max_events` events happen or the integrator fails.
     """
     mdl = _Model(params, lr)
+    ZONE = globals()["ZONE"] if zone is None else float(zone)  # noqa: N806 (the module's name)
+    kw = float(wavenumber)
     alpha, sqrt_k = mdl.alpha, math.sqrt(mdl.k)
     A = amplitude if callable(amplitude) else (lambda t, _a=float(amplitude): _a)
     stops = [LAUNCH_END] if callable(amplitude) and 0.0 < LAUNCH_END < t_end else []
@@ -304,7 +311,7 @@ def simulate_scipy(t_end, *, params=REFERENCE_BELL, lr=0.0, amplitude=229.6,
     if x[2] != 0.0:
         s = _sign(x[2])
     else:                           # at rest: sgn(0) := sign of the acceleration with s = +1
-        Mt = A(0.0) * math.cos(7.5 * x[0]) if inside else 0.0
+        Mt = A(0.0) * math.cos(kw * x[0]) if inside else 0.0
         s = _sign(mdl.free_acc(*x, Mt)[0])
 
     impacts, sticks, releases = [], [], []
@@ -314,7 +321,7 @@ def simulate_scipy(t_end, *, params=REFERENCE_BELL, lr=0.0, amplitude=229.6,
     restart = "flip" if x[2] == 0.0 else None   # name of the guard that is zero at t
 
     def torque(tt, phi1):
-        return A(tt) * s * math.cos(7.5 * phi1) if inside else 0.0
+        return A(tt) * s * math.cos(kw * phi1) if inside else 0.0
 
     def free_rhs(tt, y):
         a1, a2 = mdl.free_acc(y[0], y[1], y[2], y[3], torque(tt, y[0]))
@@ -393,7 +400,7 @@ def simulate_scipy(t_end, *, params=REFERENCE_BELL, lr=0.0, amplitude=229.6,
             if abs(u) < stick_speed:
                 w = H / (a1 + a2)
                 s_plastic = _sign(w) if w != 0.0 else s
-                Mt = A(t) * s_plastic * math.cos(7.5 * phi1) if inside else 0.0
+                Mt = A(t) * s_plastic * math.cos(kw * phi1) if inside else 0.0
                 if mdl.stuck_acc(phi1, w, Mt, sigma)[1] > 0.0:
                     side, x_after = sigma, (phi1, phi2, w, w)
                     sticks.append(dict(t=t, side=sigma, x_before=x, x_after=x_after))

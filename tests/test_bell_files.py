@@ -136,3 +136,45 @@ def test_scaled_bell_swings_like_the_reference():
     wrong = small.replace(D_b=ref.D_b * s ** 5, D_c=ref.D_c * s ** 5)
     c = bellopt.simulate(wrong, lr=lr * s, torque=T * s ** 4, t_end=t_end * math.sqrt(s))
     assert np.max(np.abs(np.asarray(c.x, float)[[0, 1]] - xa[[0, 1]])) > 1e-3
+
+
+# -- the drive's motor zone and profile -------------------------------------------------
+def test_a_motor_table_sets_the_zone_and_profile(tmp_path):
+    b = load_bell(_write(tmp_path, 'base = "reference"\n[motor]\nzone_deg = 15\nprofile = "flat"\n'))
+    assert b.motor_zone == pytest.approx(math.radians(15)) and b.motor_wavenumber == 0.0
+    # beside a [bell] table too, with the cos profile vanishing at the zone's edges
+    b = load_bell(_write(tmp_path, '[bell]\nbase = "reference"\n[motor]\nzone_deg = 10\n'))
+    assert b.motor_wavenumber * b.motor_zone == pytest.approx(math.pi / 2)
+
+
+def test_the_reference_drive_stated_is_the_default_exactly(tmp_path):
+    b = load_bell(_write(tmp_path, 'base = "reference"\n[motor]\nzone_deg = 12\nprofile = "cos"\n'))
+    assert np.array_equal(b.vector(0.1), heart_of_lodz().vector(0.1))
+
+
+@pytest.mark.parametrize("motor, words", [
+    ('zone_deg = 95', "below 90 degrees"),
+    ('zone_deg = -3', "positive number"),
+    ('profile = "square"', "profile must be one of cos, flat"),
+    ('zone_deg = 12\nzone = 0.2', "not both"),
+    ('width = 12', "unknown key(s) width"),
+])
+def test_a_bad_motor_table_is_named(tmp_path, motor, words):
+    with pytest.raises(ParameterError, match="motor") as exc:
+        load_bell(_write(tmp_path, f'base = "reference"\n[motor]\n{motor}\n'))
+    assert words in str(exc.value)
+
+
+def test_a_profile_that_reverses_inside_the_zone_is_refused():
+    with pytest.raises(ParameterError, match="must not reverse"):
+        bellopt.Bell(motor_wavenumber=10.0)
+
+
+def test_saved_bell_keeps_its_drive_and_the_reference_drive_writes_nothing(tmp_path):
+    import dataclasses
+
+    other = dataclasses.replace(heart_of_lodz(), motor_zone=0.25, motor_wavenumber=0.0)
+    save_bell(other, tmp_path / "o.toml")
+    assert load_bell(tmp_path / "o.toml") == other
+    save_bell(heart_of_lodz(), tmp_path / "r.toml")
+    assert "motor" not in (tmp_path / "r.toml").read_text()

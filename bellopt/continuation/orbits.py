@@ -31,7 +31,7 @@ __all__ = [
 
 
 def parameter_vector(bell: Bell, lr: float, torque: float) -> np.ndarray:
-    """``q = (p[13], T)``, shape (14,): the model's parameters and the torque amplitude.
+    """``q = (p[15], T)``, shape (16,): the model's parameters and the torque amplitude.
 
     Parameters
     ----------
@@ -51,7 +51,7 @@ def bell_and_design(bell: Bell, q) -> tuple:
     ----------
     bell : Bell
         The bell whose fields ``q`` may change.
-    q : ndarray, shape (14,)
+    q : ndarray, shape (16,)
     """
     changes = {n: float(q[i]) for i, n in enumerate(PARAM_ORDER[:-1])
                if float(q[i]) != getattr(bell, n)}
@@ -67,7 +67,7 @@ def newton(system: PhaseSystem, z0, q, *, tol: float = 1e-10, max_iter: int = 12
     system : PhaseSystem
     z0 : ndarray, shape (5 n,)
         Initial guess.
-    q : ndarray, shape (14,)
+    q : ndarray, shape (16,)
     tol : float
         Max-norm of the residual at convergence.
     max_iter : int
@@ -117,7 +117,7 @@ def update_phases(system: PhaseSystem, z, q) -> list:
     system : PhaseSystem
     z : ndarray
         A solution of ``system``.
-    q : ndarray, shape (14,)
+    q : ndarray, shape (16,)
     """
     Y, D = system.unpack(z)
     traj = system.trajectory(z, q)
@@ -138,7 +138,7 @@ def to_periodic_orbit(system: PhaseSystem, z, q, *, scheme: str | None = None,
     system : PhaseSystem
     z : ndarray
         A solution of ``system``.
-    q : ndarray, shape (14,)
+    q : ndarray, shape (16,)
     scheme : str, optional
         Default: named from the orbit's impacts.
     residual : float
@@ -171,7 +171,7 @@ def start_state(system: PhaseSystem, z, q) -> np.ndarray:
     system : PhaseSystem
     z : ndarray
         A solution of ``system``.
-    q : ndarray, shape (14,)
+    q : ndarray, shape (16,)
     """
     X = system.trajectory(z, q)[0]
     return X[system.n_calls[0] // 2].copy()

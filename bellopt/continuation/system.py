@@ -7,7 +7,7 @@ each phase's duration; equations: continuity through each phase's reset and
 the guard of each phase's ending event. The functions are built once per
 phase sequence with a fixed number of integrator calls per phase, so the
 residual is a smooth function of ``z`` and of every model parameter
-``q = (p[13], T)`` along a branch.
+``q = (p[15], T)`` along a branch.
 
 Besides the residual, a :class:`PhaseSystem` evaluates what continuation
 watches at a solution: the monodromy (saltation included) reduced to the
@@ -28,7 +28,6 @@ import numpy as np
 from ..orbit.phases import Phase, phase_guard, phase_reset, phase_rhs
 from ..orbit.transcription import MultipleShooting
 from ..params import PARAM_ORDER
-from ..sim.model import MOTOR_ZONE
 
 __all__ = ["PARAM_INDEX", "PhaseSystem", "build_system", "signature"]
 
@@ -37,7 +36,7 @@ _SUB = 8  # RK4 steps per interval-function call (as the target-orbit solver)
 #: (``ORBIT_STEP``): the orbit still matches the simulator to about 1e-9 over a
 #: period (tests), and each point costs 2.5 times less.
 STEP = 5e-3
-#: Index into ``q = (p[13], T)`` of each continuation parameter name.
+#: Index into ``q = (p[15], T)`` of each continuation parameter name.
 PARAM_INDEX = {**{n: i for i, n in enumerate(PARAM_ORDER)}, "torque": len(PARAM_ORDER)}
 _CODE = {"impact": "i", "stick": "s", "release": "r", "zone_enter": "e", "zone_exit": "x",
          "motor_reverse": "m"}
@@ -69,7 +68,7 @@ def _calls(d: float) -> int:
 
 @functools.cache
 def _flow_function(mode: str, n_calls: int, with_jac: bool) -> ca.Function:
-    """``(a0, p[13], u, gate, sigma, h[, e]) -> A[na, n_calls]``: ``n_calls`` interval calls of
+    """``(a0, p[15], u, gate, sigma, h[, e]) -> A[na, n_calls]``: ``n_calls`` interval calls of
     length ``h`` at gated amplitude ``u``; column ``k`` is the state after call ``k``, followed
     (with ``with_jac``) by ``d x / d x0`` (16, column-major), ``d d * d x / d d`` (4, ``d`` the
     phase length ``n_calls h``) and ``d x / d q e`` (4), the derivative in the parameter that
@@ -255,7 +254,7 @@ class PhaseSystem:
         ----------
         z : ndarray, shape (5 n,)
             Unknowns: the phases' start states (rad, rad/s), then their durations (s).
-        q : ndarray, shape (14,)
+        q : ndarray, shape (16,)
             Model parameters in the model's order, then the torque amplitude ``T`` (N m).
         """
         return self._eval(z, q, None)[0]
@@ -268,9 +267,9 @@ class PhaseSystem:
         ----------
         z : ndarray, shape (5 n,)
             Unknowns: the phases' start states (rad, rad/s), then their durations (s).
-        q : ndarray, shape (14,)
+        q : ndarray, shape (16,)
             Model parameters in the model's order, then the torque amplitude ``T`` (N m).
-        k : int or ndarray, shape (14,)
+        k : int or ndarray, shape (16,)
             Index into ``q`` of the parameter to differentiate by, or a direction in ``q``
             (the derivative along it).
         """
@@ -284,7 +283,7 @@ class PhaseSystem:
         ----------
         z : ndarray, shape (5 n,)
             Unknowns: the phases' start states (rad, rad/s), then their durations (s).
-        q : ndarray, shape (14,)
+        q : ndarray, shape (16,)
             Model parameters in the model's order, then the torque amplitude ``T`` (N m).
         """
         return self._eval(z, q, None)[3]
@@ -296,7 +295,7 @@ class PhaseSystem:
         ----------
         z : ndarray, shape (5 n,)
             Unknowns: the phases' start states (rad, rad/s), then their durations (s).
-        q : ndarray, shape (14,)
+        q : ndarray, shape (16,)
             Model parameters in the model's order, then the torque amplitude ``T`` (N m).
         """
         hit = self._cache.get((np.asarray(z, float).tobytes(), np.asarray(q, float).tobytes()))
@@ -315,7 +314,7 @@ class PhaseSystem:
         ----------
         z : ndarray, shape (5 n,)
             Unknowns: the phases' start states (rad, rad/s), then their durations (s).
-        q : ndarray, shape (14,)
+        q : ndarray, shape (16,)
             Model parameters in the model's order, then the torque amplitude ``T`` (N m).
         """
         Y, _ = self.unpack(z)
@@ -339,12 +338,13 @@ class PhaseSystem:
         ----------
         z : ndarray, shape (5 n,)
             Unknowns: the phases' start states (rad, rad/s), then their durations (s).
-        q : ndarray, shape (14,)
+        q : ndarray, shape (16,)
             Model parameters in the model's order, then the torque amplitude ``T`` (N m).
         """
         _, D = self.unpack(z)
         out = {}
         alpha = float(q[PARAM_INDEX["alpha"]])
+        zone = float(q[PARAM_INDEX["motor_zone"]])
         for i, (ph, X) in enumerate(zip(self.phases, self.trajectory(z, q))):
             out[f"duration:{i}"] = float(D[i])
             if ph.end == "impact":
@@ -353,7 +353,7 @@ class PhaseSystem:
             if ph.mode == "free":
                 r = X[:, 1] - X[:, 0]
                 out[f"contact:{i}"] = min(_interior_min(alpha - r), _interior_min(alpha + r))
-            edge = MOTOR_ZONE - np.abs(X[:, 0])
+            edge = zone - np.abs(X[:, 0])
             out[f"zone:{i}"] = _interior_min(edge if ph.zone else -edge)
         return out
 

@@ -176,7 +176,7 @@ def _observe(est, torque, rows, meas, alpha):
     xm = model_run(est, torque, rows, meas.t).x
     rel = float(np.clip(xm[1] - xm[0], -alpha + 1e-9, alpha - 1e-9))
     x = np.array([meas.phi1, meas.phi1 + rel, meas.w1, meas.w1 + (xm[3] - xm[2])])
-    return nudge_into_zone(x) if meas.w1 != 0.0 else x
+    return nudge_into_zone(x, est.bell.motor_zone) if meas.w1 != 0.0 else x
 
 
 class _Policy:

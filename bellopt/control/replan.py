@@ -52,8 +52,8 @@ class Prediction:
     t_exit: float
 
 
-def _start(x0):
-    return nudge_into_zone(x0) if abs(x0[2]) > 0 else np.array(x0, float)
+def _start(x0, zone):
+    return nudge_into_zone(x0, zone) if abs(x0[2]) > 0 else np.array(x0, float)
 
 
 def predict(est, torque: float, x0, amps) -> Prediction:
@@ -70,7 +70,8 @@ def predict(est, torque: float, x0, amps) -> Prediction:
     amps : sequence of float
         Commanded amplitudes of this and the next pushes, N m.
     """
-    sim = Simulator(est.bell, lr=est.lr, torque=est.gain * torque, x0=_start(x0), options=_OPTS)
+    sim = Simulator(est.bell, lr=est.lr, torque=est.gain * torque,
+                    x0=_start(x0, est.bell.motor_zone), options=_OPTS)
     n = len(amps)
     run = run_staged(sim, lambda k, m, rows: float(amps[k]) if k < n else None, gain=est.gain,
                      max_pushes=n + 1)
@@ -88,7 +89,8 @@ def _predict_table(est, torque, x0, amps, bounds, side):
     """Exit state after the plan, with the row times held fixed (for the Jacobian)."""
     rows = [(a, b, amp) for (a, b), amp in zip(bounds, amps)]
     t_end = bounds[-1][1] + 0.5
-    run = simulate(est.bell, lr=est.lr, torque=est.gain * torque, x0=_start(x0), t_end=t_end,
+    run = simulate(est.bell, lr=est.lr, torque=est.gain * torque,
+                   x0=_start(x0, est.bell.motor_zone), t_end=t_end,
                    schedule=table(rows, est.gain), options=_OPTS)
     ex = run.events.select("zone_exit").window(bounds[-1][0], bounds[-1][1])
     ex = ex.x_before[ex.side == side]

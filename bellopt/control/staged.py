@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..sim.events import CONTACT_KINDS, EVENT_CODE, EventLog
-from ..sim.model import MOTOR_ZONE
 from ..sim.schedules import PiecewiseConstant
 
 __all__ = ["ENCODER_KINDS", "PUSH_STARTS", "Measurements", "StagedRun", "audible", "nudge_into_zone",
@@ -42,7 +41,7 @@ def table(rows, gain: float = 1.0) -> PiecewiseConstant:
     return PiecewiseConstant(tuple((a, b, gain * amp) for a, b, amp in rows))
 
 
-def nudge_into_zone(x) -> np.ndarray:
+def nudge_into_zone(x, zone: float) -> np.ndarray:
     """A zone-entry state moved 1e-12 rad inside the zone.
 
     A run started there then begins with the motor on instead of firing the entry again.
@@ -51,10 +50,12 @@ def nudge_into_zone(x) -> np.ndarray:
     ----------
     x : array_like, shape (4,)
         ``(phi1, phi2, w1, w2)``.
+    zone : float
+        Half-width of the motor zone, rad (``Bell.motor_zone``).
     """
     x = np.array(x, dtype=float)
-    if abs(x[0]) >= MOTOR_ZONE - 1e-12:
-        x[0] = np.sign(x[0]) * (MOTOR_ZONE - 1e-12)
+    if abs(x[0]) >= zone - 1e-12:
+        x[0] = np.sign(x[0]) * (zone - 1e-12)
     return x
 
 

@@ -1,7 +1,7 @@
 """A launch for a drive whose only sensor is its zone switch.
 
 The switch is closed while the bell is in the motor zone (``|phi1| <=``
-:data:`~bellopt.sim.model.MOTOR_ZONE`), so the drive knows only the times at
+:attr:`~bellopt.params.Bell.motor_zone`), so the drive knows only the times at
 which the bell enters and leaves the zone. The time a full crossing takes
 measures the bell's speed at the bottom, hence its energy. The launch
 (:class:`ZoneSwitchLaunch`) decides each push's amplitude when the push
@@ -52,7 +52,6 @@ from ..params import Bell, ParameterError
 from ..robust.evaluate import _local_pool_map
 from ..robust.uncertainty import nominal_plant
 from ..sim.events import EVENT_KINDS
-from ..sim.model import MOTOR_ZONE as _ZONE
 from ..sim.simulator import SimulationOptions, Simulator, simulate
 from .build import push_plan
 from .staged import run_staged, table
@@ -209,7 +208,7 @@ class _Law:
         zs = self.zs
         if self.done:
             return None
-        entry = meas.t <= 0.0 or abs(abs(meas.phi1) - _ZONE) < 1e-6
+        entry = meas.t <= 0.0 or abs(abs(meas.phi1) - zs.bell.motor_zone) < 1e-6
         self._read(meas.events)
         j = len(self.cross) - 1
         tau = self.cross[-1] if self.cross else math.nan

@@ -15,7 +15,16 @@ from pathlib import Path
 
 from ..classify import DEFAULT_AT, SCHEMES
 from ..loads.belfry import belfry_from_table
-from ..params import Bell, BellFile, ParameterError, bell_from_table, heart_of_lodz, read_bell
+from ..params import (
+    MOTOR_KEYS,
+    Bell,
+    BellFile,
+    ParameterError,
+    bell_from_table,
+    heart_of_lodz,
+    motor_fields,
+    read_bell,
+)
 from ..robust.uncertainty import UncertaintySet
 from ..sim.schedules import QuadraticLaunch
 from .recommend import CRITERIA, LIMIT_KEYS, SENSORS
@@ -177,7 +186,8 @@ _SCHEMA = {
     "belfry": None,  # limits and tower modes; checked by bellopt.loads.belfry
     "design": {"lr": (_NUM, list), "lr_step": _NUM, "torque": (_NUM, list), "torque_step": _NUM},
     "motor": {"amax": _NUM, "amin": _NUM, "braking": bool, "quadratic_D1": _NUM,
-              "quadratic_D2": _NUM, "sensor": str},
+              "quadratic_D2": _NUM, "sensor": str, "zone_deg": _NUM, "zone": _NUM,
+              "profile": str},
     "target": {"schemes": list, "min_margin_lr": _NUM, "min_margin_T": _NUM},
     "objective": {"minimise": str, "maximise": str, "candidates": int, "weights": dict,
                   **{k: _NUM for k in LIMIT_KEYS}},
@@ -302,6 +312,12 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
                     0.0, math.inf, "N m")
 
     motor = data.get("motor", {})
+    drive = {k: motor[k] for k in MOTOR_KEYS if k in motor}
+    if drive:  # the drive's zone and profile are parameters of the model: the bell's
+        try:
+            bell = dataclasses.replace(bell, **motor_fields(drive, f"{where} [motor]"))
+        except ParameterError as exc:
+            raise ProblemError(str(exc)) from None
     amax = motor.get("amax")
     amin = float(motor.get("amin", 0.0))
     braking = motor.get("braking", False)

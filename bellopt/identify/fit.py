@@ -33,7 +33,7 @@ from scipy.optimize import least_squares
 
 from ..control.estimator import EstimatorSettings, _impact_residual, apply_estimate
 from ..control.staged import audible
-from ..params import Bell, ParameterError
+from ..params import MOTOR_FIELDS, Bell, ParameterError
 from ..sim.simulator import SimulationOptions, Simulator
 from .recording import Recording
 
@@ -41,9 +41,10 @@ __all__ = ["FITTABLE", "IdentifyOptions", "IdentifyResult", "WHICH_RECORDING", "
            "model_angles", "noise_floor", "tied_bell"]
 
 #: Parameters :func:`identify` can fit: ``torque_gain`` (delivered over commanded torque),
-#: ``lr`` (m) and the numeric Bell fields except ``g``.
+#: ``lr`` (m) and the numeric Bell fields except ``g`` and the drive's (its zone and profile
+#: are the drive maker's data, not a swing's).
 FITTABLE = ("torque_gain", "lr") + tuple(f.name for f in fields(Bell) if f.name not in
-                                          ("name", "g"))
+                                          ("name", "g", *MOTOR_FIELDS))
 #: Which recording determines each parameter (named in the error when a recording cannot).
 WHICH_RECORDING = {
     "torque_gain": "a constant-drive start from rest with the commanded torque given (--torque T)",

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..params import ParameterError
 from ..sim.events import EVENT_KINDS
-from ..sim.model import MOTOR_ZONE, build_model
+from ..sim.model import build_model
 from . import _eval
 
 __all__ = ["Loads", "loads", "window_peaks"]
@@ -187,7 +187,7 @@ def loads(result, *, events_from: float = -math.inf) -> Loads:
     p = bell.vector(result.lr)
     weight = (bell.M + bell.m) * bell.g
     x0 = np.asarray(result.x0, float)
-    zone0 = int(abs(x0[0]) <= MOTOR_ZONE)
+    zone0 = int(abs(x0[0]) <= bell.motor_zone)
     breaks, coefs = result.schedule.pieces(result.torque, result.lr)
     breaks = np.ascontiguousarray(breaks, dtype=float)
     coefs = np.ascontiguousarray(coefs, dtype=float)

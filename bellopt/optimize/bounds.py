@@ -22,7 +22,8 @@ import math
 
 import numpy as np
 
-from ..sim.model import MOTOR_WAVENUMBER, build_model
+from ..params import WAVENUMBER_INDEX, ZONE_INDEX
+from ..sim.model import build_model
 from .results import LaunchBound
 
 __all__ = ["launch_time_bound", "linear_half_period"]
@@ -33,7 +34,7 @@ def linear_half_period(p) -> float:
 
     Parameters
     ----------
-    p : array_like, shape (13,)
+    p : array_like, shape (15,)
         Model parameters.
     """
     m = build_model()
@@ -62,7 +63,7 @@ def launch_time_bound(orbit, amax: float, p) -> LaunchBound:
     orbit : PeriodicOrbit
     amax : float
         Largest motor amplitude, N m.
-    p : array_like, shape (13,)
+    p : array_like, shape (15,)
 
     Returns
     -------
@@ -71,9 +72,17 @@ def launch_time_bound(orbit, amax: float, p) -> LaunchBound:
     m = build_model()
     E0 = float(sum(m.energy(np.zeros(4), p)))
     E_star = min(float(sum(m.energy(x, p))) for x in orbit.zone_exits.values())
-    per_pass = amax * 2.0 / MOTOR_WAVENUMBER
+    # a pass gives amax times the profile's integral over the zone, 2 sin(k zone) / k (2 zone
+    # if flat); written so that the reference's cos profile (sin(k zone) = 1) gives the same
+    # floating-point figures as 2 amax / k
+    zone, k = float(p[ZONE_INDEX]), float(p[WAVENUMBER_INDEX])
+    if k == 0.0:
+        per_pass, first = amax * 2.0 * zone, amax * zone
+    else:
+        s = math.sin(k * zone)
+        per_pass, first = amax * 2.0 * s / k, amax * s / k
     need = E_star - E0
-    n = max(0, math.ceil((need - amax / MOTOR_WAVENUMBER) / per_pass))
+    n = max(0, math.ceil((need - first) / per_pass))
     tau = min(linear_half_period(p), orbit.period / 2)
     return LaunchBound(time=n * tau, passes=n, half_period=tau, energy_needed=need,
                        energy_per_pass=per_pass)

@@ -23,7 +23,6 @@ from ..classify import DEFAULT_AT
 from ..continuation.api import find_orbit
 from ..params import heart_of_lodz
 from ..robust import OpenLoopLaunch, UncertaintySet, evaluate_launches, nominal_plant, sample_plants
-from ..sim.model import MOTOR_WAVENUMBER, MOTOR_ZONE
 from ..sim.schedules import Constant, QuadraticLaunch
 from ..sim.simulator import simulate
 from .launch import default_amax, optimize_launch
@@ -71,8 +70,9 @@ def motor_energy(bell, *, lr, torque, schedule, t_end: float) -> float:
                  sample_rate=SAMPLE_RATE)
     t, x = r.sample_t, r.sample_x
     A = schedule.amplitude(t, torque, lr)
-    inside = np.abs(x[:, 0]) <= MOTOR_ZONE
-    power = np.where(inside, A * np.abs(x[:, 2]) * np.cos(MOTOR_WAVENUMBER * x[:, 0]), 0.0)
+    inside = np.abs(x[:, 0]) <= bell.motor_zone
+    power = np.where(inside, A * np.abs(x[:, 2]) * np.cos(bell.motor_wavenumber * x[:, 0]),
+                     0.0)
     return float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
 
 

@@ -18,8 +18,9 @@ import numpy as np
 
 from .. import _interrupt, _progress
 from ..orbit.phases import Phase, phase_guard, phase_reset
+from ..params import ZONE_INDEX
 from ..sim.events import CONTACT_KINDS
-from ..sim.model import MOTOR_ZONE, build_model
+from ..sim.model import build_model
 
 __all__ = ["NLPBuilder", "add_phase_chain", "PhaseChain", "IPOPT_HINTS", "IpoptSolution", "solve_ipopt",
            "integrate_phase"]
@@ -100,18 +101,18 @@ class PhaseChain:
     end_before: object = None
 
 
-def _node_bounds(ph: Phase):
+def _node_bounds(ph: Phase, zone: float):
     lb, ub = [-INF] * 4, [INF] * 4
     if ph.zone:
-        lb[0], ub[0] = -MOTOR_ZONE, MOTOR_ZONE
+        lb[0], ub[0] = -zone, zone
         if ph.sign > 0:
             lb[2] = 0.0
         else:
             ub[2] = 0.0
     elif ph.bell_side > 0:
-        lb[0] = MOTOR_ZONE
+        lb[0] = zone
     else:
-        ub[0] = -MOTOR_ZONE
+        ub[0] = -zone
     return lb, ub
 
 
@@ -128,8 +129,8 @@ def add_phase_chain(b: NLPBuilder, tr, phases, x_start, p, amps, *, p_guess, amp
         With their guessed durations and start states (from a simulation).
     x_start : casadi.MX, shape (4,)
         State at the start of the first phase (expression or numbers).
-    p : casadi.MX, shape (13,)
-        Model parameters (``l_r`` may be a decision variable).
+    p : casadi.MX, shape (15,)
+        Model parameters (``l_r`` may be a decision variable; the motor zone may not).
     amps : list of casadi.MX
         Amplitude of each push, N m (indexed by ``Phase.push``).
     p_guess, amp_guess : array_like
@@ -165,7 +166,7 @@ def add_phase_chain(b: NLPBuilder, tr, phases, x_start, p, amps, *, p_guess, amp
         sig = float(ph.sigma)
         guess = integrate_phase(fun, np.asarray(ph.x0, float) if i else xg, p_guess,
                                 ag * ph.sign * ph.zone, sig, d_g, K)
-        nlb, nub = _node_bounds(ph)
+        nlb, nub = _node_bounds(ph, float(p_guess[ZONE_INDEX]))
         nodes = [x]
         u = amp * ph.sign * ph.zone
         for k in range(1, K + 1):

@@ -28,7 +28,7 @@ import casadi as ca
 import numpy as np
 
 from ..classify import classify
-from ..params import ParameterError
+from ..params import PARAM_ORDER, ParameterError
 from ..sim.events import CONTACT_KINDS
 from ..sim.model import build_model
 from .phases import Phase, phase_guard, phase_reset, phase_rhs, phases_from_events
@@ -199,7 +199,7 @@ def flow_jacobian(ph: Phase, x0, duration: float, p, amp: float):
         Start state ``(phi1, phi2, w1, w2)``, rad and rad/s.
     duration : float
         Length of the flow, s.
-    p : array_like, shape (13,)
+    p : array_like, shape (15,)
         Model parameter vector.
     amp : float
         Torque amplitude during the phase, N m.
@@ -224,10 +224,10 @@ def flow_jacobian(ph: Phase, x0, duration: float, p, amp: float):
 
 @functools.cache
 def _interval_jacobian(mode: str) -> ca.Function:
-    """``(x[4], p[13], u, sigma, h) -> (x_next[4], d x_next / d x [4x4])`` of one call of the
+    """``(x[4], p[15], u, sigma, h) -> (x_next[4], d x_next / d x [4x4])`` of one call of the
     orbit's integrator."""
     fun = _ORBIT_TRANSCRIPTION.interval_function(mode)
-    x, p = ca.SX.sym("x", 4), ca.SX.sym("p", 13)
+    x, p = ca.SX.sym("x", 4), ca.SX.sym("p", len(PARAM_ORDER))
     u, sigma, h = ca.SX.sym("u"), ca.SX.sym("sigma"), ca.SX.sym("h")
     xe = fun(x, p, u, sigma, h)[0]
     return ca.Function(f"interval_jacobian_{mode}", [x, p, u, sigma, h], [xe, ca.jacobian(xe, x)])
@@ -245,7 +245,7 @@ def saltation(ph: Phase, nxt: Phase, x_end, p, amp: float):
         The phase the event ends and the phase after it.
     x_end : array_like, shape (4,)
         State just before the event, rad and rad/s.
-    p : array_like, shape (13,)
+    p : array_like, shape (15,)
         Model parameter vector.
     amp : float
         Torque amplitude, N m.
@@ -277,7 +277,7 @@ def monodromy(phases, states, durations, p, amp):
         Start state of each phase.
     durations : ndarray, shape (n,)
         s.
-    p : ndarray, shape (13,)
+    p : ndarray, shape (15,)
     amp : float
         Torque amplitude of every push, N m.
     """

@@ -21,8 +21,9 @@ import casadi as ca
 import numpy as np
 
 from ..classify import scheme_of_pattern
+from ..params import ZONE_INDEX
 from ..sim.events import CONTACT_KINDS, EVENT_CODE
-from ..sim.model import MOTOR_ZONE, build_model
+from ..sim.model import build_model
 
 __all__ = ["Phase", "phases_from_events", "phase_rhs", "phase_guard", "phase_reset",
            "PHASE_EVENTS", "count_passes", "renumber", "append_orbit", "orbit_scheme"]
@@ -223,7 +224,7 @@ def phase_guard(ph: Phase, x, p, amp):
     if ph.end == "release":
         return m.stuck_rhs(x, p, amp * ph.sign * ph.zone, ph.sigma)[1]
     if ph.end in ("zone_enter", "zone_exit"):
-        return x[0] - ph.end_side * MOTOR_ZONE
+        return x[0] - ph.end_side * p[ZONE_INDEX]
     if ph.end == "motor_reverse":
         return x[2]
     raise ValueError(f"unknown phase end {ph.end!r}")
@@ -247,7 +248,7 @@ def orbit_scheme(phases, p) -> str:
     ----------
     phases : list of Phase
         One period, with end states ``x1`` of this orbit.
-    p : ndarray, shape (13,)
+    p : ndarray, shape (15,)
         Model parameters (for the impact map: falling means ``w2`` changes sign at the impact).
     """
     if any(ph.end == "stick" or ph.mode == "stuck" for ph in phases):

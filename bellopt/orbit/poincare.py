@@ -16,7 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..classify import classify
-from ..sim.model import MOTOR_ZONE
 from ..sim.simulator import NO_PASSAGES, Simulator, simulate
 from .periodic import OrbitNotFound
 
@@ -83,7 +82,7 @@ def _run(bell, lr, amp, x0, t_end):
 def _map(bell, lr, amp, side, y, t_max):
     """Poincaré map on ``(phi2, w1, w2)`` at the exit on edge ``side``."""
     # Start 1e-12 rad outside the zone so the run begins with the motor off.
-    x0 = np.concatenate([[side * (MOTOR_ZONE + 1e-12)], y])
+    x0 = np.concatenate([[side * (bell.motor_zone + 1e-12)], y])
     sim = _run(bell, lr, amp, x0, t_max)
     ex = sim.events.select("zone_exit")
     ex = ex.window(1e-6)
@@ -160,7 +159,7 @@ def poincare_orbit(bell, *, lr: float, torque: float, guess: dict, side: int = 1
     other = ex.x_before[ex.side == -side]
     if not len(other):
         raise OrbitNotFound("the orbit does not pass the other zone edge")
-    exits = {side: np.concatenate([[side * MOTOR_ZONE], y]), -side: other[0].copy()}
+    exits = {side: np.concatenate([[side * bell.motor_zone], y]), -side: other[0].copy()}
     J = _jacobian(bell, lr, torque, side, y, t_max, fy)
     mult, u = _slow(J)
     if not mult[0] < 1.0:
@@ -193,7 +192,7 @@ def run_scheme(bell, *, lr: float, torque: float, orbit: TargetOrbit,
         Length of the run, s.
     """
     x0 = orbit.exits[1].copy()
-    x0[0] = MOTOR_ZONE + 1e-12
+    x0[0] = bell.motor_zone + 1e-12
     return classify(simulate(bell, lr=lr, torque=torque, x0=x0, t_end=t_run,
                              options=_OPTS)).scheme
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from ..params import PARAM_ORDER
 from ..sim.model import build_model
 
 __all__ = ["MultipleShooting", "Transcription"]
@@ -71,12 +72,12 @@ class Transcription:
 
 @functools.cache
 def _interval_function(mode: str, method: str, substeps: int, jit: bool) -> ca.Function:
-    """``(x[4], p[13], u, sigma, h) -> (x_next[4], r_sub[substeps-1])``: ``substeps`` steps
+    """``(x[4], p[15], u, sigma, h) -> (x_next[4], r_sub[substeps-1])``: ``substeps`` steps
     over length ``h``; ``r_sub`` is ``phi2 - phi1`` after each inner step (so the
     impact guards can be kept between the nodes too)."""
     m = build_model()
     x = ca.SX.sym("x", 4)
-    p = ca.SX.sym("p", 13)
+    p = ca.SX.sym("p", len(PARAM_ORDER))
     u = ca.SX.sym("u")
     sigma = ca.SX.sym("sigma")
     h = ca.SX.sym("h")
@@ -167,7 +168,7 @@ class MultipleShooting(Transcription):
         Returns
         -------
         casadi.Function
-            ``(x[4], p[13], u, sigma, h) -> (x_next[4], r_sub)``; ``r_sub`` is the
+            ``(x[4], p[15], u, sigma, h) -> (x_next[4], r_sub)``; ``r_sub`` is the
             relative angle after each inner step, rad.
         """
         try:

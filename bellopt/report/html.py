@@ -20,7 +20,8 @@ LOADS_COLUMNS = ("peak_horizontal_kN", "peak_vertical_kN", "horizontal_factor",
                  "tower_margin")
 
 _UNITS = {"M": "kg", "m": "kg", "B_b": "kg m²", "B_c": "kg m²", "L": "m", "l": "m",
-          "l_c": "m", "alpha": "rad", "D_c": "N m s", "D_b": "N m s", "k": "", "g": "m/s²"}
+          "l_c": "m", "alpha": "rad", "D_c": "N m s", "D_b": "N m s", "k": "", "g": "m/s²",
+          "motor_zone": "rad", "motor_wavenumber": "1/rad"}
 
 
 class ReportError(ParameterError):

@@ -16,7 +16,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..params import Bell, ParameterError
+from ..params import MOTOR_FIELDS, Bell, ParameterError
 
 __all__ = [
     "BELL_KEYS",
@@ -36,8 +36,8 @@ DEFAULT_RANGES = {"torque_gain": 0.05, "D_b": 0.2, "D_c": 0.2, "k": 0.2, "B_b": 
 #: over the four benchmark launch problems (the README's robustness section): the bell's
 #: damping, the yoke offset and the delivered torque, then the inertia.
 CORNER_PRIORITY = ("D_b", "lr", "torque_gain", "B_b", "D_c", "k")
-#: Bell fields an uncertainty range may be given for.
-BELL_KEYS = tuple(f.name for f in fields(Bell) if f.name != "name")
+#: Bell fields an uncertainty range may be given for (not the drive's zone and profile).
+BELL_KEYS = tuple(f.name for f in fields(Bell) if f.name not in ("name", *MOTOR_FIELDS))
 _KEYS = ("torque_gain", "lr") + BELL_KEYS
 
 

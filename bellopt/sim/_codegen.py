@@ -16,7 +16,8 @@ from pathlib import Path
 
 import casadi as ca
 
-from .model import MOTOR_ZONE, build_model
+from ..params import PARAM_ORDER
+from .model import build_model
 
 __all__ = ["generate_function", "generate_module", "KERNEL_FUNCTIONS", "MOTOR_OFF_FUNCTIONS", "write_module",
            "LOADS_FUNCTIONS", "generate_loads_module", "write_loads_module"]
@@ -154,8 +155,9 @@ def generate_module() -> str:
         "",
         "from ._trig import cos, sin, sincos  # noqa: F401 (used by whichever body needs it)",
         "",
-        "#: Half-width of the motor zone, rad (copied from bellopt.sim.model.MOTOR_ZONE).",
-        f"MOTOR_ZONE = {MOTOR_ZONE!r}",
+        "#: Index of the motor zone's half-width (rad) in the parameter vector",
+        "#: (bellopt.params.PARAM_ORDER; copied, as importing the CasADi model here is heavy).",
+        f"ZONE_INDEX = {PARAM_ORDER.index('motor_zone')!r}",
         "",
     ]
     n_p = model.free_rhs.numel_in(model.free_rhs.index_in("p"))

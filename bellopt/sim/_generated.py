@@ -2,15 +2,16 @@
 
 Regenerate with ``python -m bellopt.sim._codegen`` after changing bellopt/sim/model.py.
 """
-# casadi 3.8.2; body sha256 bbcff32833028996
+# casadi 3.8.2; body sha256 36cc486ff94173bd
 import math
 
 from numba import njit
 
 from ._trig import cos, sin, sincos  # noqa: F401 (used by whichever body needs it)
 
-#: Half-width of the motor zone, rad (copied from bellopt.sim.model.MOTOR_ZONE).
-MOTOR_ZONE = 0.20943951023931953
+#: Index of the motor zone's half-width (rad) in the parameter vector
+#: (bellopt.params.PARAM_ORDER; copied, as importing the CasADi model here is heavy).
+ZONE_INDEX = 12
 
 @njit(cache=True, inline='always')
 def free_rhs(x, p, u):
@@ -20,14 +21,14 @@ def free_rhs(x, p, u):
     o1 = w1
     w2 = p[3]
     w3 = u
-    w4 = 7.5
+    w4 = p[13]
     w5 = x[0]
     w4 = w4 * w5
     w4 = cos(w4)
     w3 = w3 * w4
     w4 = p[1]
     w6 = p[6]
-    w7 = p[12]
+    w7 = p[14]
     w6 = w6 - w7
     w8 = w4 * w6
     w9 = p[5]
@@ -110,14 +111,14 @@ def stuck_rhs(x, p, u, sigma):
     w1 = x[3]
     o1 = w1
     w2 = u
-    w3 = 7.5
+    w3 = p[13]
     w4 = x[0]
     w3 = w3 * w4
     w3 = cos(w3)
     w2 = w2 * w3
     w3 = p[1]
     w5 = p[6]
-    w6 = p[12]
+    w6 = p[14]
     w5 = w5 - w6
     w7 = w3 * w5
     w8 = p[5]
@@ -205,7 +206,7 @@ def impact(x, p):
     w5 = w4 * w4
     w5 = w3 * w5
     w2 = w2 - w5
-    w5 = p[12]
+    w5 = p[14]
     w4 = w4 - w5
     w4 = w4 * w4
     w3 = w3 * w4
@@ -277,7 +278,7 @@ def plastic(x, p):
     w5 = w4 * w4
     w5 = w3 * w5
     w2 = w2 - w5
-    w5 = p[12]
+    w5 = p[14]
     w4 = w4 - w5
     w4 = w4 * w4
     w3 = w3 * w4
@@ -339,7 +340,7 @@ def energy(x, p):
     w4 = w3 * w3
     w4 = w2 * w4
     w1 = w1 - w4
-    w4 = p[12]
+    w4 = p[14]
     w3 = w3 - w4
     w5 = w3 * w3
     w5 = w2 * w5
@@ -403,7 +404,7 @@ def momentum(x, p):
     w3 = w2 * w2
     w3 = w1 * w3
     w0 = w0 - w3
-    w3 = p[12]
+    w3 = p[14]
     w2 = w2 - w3
     w2 = w2 * w2
     w1 = w1 * w2
@@ -443,7 +444,7 @@ def free_rhs_off(x, p, u):
     w2 = p[3]
     w3 = p[1]
     w4 = p[6]
-    w5 = p[12]
+    w5 = p[14]
     w4 = w4 - w5
     w6 = w3 * w4
     w7 = p[5]
@@ -527,7 +528,7 @@ def stuck_rhs_off(x, p, u, sigma):
     o1 = w1
     w2 = p[1]
     w3 = p[6]
-    w4 = p[12]
+    w4 = p[14]
     w3 = w3 - w4
     w5 = w2 * w3
     w6 = p[5]
@@ -606,4 +607,4 @@ def stuck_rhs_off(x, p, u, sigma):
 @njit(cache=True, inline='always')
 def params_tuple(p):
     """The parameter vector as a tuple (kept in registers, no reference count)."""
-    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12],)
+    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12], p[13], p[14],)

@@ -2,7 +2,7 @@
 
 Regenerate with ``python -m bellopt.sim._codegen`` after changing bellopt/sim/model.py.
 """
-# casadi 3.8.2; body sha256 984829bf1a4dde65
+# casadi 3.8.2; body sha256 da420cb686e83615
 import math  # noqa: F401 (used by whichever body needs it)
 
 from numba import njit
@@ -14,7 +14,7 @@ from ._trig import cos, sin, sincos  # noqa: F401 (used by whichever body needs 
 def loads_free(x, p, u):
     w0 = p[0]
     w1 = p[4]
-    w2 = p[12]
+    w2 = p[14]
     w3 = w1 - w2
     w4 = w0 * w3
     w5 = p[1]
@@ -27,7 +27,7 @@ def loads_free(x, p, u):
     w7 = c10
     w8 = p[3]
     w9 = u
-    w10 = 7.5
+    w10 = p[13]
     w10 = w10 * w2
     w10 = cos(w10)
     w9 = w9 * w10
@@ -136,7 +136,7 @@ def loads_free(x, p, u):
 def loads_stuck(x, p, u, sigma):
     w0 = p[0]
     w1 = p[4]
-    w2 = p[12]
+    w2 = p[14]
     w3 = w1 - w2
     w4 = w0 * w3
     w5 = p[1]
@@ -148,7 +148,7 @@ def loads_stuck(x, p, u, sigma):
     s10, c10 = sincos(w2)
     w7 = c10
     w8 = u
-    w9 = 7.5
+    w9 = p[13]
     w9 = w9 * w2
     w9 = cos(w9)
     w8 = w8 * w9
@@ -252,7 +252,7 @@ def loads_stuck(x, p, u, sigma):
 def linear_momentum(x, p):
     w0 = p[0]
     w1 = p[4]
-    w2 = p[12]
+    w2 = p[14]
     w1 = w1 - w2
     w0 = w0 * w1
     w1 = p[1]
@@ -299,7 +299,7 @@ def linear_momentum(x, p):
 def bearing_impulse(x_minus, x_plus, p):
     w0 = p[0]
     w1 = p[4]
-    w2 = p[12]
+    w2 = p[14]
     w1 = w1 - w2
     w0 = w0 * w1
     w1 = p[1]

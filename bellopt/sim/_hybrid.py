@@ -26,9 +26,9 @@ IMPACT, STICK, RELEASE, ZONE_ENTER, ZONE_EXIT, MOTOR_REVERSE, BELL_TURN, CLAPPER
 # Guards (index into the guard vector).
 G_IMPACT_P, G_IMPACT_M, G_RELEASE, G_ZONE, G_BELL_DIR, G_CLAPPER_ZERO, G_CLAPPER_DIR = range(7)
 N_GUARDS = 7
-# Half-width of the motor zone, rad: one home, bellopt.sim.model.MOTOR_ZONE, copied into the
-# generated module by the code generator (importing the CasADi model here would be heavy).
-ZONE = G.MOTOR_ZONE
+# Index of the motor zone's half-width (rad) in the parameter vector p: one home,
+# bellopt.params.PARAM_ORDER, copied into the generated module by the code generator.
+ZI = G.ZONE_INDEX
 
 
 @njit(cache=True, _nrt=False)
@@ -38,10 +38,11 @@ def lam(x, p, u, sigma):
 
 
 @njit(cache=True, inline='always')
-def guards(x, lam_x, ds, opt, alpha, g):
+def guards(x, lam_x, ds, opt, p, g):
     """All guard values at ``x`` into ``g``; ``lam_x`` is the release guard there
     (from the right-hand side's evaluation, INACTIVE in free flight)."""
     mode, zone = ds[0], ds[2]
+    alpha, half = p[7], p[ZI]
     r = x[1] - x[0]
     if mode == 0:
         g[G_IMPACT_P] = alpha - r
@@ -52,7 +53,7 @@ def guards(x, lam_x, ds, opt, alpha, g):
         g[G_IMPACT_M] = INACTIVE
         g[G_RELEASE] = lam_x
     a = abs(x[0])
-    g[G_ZONE] = (ZONE - a) if zone == 1 else (a - ZONE)
+    g[G_ZONE] = (half - a) if zone == 1 else (a - half)
     g[G_BELL_DIR] = ds[3] * x[2] if (zone == 1 or opt.turns != 0) else INACTIVE
     g[G_CLAPPER_ZERO] = ds[4] * x[1] if opt.zero != 0 else INACTIVE
     g[G_CLAPPER_DIR] = ds[5] * x[3] if opt.turns != 0 else INACTIVE
@@ -69,7 +70,7 @@ def guard(i, x, p, u, ds, opt):
         return lam(x, p, u, ds[1]) if ds[0] == 1 else INACTIVE
     if i == G_ZONE:
         a = abs(x[0])
-        return (ZONE - a) if ds[2] == 1 else (a - ZONE)
+        return (p[ZI] - a) if ds[2] == 1 else (a - p[ZI])
     if i == G_BELL_DIR:
         return ds[3] * x[2] if (ds[2] == 1 or opt.turns != 0) else INACTIVE
     if i == G_CLAPPER_ZERO:
@@ -161,7 +162,7 @@ def any_fired(x, xnew, ds, armed, g0, g1):
 
 
 @njit(cache=True, inline='always')
-def _guard_and_rate(s, i, x, F, ds, opt, alpha):
+def _guard_and_rate(s, i, x, F, ds, opt, p):
     """Guard ``i`` (any but the release guard) at the fraction ``s`` of the step on the
     interpolant and its rate there in ``s`` (d/ds of the same interpolant: the rate in
     time over the step's length); ``(INACTIVE, 0)`` where :func:`guard` gives INACTIVE.
@@ -176,13 +177,13 @@ def _guard_and_rate(s, i, x, F, ds, opt, alpha):
         y0, d0 = dense_component_d(F, x, s, 0)
         r = y1 - y0
         if i == G_IMPACT_P:
-            return alpha - r, -(d1 - d0)
-        return alpha + r, d1 - d0
+            return p[7] - r, -(d1 - d0)
+        return p[7] + r, d1 - d0
     if i == G_ZONE:
         y, d = dense_component_d(F, x, s, 0)
         a = abs(y)
         da = d if y >= 0.0 else -d
-        return ((ZONE - a), -da) if ds[2] == 1 else ((a - ZONE), da)
+        return ((p[ZI] - a), -da) if ds[2] == 1 else ((a - p[ZI]), da)
     if i == G_BELL_DIR:
         if not (ds[2] == 1 or opt.turns != 0):
             return INACTIVE, 0.0
@@ -204,7 +205,7 @@ def _guard_at(tau, i, t, h, x, F, p, c, gate, ds, opt, xt):
     """Value of guard ``i`` at ``t + tau`` on the interpolant (the release guard evaluates
     the contact torque at the interpolated state, the others :func:`_guard_and_rate`)."""
     if i != G_RELEASE:
-        return _guard_and_rate(tau / h, i, x, F, ds, opt, p[7])[0]
+        return _guard_and_rate(tau / h, i, x, F, ds, opt, p)[0]
     dense_eval(F, x, tau / h, xt)
     return guard(i, xt, p, amp(t + tau, c) * gate, ds, opt)
 
@@ -239,7 +240,7 @@ def _first_positive(i, t, hh, x, F, p, c, gate, ds, opt, xt):
 
 
 @njit(cache=True, _nrt=False)
-def _newton(i, lo, glo, hi, ghi, hh, x, F, ds, opt, ttol, alpha):
+def _newton(i, lo, glo, hi, ghi, hh, x, F, ds, opt, ttol, p):
     """Zero of guard ``i`` bracketed by ``[lo, hi]``, by Newton's method on the interpolant
     (the guards' rates come with it), kept inside the bracket, which every evaluation
     narrows; once a step is below ``ttol / 2`` two probes close the bracket to ``ttol``.
@@ -256,7 +257,7 @@ def _newton(i, lo, glo, hi, ghi, hh, x, F, ds, opt, ttol, alpha):
     for _ in range(100):
         if hi - lo <= tol:
             break
-        gv, gd = _guard_and_rate(s, i, x, F, ds, opt, alpha)
+        gv, gd = _guard_and_rate(s, i, x, F, ds, opt, p)
         if gv < 0.0:
             hi = s
         elif gv > 0.0:
@@ -271,13 +272,13 @@ def _newton(i, lo, glo, hi, ghi, hh, x, F, ds, opt, ttol, alpha):
             # Converged: probe just around the root so that the bracket closes to ttol.
             a = max(s - 0.5 * tol, lo)
             b = min(s + 0.5 * tol, hi)
-            ga = _guard_and_rate(a, i, x, F, ds, opt, alpha)[0] if a > lo else 1.0
+            ga = _guard_and_rate(a, i, x, F, ds, opt, p)[0] if a > lo else 1.0
             if ga < 0.0:
                 hi = a
             elif a > lo:
                 lo = a
             if b < hi:
-                gb = _guard_and_rate(b, i, x, F, ds, opt, alpha)[0]
+                gb = _guard_and_rate(b, i, x, F, ds, opt, p)[0]
                 if gb < 0.0:
                     hi = b
                 elif gb > 0.0:
@@ -351,7 +352,7 @@ def _crossing(i, limit, t, hh, x, xnew, F, p, c, gate, ds, armed, g0, g1, opt, x
         return 0, hh
     if i == G_RELEASE:
         return 1, _illinois(i, lo, glo, hi, ghi, t, hh, x, F, p, c, gate, ds, opt, opt.ttol, xt)
-    return 1, _newton(i, lo, glo, hi, ghi, hh, x, F, ds, opt, opt.ttol, p[7])
+    return 1, _newton(i, lo, glo, hi, ghi, hh, x, F, ds, opt, opt.ttol, p)
 
 
 @njit(cache=True, inline='always')

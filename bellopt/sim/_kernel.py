@@ -35,7 +35,7 @@ from ._hybrid import (
     G_CLAPPER_DIR,
     G_CLAPPER_ZERO,
     N_GUARDS,
-    ZONE,
+    ZI,
     any_fired,
     contact_bound,
     guards,
@@ -119,7 +119,7 @@ def _start_rates(t, x, p, c, ds, opt, f, g):
     """f and the guards at ``(t, x)`` for the discrete state ``ds``."""
     u = amp(t, c) * float(ds[2] * ds[3])
     lam_x = rhs(x, p, u, ds[0], ds[1], f)
-    guards(x, lam_x, ds, opt, p[7], g)
+    guards(x, lam_x, ds, opt, p, g)
 
 
 @njit(cache=True)
@@ -134,7 +134,7 @@ def init_discrete(st, model, opt):
     amp0 = model.coefs[0, 0]
     ds[0] = 0
     ds[1] = 1
-    ds[2] = 1 if abs(x[0]) <= ZONE else 0
+    ds[2] = 1 if abs(x[0]) <= p[ZI] else 0
     d = np.empty(4)
     ds[3] = 1
     if x[2] != 0.0:
@@ -342,7 +342,7 @@ def run(st, model, opt, log, samples, t_end, work):
         # controller's size: keep it.
         if hh == h_lim and not rejected:
             h_next = max(h_next, h)
-        guards(xnew, lam1, ds, opt, p[7], g1)
+        guards(xnew, lam1, ds, opt, p, g1)
         fired = any_fired(x, xnew, ds, armed, g0, g1)
         dense = fired or (n_samp < samples.t.shape[0] and samples.t[n_samp] <= t + hh)
         if dense:

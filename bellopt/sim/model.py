@@ -10,10 +10,12 @@ Conventions
 - state ``x = (phi1, phi2, w1, w2)``: bell and clapper angles from the
   downward vertical (rad) and their rates (rad/s);
 - parameter vector ``p`` in the order :data:`bellopt.params.PARAM_ORDER`
-  (13 entries, the last one is ``l_r`` in m);
+  (15 entries: the bell's, the motor zone's half-width and profile wavenumber, and
+  last ``l_r`` in m);
 - ``u`` is the *signed, gated* motor amplitude (N m): ``A * s`` inside the
   motor zone (``s`` = the bell's direction of motion, +1 or -1) and 0
-  outside it. The motor torque is ``u cos(7.5 phi1)``. Keeping ``s`` and the
+  outside it. The motor torque is ``u cos(motor_wavenumber phi1)`` (``cos(7.5 phi1)``
+  for the reference drive). Keeping ``s`` and the
   zone as discrete states of the hybrid system, not as ``sgn``/``if`` in the
   equations, leaves every phase smooth;
 - relative angle ``r = phi2 - phi1``; contact on side ``sigma = +1`` at
@@ -22,19 +24,13 @@ Conventions
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 
 import casadi as ca
 
-from ..params import PARAM_ORDER
+from ..params import MOTOR_WAVENUMBER, MOTOR_ZONE, PARAM_ORDER
 
 __all__ = ["Model", "build_model", "MOTOR_ZONE", "MOTOR_WAVENUMBER"]
-
-#: Half-width of the motor zone, rad (12 degrees).
-MOTOR_ZONE = math.pi / 15
-#: The motor's torque profile is ``cos(MOTOR_WAVENUMBER * phi1)``; it vanishes at the zone edges.
-MOTOR_WAVENUMBER = 7.5
 
 
 @dataclass(frozen=True)
@@ -44,42 +40,42 @@ class Model:
     Attributes
     ----------
     free_rhs : casadi.Function
-        ``(x[4], p[13], u) -> xdot[4]``: free flight.
+        ``(x[4], p[15], u) -> xdot[4]``: free flight.
     stuck_rhs : casadi.Function
-        ``(x[4], p[13], u, sigma) -> (xdot[4], lam)``: clapper resting on the
+        ``(x[4], p[15], u, sigma) -> (xdot[4], lam)``: clapper resting on the
         bell on side ``sigma``; ``lam`` (N m) is the contact torque, positive
         while the clapper presses on the bell (release when it turns negative).
     impact : casadi.Function
-        ``(x[4], p[13]) -> (x_plus[4], E_d)``: restitution of the relative
+        ``(x[4], p[15]) -> (x_plus[4], E_d)``: restitution of the relative
         velocity by ``-sqrt(k)`` with angular momentum about o1 kept;
         ``E_d`` (J) is the kinetic energy lost.
     plastic : casadi.Function
-        ``(x[4], p[13]) -> (x_plus[4], E_d)``: the perfectly plastic impact
+        ``(x[4], p[15]) -> (x_plus[4], E_d)``: the perfectly plastic impact
         (relative velocity to zero, momentum kept), used when the clapper sticks.
     guards : casadi.Function
-        ``(x[4], p[13]) -> g[2]``: ``(alpha - r, alpha + r)``, positive in free flight.
+        ``(x[4], p[15]) -> g[2]``: ``(alpha - r, alpha + r)``, positive in free flight.
     energy : casadi.Function
-        ``(x[4], p[13]) -> (T, V)``: kinetic and potential energy, J.
+        ``(x[4], p[15]) -> (T, V)``: kinetic and potential energy, J.
     momentum : casadi.Function
-        ``(x[4], p[13]) -> H``: angular momentum about o1, kg m^2/s.
+        ``(x[4], p[15]) -> H``: angular momentum about o1, kg m^2/s.
     mass_matrix : casadi.Function
-        ``(x[4], p[13]) -> Mq[2x2]``.
+        ``(x[4], p[15]) -> Mq[2x2]``.
     motor_torque : casadi.Function
-        ``(x[4], u) -> M_t``: ``u cos(7.5 phi1)``, N m.
+        ``(x[4], p[15], u) -> M_t``: ``u cos(motor_wavenumber phi1)``, N m.
     loads_free : casadi.Function
-        ``(x[4], p[13], u) -> (H, V)``: force of the bearings on the tower in
+        ``(x[4], p[15], u) -> (H, V)``: force of the bearings on the tower in
         free flight, N (docs/model.rst, 'Loads on the bearings'): ``H``
         horizontal, positive towards ``+phi1``; ``V`` vertical, positive downwards.
     loads_stuck : casadi.Function
-        ``(x[4], p[13], u, sigma) -> (H, V)``: the same while the clapper is stuck on side ``sigma``.
+        ``(x[4], p[15], u, sigma) -> (H, V)``: the same while the clapper is stuck on side ``sigma``.
     linear_momentum : casadi.Function
-        ``(x[4], p[13]) -> (p_x, p_y)``: total linear momentum of bell and clapper, kg m/s
+        ``(x[4], p[15]) -> (p_x, p_y)``: total linear momentum of bell and clapper, kg m/s
         (``x`` horizontal towards ``+phi1``, ``y`` upwards).
     bearing_impulse : casadi.Function
-        ``(x_minus[4], x_plus[4], p[13]) -> (J_H, J_V)``: impulse of the bearings on the
+        ``(x_minus[4], x_plus[4], p[15]) -> (J_H, J_V)``: impulse of the bearings on the
         tower across an impact, N s, in the sign convention of ``H`` and ``V``.
     motor_reaction : casadi.Function
-        ``(x[4], u) -> R_t``: torque of the motor on the frame, N m (``-M_t``).
+        ``(x[4], p[15], u) -> R_t``: torque of the motor on the frame, N m (``-M_t``).
     """
 
     free_rhs: ca.Function
@@ -134,7 +130,7 @@ def build_model() -> Model:
     M12 = c
     M22 = B_c
     Mq = ca.vertcat(ca.horzcat(M11, M12), ca.horzcat(M12, M22))
-    motor = u * ca.cos(MOTOR_WAVENUMBER * phi1)
+    motor = u * ca.cos(P["motor_wavenumber"] * phi1)
     F1 = (motor + s * w2 ** 2 - (P["M"] * P["L_r"] + m * l_cr) * g * s1
           - P["D_b"] * w1 + P["D_c"] * (w2 - w1))
     F2 = -s * w1 ** 2 - m * g * l * s2 - P["D_c"] * (w2 - w1)
@@ -178,7 +174,7 @@ def build_model() -> Model:
     energy = ca.Function("energy", [x, p], [T_kin, V], ["x", "p"], ["T", "V"])
     momentum = ca.Function("momentum", [x, p], [H], ["x", "p"], ["H"])
     mass_matrix = ca.Function("mass_matrix", [x, p], [Mq], ["x", "p"], ["Mq"])
-    motor_torque = ca.Function("motor_torque", [x, u], [motor], ["x", "u"], ["M_t"])
+    motor_torque = ca.Function("motor_torque", [x, p, u], [motor], ["x", "p", "u"], ["M_t"])
 
     # Loads (docs/model.rst, 'Loads on the bearings'). Bell centre of gravity at
     # L_r (sin phi1, -cos phi1), clapper axis at l_cr (sin phi1, -cos phi1), clapper
@@ -209,7 +205,8 @@ def build_model() -> Model:
     bearing_impulse = ca.Function("bearing_impulse", [x_minus, x_plus, p],
                                   [-(pp[0] - pm[0]), pp[1] - pm[1]],
                                   ["x_minus", "x_plus", "p"], ["J_H", "J_V"])
-    motor_reaction = ca.Function("motor_reaction", [x, u], [-motor], ["x", "u"], ["R_t"])
+    motor_reaction = ca.Function("motor_reaction", [x, p, u], [-motor], ["x", "p", "u"],
+                                 ["R_t"])
     return Model(free_rhs=free_rhs, stuck_rhs=stuck_rhs, impact=impact, plastic=plastic,
                  guards=guards, energy=energy, momentum=momentum, mass_matrix=mass_matrix,
                  motor_torque=motor_torque, loads_free=loads_free, loads_stuck=loads_stuck,

@@ -453,3 +453,23 @@ def test_a_child_stopped_while_starting_is_reported_once():
     assert p.returncode == 130, p.stderr
     assert len(lines) == 1 and lines[0].startswith("bellopt: interrupted (SIGINT): nothing was "
                                                    "written (stopped while starting)"), p.stderr
+
+
+def test_a_signal_inside_the_compiler_is_recorded_not_raised():
+    """numba compiles through llvmlite's ctypes callbacks, which swallow an exception and
+    leave the process broken (a segfault): there the handler only records the signal (the
+    supervising parent stops the process after its grace period)."""
+    from bellopt import _interrupt
+
+    scope = {}
+    exec(compile("import sys\nframe = sys._getframe()\n", "/site/numba/core/fake.py", "exec"),
+         scope)
+    before = (_interrupt._state.signum, _interrupt._state.stopping, _interrupt._state.quiet)
+    try:
+        _interrupt._state.signum, _interrupt._state.stopping = None, False
+        _interrupt._raising_handler(signal.SIGINT, scope["frame"])  # must not raise
+        assert _interrupt._state.signum == signal.SIGINT
+        with pytest.raises(_interrupt.Interrupted):
+            _interrupt._raising_handler(signal.SIGINT, sys._getframe())
+    finally:
+        _interrupt._state.signum, _interrupt._state.stopping, _interrupt._state.quiet = before

@@ -58,6 +58,8 @@ def _write(tmp_path, text):
      r"D_b; give them"),
     (GOOD + "[bell]\nfile = 'nowhere.toml'\n", r"bell.file: .*nowhere.toml: no such bell file"),
     ("[design\n", r"not valid TOML"),
+    (GOOD + "[motor]\nprofile = 'square'\n", r"\[motor\]: motor profile must be one of cos, flat"),
+    (GOOD + "[motor]\nzone_deg = 120\n", r"\[motor\]: the zone's half-width must be below 90"),
 ])
 def test_bad_problem_is_refused(tmp_path, text, pattern):
     with pytest.raises(ProblemError, match=pattern):
@@ -87,3 +89,14 @@ def test_robustness_margins():
     assert m_lr == pytest.approx(0.01) and m_T == 0.0 and lower
     m_lr, _, _ = robustness_margins(cells, 0.01, 100.0, "a", column="s")
     assert m_lr == pytest.approx(0.02)
+
+
+def test_the_motor_table_gives_the_drive_s_zone_and_profile(tmp_path):
+    import math
+
+    p = load_problem(_write(tmp_path, GOOD + "[motor]\nzone_deg = 15\nprofile = 'flat'\n"
+                                             "amax = 500.0\n"))
+    assert p.bell.motor_zone == pytest.approx(math.radians(15)) and p.bell.motor_wavenumber == 0
+    assert p.motor.amax == 500.0
+    ref = load_problem(_write(tmp_path, GOOD))
+    assert ref.bell.motor_zone == math.pi / 15 and ref.bell.motor_wavenumber == 7.5

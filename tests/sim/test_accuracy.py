@@ -51,3 +51,31 @@ def test_amplitude_table_with_a_jump_agrees_with_scipy():
     t_ref = np.array([d["t"] for d in ref["impacts"]])
     assert len(ours.impacts) == len(t_ref) > 20
     np.testing.assert_allclose(ours.impacts.t, t_ref, rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("zone_deg, profile", [(15.0, "flat"), (9.0, "cos")])
+def test_another_motor_zone_and_profile_agree_with_scipy(zone_deg, profile):
+    """A drive other than the reference's (zone half-width and torque profile as bell
+    parameters) against the independent model with the same zone and profile."""
+    import dataclasses
+    import math
+
+    from bellopt import heart_of_lodz
+    from bellopt.params import motor_wavenumber
+
+    zone = math.radians(zone_deg)
+    k = motor_wavenumber(zone, profile)
+    bell = dataclasses.replace(heart_of_lodz(), motor_zone=zone, motor_wavenumber=k)
+    ours = simulate(bell, lr=0.0, torque=229.6, t_end=120.0)
+    ref = simulate_scipy(120.0, lr=0.0, amplitude=229.6, zone=zone, wavenumber=k)
+    t_ref = np.array([d["t"] for d in ref["impacts"]] + [d["t"] for d in ref["sticks"]])
+    t_ref.sort()
+    assert len(ours.impacts) == len(t_ref) > 5
+    np.testing.assert_allclose(ours.impacts.t, t_ref, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(ours.x, ref["final_state"], atol=1e-5)
+    # the zone edges are where the drive says
+    edges = ours.events.select("zone_exit").x_before[:, 0]
+    np.testing.assert_allclose(np.abs(edges), zone, atol=1e-9)
+    # and the other drive changes the motion: the reference drive's run differs
+    assert not np.array_equal(simulate(lr=0.0, torque=229.6, t_end=120.0).impacts.t[:5],
+                              ours.impacts.t[:5])

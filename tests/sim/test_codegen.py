@@ -21,7 +21,8 @@ def _random_inputs(f, n):
             if name == "x":
                 args.append(np.concatenate([RNG.uniform(-1.5, 1.5, 2), RNG.uniform(-3, 3, 2)]))
             elif name == "p":
-                p = bell.vector(RNG.uniform(-1.3, 0.23)) * RNG.uniform(0.8, 1.2, 13)
+                p = bell.vector(RNG.uniform(-1.3, 0.23))
+                p = p * RNG.uniform(0.8, 1.2, len(p))
                 args.append(p)
             elif name == "sigma":
                 args.append(float(RNG.choice([-1.0, 1.0])))

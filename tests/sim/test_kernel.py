@@ -8,6 +8,7 @@ import pytest
 from conftest import CELLS_SCRIPT
 
 import bellopt
+from bellopt.params import PARAM_ORDER
 from bellopt.sim import _hybrid
 from bellopt.sim.events import EVENT_KINDS, TRANSITIONS
 from bellopt.sim.model import MOTOR_ZONE
@@ -21,8 +22,9 @@ def _dynamics(events):
     return (events.t[keep], events.kind[keep], events.x_before[keep], events.x_after[keep])
 
 
-def test_motor_zone_is_the_model_s():
-    assert _hybrid.ZONE == MOTOR_ZONE
+def test_motor_zone_index_is_the_model_s():
+    assert _hybrid.ZI == PARAM_ORDER.index("motor_zone")
+    assert bellopt.heart_of_lodz().vector(0.0)[_hybrid.ZI] == MOTOR_ZONE
 
 
 def test_recording_passages_leaves_the_motion_bit_for_bit():
