@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..classify import classify
-from ..orbit.poincare import OrbitNotFound, poincare_orbit
+from ..orbit.periodic import OrbitNotFound
+from ..orbit.poincare import poincare_orbit
 from ..params import ParameterError
 from ..sim.simulator import simulate
 from .controller import ClosedLoopLaunch, ControllerSettings

@@ -21,7 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..classify import classify
-from ..orbit.poincare import OrbitNotFound, TargetOrbit, poincare_orbit, target_orbit
+from ..orbit.periodic import OrbitNotFound
+from ..orbit.poincare import TargetOrbit, poincare_orbit, target_orbit
 from ..params import Bell, ParameterError
 from ..sim.schedules import PiecewiseConstant
 from ..sim.simulator import LEAN, Simulator

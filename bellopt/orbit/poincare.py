@@ -19,7 +19,7 @@ from ..classify import classify
 from ..sim.simulator import NO_PASSAGES, Simulator, simulate
 from .periodic import OrbitNotFound
 
-__all__ = ["OrbitNotFound", "TargetOrbit", "run_scheme", "poincare_orbit", "target_orbit"]
+__all__ = ["TargetOrbit", "run_scheme", "poincare_orbit", "target_orbit"]
 
 _FD = 1e-7          # finite-difference step, rad and rad/s
 _OPTS = NO_PASSAGES
