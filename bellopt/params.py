@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._io import write_atomic
+from ._io import json_safe, write_atomic
 
 __all__ = ["Bell", "heart_of_lodz", "ParameterError", "PARAM_ORDER", "MOTOR_ZONE",
            "MOTOR_WAVENUMBER", "MOTOR_PROFILES", "motor_wavenumber", "motor_zone_from_degrees",
@@ -435,7 +435,7 @@ class BellFile:
 
     def to_dict(self) -> dict:
         """Plain-JSON form: the bell's fields plus base, scale, given, borrowed."""
-        return {"bell": {f.name: getattr(self.bell, f.name) for f in fields(self.bell)},
+        return {"bell": json_safe(self.bell),
                 "base": self.base, "scale": self.scale, "given": list(self.given),
                 "borrowed": list(self.borrowed), "where": self.where}
 

@@ -27,7 +27,7 @@ import json
 import math
 import platform
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -405,7 +405,7 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         "schemes": list(problem.schemes),
         "best": table.frame.iloc[0].to_dict() if len(table) and n_ok else None,
         "sensor": problem.motor.sensor, "launch_rule": LAUNCH_RULE,
-        "bell": {f.name: getattr(problem.bell, f.name) for f in fields(problem.bell)},
+        "bell": json_safe(problem.bell),  # the drive's fields only where not the reference's
         "uncertainty": dict(problem.uncertainty.to_dict(), plants=problem.plants,
                             seed=problem.seed),
         "settings": {"settled_at": problem.settled_at, "perceived_at": problem.perceived_at,

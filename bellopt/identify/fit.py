@@ -31,6 +31,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 from scipy.optimize import least_squares
 
+from .._io import json_safe
 from ..control.estimator import EstimatorSettings, _impact_residual, apply_estimate
 from ..control.staged import audible
 from ..params import MOTOR_FIELDS, Bell, ParameterError
@@ -245,7 +246,7 @@ class IdentifyResult:
                 "correlations": self.correlations, "kept_at_prior": self.kept,
                 "nuisance": self.nuisance, "residual": self.residual,
                 "uncertainty": self.uncertainty_ranges(), "tried": list(self.tried),
-                "bell": {f.name: getattr(self.bell, f.name) for f in fields(self.bell)},
+                "bell": json_safe(self.bell),
                 "stats": self.stats}
 
     def to_pandas(self):
