@@ -27,7 +27,7 @@ import json
 import math
 import platform
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -223,21 +223,47 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     -------
     SolveResult
     """
-    import casadi
-    import pandas as pd
-
-    # lazy: import time (a problem loads only the tasks it runs)
-    from .. import __version__
-    from ..continuation import tables as stab
-    from ..diagram.compute import compute_diagram
-
     say = log or (lambda msg: None)
     out = Path(results_dir) / problem.name
     out.mkdir(parents=True, exist_ok=True)
-    cache = _Cache(out / "cache.json")
-    timings = {}
+    run = _Run(problem=problem, out=out, cache=_Cache(out / "cache.json"), say=say,
+               workers=workers, progress=progress)
     grid = _grid(problem)
+    settled, perceived = _diagrams(run, grid)
+    cmap = _coexistence(run, grid, settled)
+    frame, columns = _judge_candidates(run, _candidate_frame(run, settled, perceived, cmap))
+    launches = []
+    if problem.optimise_launch and len(frame):
+        frame, launches = _launch_stage(run, frame, time_limit)
+    stability_rows = []
+    if (problem.optimise_launch if stability is None else stability) and len(frame):
+        stability_rows = _stability_stage(run, frame)
+    multi = _multi_scheme(run, cmap) if len(problem.schemes) > 1 else None
+    return _finish(run, grid, frame, columns, settled, perceived, cmap, multi, launches,
+                   stability_rows)
 
+
+@dataclass
+class _Run:
+    """What every stage of :func:`solve` reads: the problem, its output folder and cache,
+    the progress line, the diagram workers, and the stage timings it fills in."""
+
+    problem: Problem
+    out: Path
+    cache: _Cache
+    say: object  # say(str)
+    workers: int | None
+    progress: bool | None
+    timings: dict = field(default_factory=dict)
+
+
+def _diagrams(run: _Run, grid):
+    """The settled and the perceived diagram of the design range (resumed where cached)."""
+    # lazy: import time (a problem loads only the tasks it runs)
+    from ..diagram.compute import compute_diagram
+
+    problem, out, say, timings = run.problem, run.out, run.say, run.timings
+    workers, progress = run.workers, run.progress
     diagrams = {}
     for judge, at in (("settled", problem.settled_at), ("perceived", problem.perceived_at)):
         t0 = time.perf_counter()
@@ -249,6 +275,16 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
         say(f"{judge} diagram: {_reused(d.stats.get('cells_resumed', 0), len(d))} cells reused "
             f"from {out / 'diagrams' / judge}")
     settled, perceived = diagrams["settled"], diagrams["perceived"]
+    return settled, perceived
+
+
+def _coexistence(run: _Run, grid, settled):
+    """The multistability map (quadratic-launch diagram and hysteresis sweeps)."""
+    # lazy: import time (a problem loads only the tasks it runs)
+    from ..continuation import tables as stab
+
+    problem, out, cache, say, timings = run.problem, run.out, run.cache, run.say, run.timings
+    workers, progress = run.workers, run.progress
     t0 = time.perf_counter()
     say("multistability map (quadratic launch diagram and hysteresis sweeps)")
     key = _key("coexistence_sweeps", problem.bell, grid.x.to_dict(), grid.y.to_dict(),
@@ -260,9 +296,18 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     if sweeps is None:
         cache.put(key, {name: cmap.table[f"sweep_{name}"].tolist() for name, _, _ in SWEEPS})
     say(f"multistability map: hysteresis sweeps {'reused' if sweeps else 'computed'}")
-    coexist = cmap.table.set_index("cell")["stable_schemes"]
     timings["coexistence"] = time.perf_counter() - t0
 
+    return cmap
+
+
+def _candidate_frame(run: _Run, settled, perceived, cmap):
+    """One row per candidate design (the wanted scheme from rest), with its from-rest margins
+    and its quadratic launch."""
+    import pandas as pd
+
+    problem, cache, say, timings = run.problem, run.cache, run.say, run.timings
+    coexist = cmap.table.set_index("cell")["stable_schemes"]
     t0 = time.perf_counter()
     cand = _candidates(problem, settled, perceived)
     say(f"candidates: {len(cand)} design(s) with {' or '.join(problem.schemes)}; quadratic "
@@ -298,6 +343,12 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
     if len(cand):
         say(f"candidates: quadratic launch {_reused(cache.hits - hits0, len(cand))} reused")
     frame = pd.DataFrame(rows, columns=list(DESIGN_COLUMNS) + ["_launch"])
+    return frame
+
+
+def _judge_candidates(run: _Run, frame):
+    """Loads, scores, margins and the objective's order; the table's columns."""
+    problem, cache, say = run.problem, run.cache, run.say
     columns = list(DESIGN_COLUMNS)
     if problem.wants_loads:
         columns += _add_loads(problem, frame, cache, say)
@@ -322,52 +373,83 @@ def solve(problem: Problem, *, results_dir="results", workers: int | None = None
                    for k in ("constant", "quadratic")}
         rec = recommend_launch(nominal, sensor=problem.motor.sensor)
         frame.loc[idx, "recommended_why"] = rec.reason
-    launches = []
-    if problem.optimise_launch and len(frame):
-        t0 = time.perf_counter()
-        top = frame.head(problem.candidates).index
-        for idx in top:
-            r = frame.loc[idx]
-            lr, T, scheme = float(r["l_r"]), float(r["T"]), str(r["scheme"])
-            hits0 = cache.hits
-            say(f"launch optimisation at l_r = {lr:g} m, T = {T:g} N m ({scheme})")
-            comp = _launch(problem, lr, T, scheme, cache, time_limit, out, say)
-            say(f"launch optimisation at l_r = {lr:g} m, T = {T:g} N m: "
-                f"{'reused' if cache.hits > hits0 else 'computed'} ({comp['status']})")
-            launches.append(comp)
-            _fill_launches(frame, idx, comp)
-        timings["launch_optimisation"] = time.perf_counter() - t0
-        frame = _sort(frame, problem.objective, after_launches=True)
+    return frame, columns
 
-    stability_rows = []
-    if (problem.optimise_launch if stability is None else stability) and len(frame):
-        t0 = time.perf_counter()
-        top = list(frame.head(problem.candidates).index)
-        say(f"stability margins and basin stability of {len(top)} design(s)")
-        designs = [(float(frame.loc[i, "l_r"]), float(frame.loc[i, "T"]),
-                    str(frame.loc[i, "scheme"])) for i in top]
+
+def _launch_stage(run: _Run, frame, time_limit):
+    """Every launch kind compared on the best candidates (optimised, replayed on the plants)."""
+    problem, out, cache, say, timings = run.problem, run.out, run.cache, run.say, run.timings
+    launches = []
+    t0 = time.perf_counter()
+    top = frame.head(problem.candidates).index
+    for idx in top:
+        r = frame.loc[idx]
+        lr, T, scheme = float(r["l_r"]), float(r["T"]), str(r["scheme"])
         hits0 = cache.hits
-        got = stab.stability_for_rows(problem.bell, designs, cache, _key)
-        say(f"stability margins: {_reused(cache.hits - hits0, len(designs))} designs "
-            "reused")
-        for i, g in zip(top, got):
-            for col in stab.STABILITY_COLUMNS:
-                if col != "coexisting_schemes":
-                    v = getattr(g, col)
-                    frame.loc[i, col] = math.nan if v is None else v
-            frame.loc[i, "stability_margin_is_lower_bound"] = float(
-                g.stability_margin_is_lower_bound)
-            stability_rows.append({"l_r": float(frame.loc[i, "l_r"]),
-                                   "T": float(frame.loc[i, "T"]),
-                                   "scheme": str(frame.loc[i, "scheme"]), **g.to_dict()})
-        timings["stability"] = time.perf_counter() - t0
-    multi = None
-    if len(problem.schemes) > 1:
-        t0 = time.perf_counter()
-        multi = stab.multi_scheme_designs(cmap, problem.bell, problem.schemes, problem.lr,
-                                     problem.torque, limit=problem.candidates, cache=cache,
-                                     key_fn=_key, t_settle=problem.settled_at)
-        timings["multi_scheme"] = time.perf_counter() - t0
+        say(f"launch optimisation at l_r = {lr:g} m, T = {T:g} N m ({scheme})")
+        comp = _launch(problem, lr, T, scheme, cache, time_limit, out, say)
+        say(f"launch optimisation at l_r = {lr:g} m, T = {T:g} N m: "
+            f"{'reused' if cache.hits > hits0 else 'computed'} ({comp['status']})")
+        launches.append(comp)
+        _fill_launches(frame, idx, comp)
+    timings["launch_optimisation"] = time.perf_counter() - t0
+    frame = _sort(frame, problem.objective, after_launches=True)
+    return frame, launches
+
+
+def _stability_stage(run: _Run, frame) -> list:
+    """Stability margins (continuation) and basin stability of the best candidates."""
+    # lazy: import time (a problem loads only the tasks it runs)
+    from ..continuation import tables as stab
+
+    problem, cache, say, timings = run.problem, run.cache, run.say, run.timings
+    stability_rows = []
+    t0 = time.perf_counter()
+    top = list(frame.head(problem.candidates).index)
+    say(f"stability margins and basin stability of {len(top)} design(s)")
+    designs = [(float(frame.loc[i, "l_r"]), float(frame.loc[i, "T"]),
+                str(frame.loc[i, "scheme"])) for i in top]
+    hits0 = cache.hits
+    got = stab.stability_for_rows(problem.bell, designs, cache, _key)
+    say(f"stability margins: {_reused(cache.hits - hits0, len(designs))} designs "
+        "reused")
+    for i, g in zip(top, got):
+        for col in stab.STABILITY_COLUMNS:
+            if col != "coexisting_schemes":
+                v = getattr(g, col)
+                frame.loc[i, col] = math.nan if v is None else v
+        frame.loc[i, "stability_margin_is_lower_bound"] = float(
+            g.stability_margin_is_lower_bound)
+        stability_rows.append({"l_r": float(frame.loc[i, "l_r"]),
+                               "T": float(frame.loc[i, "T"]),
+                               "scheme": str(frame.loc[i, "scheme"]), **g.to_dict()})
+    timings["stability"] = time.perf_counter() - t0
+    return stability_rows
+
+
+def _multi_scheme(run: _Run, cmap):
+    """Designs where two or more wanted schemes are stable, each with its own launch."""
+    # lazy: import time (a problem loads only the tasks it runs)
+    from ..continuation import tables as stab
+
+    problem, cache, timings = run.problem, run.cache, run.timings
+    t0 = time.perf_counter()
+    multi = stab.multi_scheme_designs(cmap, problem.bell, problem.schemes, problem.lr,
+                                      problem.torque, limit=problem.candidates, cache=cache,
+                                      key_fn=_key, t_settle=problem.settled_at)
+    timings["multi_scheme"] = time.perf_counter() - t0
+    return multi
+
+
+def _finish(run: _Run, grid, frame, columns, settled, perceived, cmap, multi, launches,
+            stability_rows) -> SolveResult:
+    """Rank, report, and write the problem's files as one group."""
+    import casadi
+
+    # lazy: import time (a problem loads only the tasks it runs)
+    from .. import __version__
+
+    problem, out, cache, timings = run.problem, run.out, run.cache, run.timings
     frame, ranking, limits_error = _rank(problem, frame)
     table = DesignTable(frame[columns].reset_index(drop=True), problem.objective)
     status = "ok" if len(table) else "no_candidates"
