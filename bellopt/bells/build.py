@@ -11,6 +11,7 @@ axis at ``axis_z`` and ``pivot_z``.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import tomllib
@@ -19,7 +20,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ..params import DAMPING_EXPONENT, Bell, ParameterError, heart_of_lodz
+from .._io import json_safe
+from ..params import (
+    DAMPING_EXPONENT,
+    MOTOR_WAVENUMBER,
+    MOTOR_ZONE,
+    Bell,
+    ParameterError,
+    heart_of_lodz,
+    motor_fields,
+)
 from .geometry import (
     BELL_BRONZE_DENSITY,
     STANDARD_PROFILE_SOURCE,
@@ -245,7 +255,7 @@ class BellBuild:
     def to_dict(self) -> dict:
         """Plain-JSON form."""
         return {"status": self.status, "message": self.message,
-                "bell": {k: getattr(self.bell, k) for k in self.bell.__dataclass_fields__},
+                "bell": json_safe(self.bell),
                 "provenance": {k: {"kind": v[0], "how": v[1]} for k, v in self.provenance.items()},
                 "parts": {k: {"mass": p.mass, "z": p.z, "inertia": p.inertia}
                           for k, p in self.parts.items()},
@@ -283,6 +293,11 @@ class BellBuild:
                              f"{v:.6f} rad")
             else:
                 lines.append(f"{k} = {v!r}  # {_UNITS[k]}, {kind}: {how}")
+        if (b.motor_zone, b.motor_wavenumber) != (MOTOR_ZONE, MOTOR_WAVENUMBER):
+            profile = "flat" if b.motor_wavenumber == 0 else "cos"
+            lines += ["", "[motor]  # the drive, given",
+                      f"zone = {b.motor_zone!r}  # rad ({math.degrees(b.motor_zone):.6g} degrees)",
+                      f"profile = {json.dumps(profile)}"]
         lines += ["", "[provenance]"]
         lines += [f"{k} = {json.dumps(kind + ': ' + how)}" for k, (kind, how) in
                   self.provenance.items()]
@@ -465,7 +480,7 @@ def build_bell(*, clapper: Clapper, axis_z: float, profile: Profile | None = Non
     return BellBuild("ok", msg, bell, prov, parts, details)
 
 
-_SPEC = {"": {"name", "bell", "yoke", "clapper", "axis", "assumed"},
+_SPEC = {"": {"name", "bell", "yoke", "clapper", "axis", "assumed", "motor"},
          "bell": {"profile", "diameter", "mass", "density"},
          "yoke": {"mass", "z", "inertia", "box"},
          "clapper": {"pivot_z", "ball_diameter", "ball_at", "shaft_length", "shaft_diameter",
@@ -481,7 +496,8 @@ def build_from_spec(path) -> BellBuild:
     Tables ``[bell]`` (``profile`` CSV relative to the spec, or ``diameter`` and/or
     ``mass``; ``density``), ``[yoke]`` (``mass``, ``z``, ``inertia`` or ``box``),
     ``[clapper]`` (the :class:`Clapper` fields), ``[axis]`` (``z``), ``[assumed]``
-    (``D_b``, ``D_c``, ``k``, ``g`` to give instead of assume); ``name`` at top level.
+    (``D_b``, ``D_c``, ``k``, ``g`` to give instead of assume), ``[motor]`` (the drive's
+    ``zone_deg`` and ``profile``, default the reference drive's); ``name`` at top level.
 
     Parameters
     ----------
@@ -541,9 +557,13 @@ def build_from_spec(path) -> BellBuild:
                     raise ParameterError(f"yoke.{key} is required")
             yoke = Yoke(mass=y["mass"], z=y["z"], inertia=y.get("inertia"),
                         box=tuple(y["box"]) if "box" in y else None)
-        return build_bell(clapper=Clapper(**data["clapper"]), axis_z=data["axis"]["z"],
-                          profile=profile, diameter=b.get("diameter"), mass=b.get("mass"),
-                          density=b.get("density"), yoke=yoke,
-                          name=data.get("name", path.stem), **data.get("assumed", {}))
+        built = build_bell(clapper=Clapper(**data["clapper"]), axis_z=data["axis"]["z"],
+                           profile=profile, diameter=b.get("diameter"), mass=b.get("mass"),
+                           density=b.get("density"), yoke=yoke,
+                           name=data.get("name", path.stem), **data.get("assumed", {}))
+        if "motor" in data:  # the drive: given, not computed
+            drive = motor_fields(data["motor"], "[motor]")
+            built = dataclasses.replace(built, bell=dataclasses.replace(built.bell, **drive))
+        return built
     except ParameterError as exc:
         raise ParameterError(f"{path}: {exc}") from None

@@ -244,3 +244,21 @@ def test_catalogue_bells_are_rebuilt_from_their_specs(name):
     assert src.bell.alpha == pytest.approx(built.bell.alpha, abs=1e-15)
     assert built.parts["bell"].mass == pytest.approx(float(name[5:].replace("kg", "")
                                                            .replace("5t", "5000")))
+
+
+def test_a_spec_s_motor_table_gives_the_built_bell_its_drive(tmp_path):
+    import math
+    from pathlib import Path
+
+    from bellopt.bells import build_from_spec
+
+    root = Path(__file__).resolve().parents[2] / "problems" / "bells" / "specs"
+    text = (root / "bell_800kg.toml").read_text()
+    (tmp_path / "spec.toml").write_text(text + "\n[motor]\nzone_deg = 15\nprofile = \"flat\"\n")
+    built = build_from_spec(tmp_path / "spec.toml")
+    assert built.bell.motor_zone == pytest.approx(math.radians(15))
+    assert built.bell.motor_wavenumber == 0.0
+    (tmp_path / "bell.toml").write_text(built.to_toml())
+    assert read_bell(tmp_path / "bell.toml").bell == built.bell  # the file keeps the drive
+    plain = build_from_spec(root / "bell_800kg.toml")
+    assert "[motor]" not in plain.to_toml()  # the reference drive is not written
