@@ -45,7 +45,7 @@ class StartOrbit:
     system : PhaseSystem
     z : ndarray
         Solution vector of ``system``.
-    q : ndarray, shape (14,)
+    q : ndarray, shape (16,)
         Parameters ``(p, T)``.
     scheme : str
     info : str

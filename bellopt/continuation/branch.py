@@ -282,7 +282,7 @@ def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
     ----------
     bell : Bell
         The bell (``q0`` carries its fields, ``l_r`` and ``T``).
-    q0 : ndarray, shape (14,)
+    q0 : ndarray, shape (16,)
     param : str
         ``torque``, ``lr`` or a bell field; with ``direction``, a label of the path.
     target : float
@@ -295,7 +295,7 @@ def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
     options : ContinuationOptions, optional
     progress : callable, optional
         Called with each accepted :class:`BranchPoint`.
-    direction : ndarray, shape (14,), optional
+    direction : ndarray, shape (16,), optional
         Continue along the straight path ``q0 + lam * direction`` in all the parameters
         at once, ``lam`` from 0 to ``target``, instead of in ``param`` alone.
 
