@@ -407,7 +407,10 @@ def _summarise(name, rows, exists=None) -> LaunchRobustness:
         extra = dict(n_no_target_orbit=int(sum(r["status"] == "no_target_orbit" for r in inset)),
                      n_target_exists=int(keep.sum()), median_target_exists=m_e,
                      p95_target_exists=p_e, worst_target_exists=w_e)
-    robust, reason = robust_verdict(nominal, worst, n_missed)
+    if inset:
+        robust, reason = robust_verdict(nominal, worst, n_missed)
+    else:  # an empty uncertainty set: nothing was replayed, so nothing is known
+        robust, reason = False, "not replayed on any sampled plant (the uncertainty set is empty)"
     if extra.get("n_no_target_orbit"):
         reason += f" ({extra['n_no_target_orbit']} of them: the target has no stable orbit there)"
     peaks = [r["peak_torque"] for r in rows if math.isfinite(r["peak_torque"])]

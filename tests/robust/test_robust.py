@@ -284,3 +284,18 @@ def test_robust_open_loop_schedule_end_to_end(tmp_path, capsys):
     sched = PiecewiseConstant.from_csv(out / "schedule.csv")
     assert all(0.0 <= a <= 550.0 + 1e-9 for _, _, a in sched.rows)
     assert rep["validation"]["robustness"]["n_plants"] == 4
+
+
+def test_an_empty_uncertainty_set_calls_no_launch_robust():
+    """Replayed on the nominal plant alone, a launch's robustness is not known."""
+    from bellopt import heart_of_lodz
+    from bellopt.robust import OpenLoopLaunch, UncertaintySet, evaluate_launches, sample_plants
+    from bellopt.sim.schedules import Constant
+
+    bell = heart_of_lodz()
+    plants = sample_plants(UncertaintySet(ranges={}), bell, 0.0, n=2, seed=0)
+    ev = evaluate_launches([OpenLoopLaunch("constant", Constant(), lr=0.0)], plants,
+                           torque=229.6, target="falling_2", bell=bell, lr=0.0, t_settle=300.0,
+                           workers=1, check_target=False)
+    s = ev.summaries[0]
+    assert s.n_plants == 0 and not s.robust and "not replayed" in s.reason
