@@ -111,9 +111,11 @@ def _main(argv) -> int:
         msg = " ".join(str(exc).split())  # one line
         print(f"{PROG}: error: {msg}", file=sys.stderr)
         return EXIT_USAGE
-    except SystemError as exc:
-        # A signal handled inside a C extension's callback (numpy asking CasADi for an
-        # array) comes back as a SystemError whose cause is the interrupt.
+    except (SystemError, RuntimeError) as exc:
+        # A signal handled where Python wraps what is raised comes back as another error
+        # whose cause is the interrupt: a SystemError from a C extension's callback (numpy
+        # asking CasADi for an array), a RuntimeError from a class being built while a
+        # library is imported (matplotlib's __set_name__).
         intr = _interrupt_cause(exc)
         if intr is None:
             raise

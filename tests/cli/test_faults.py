@@ -473,3 +473,29 @@ def test_a_signal_inside_the_compiler_is_recorded_not_raised():
             _interrupt._raising_handler(signal.SIGINT, sys._getframe())
     finally:
         _interrupt._state.signum, _interrupt._state.stopping, _interrupt._state.quiet = before
+
+
+@pytest.mark.parametrize("wrapper", [RuntimeError, SystemError])
+def test_an_interrupt_wrapped_by_python_is_reported_as_one(monkeypatch, capsys, wrapper):
+    """A signal raised where Python wraps the exception (a class built during an import:
+    RuntimeError from __set_name__; a C callback: SystemError) is still an interrupt."""
+    import argparse
+    import types
+
+    import bellopt.cli as cli
+    from bellopt import _interrupt
+
+    def func(args):
+        try:
+            raise _interrupt.Interrupted(signal.SIGINT)
+        except _interrupt.Interrupted as exc:
+            raise wrapper("Error calling __set_name__") from exc
+
+    class P(argparse.ArgumentParser):
+        def parse_args(self, argv=None, namespace=None):
+            return types.SimpleNamespace(func=func, quiet=True)
+
+    monkeypatch.setattr(cli, "build_parser", lambda: P())
+    assert cli._main(["compare-launch"]) == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("bellopt: interrupted (SIGINT)"), err
