@@ -91,6 +91,15 @@ def _interrupt_cause(exc):
     return None
 
 
+def _interrupted(exc, args, argv) -> int:
+    """Print the one interrupted line (no further signal can cut it short) and return the
+    exit code, 128 + signal."""
+    _interrupt.reporting()
+    print(interrupted_line(exc, args, argv), file=sys.stderr)
+    _interrupt.reported(exc.exit_code)
+    return exc.exit_code
+
+
 def _main(argv) -> int:
     parser = build_parser()
     args = None
@@ -101,10 +110,7 @@ def _main(argv) -> int:
             with _progress.showing(None if not quiet else False):
                 return args.func(args)
     except _interrupt.Interrupted as exc:
-        _interrupt.reporting()
-        print(interrupted_line(exc, args, argv), file=sys.stderr)
-        _interrupt.reported(exc.exit_code)
-        return exc.exit_code
+        return _interrupted(exc, args, argv)
     except SystemExit as exc:  # --help, --version
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else EXIT_USAGE)
     except (UsageError, ParameterError) as exc:
@@ -119,10 +125,7 @@ def _main(argv) -> int:
         intr = _interrupt_cause(exc)
         if intr is None:
             raise
-        _interrupt.reporting()
-        print(interrupted_line(intr, args, argv), file=sys.stderr)
-        _interrupt.reported(intr.exit_code)
-        return intr.exit_code
+        return _interrupted(intr, args, argv)
     except BrokenPipeError:  # e.g. piped into head
         try:
             sys.stdout = open(os.devnull, "w")

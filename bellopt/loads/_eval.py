@@ -17,7 +17,6 @@ __all__ = ["bearing_forces", "impulses", "momenta", "run_loads"]
 _IMPACT, _STICK, _RELEASE = EVENT_CODE["impact"], EVENT_CODE["stick"], EVENT_CODE["release"]
 _ZONE_ENTER, _ZONE_EXIT = EVENT_CODE["zone_enter"], EVENT_CODE["zone_exit"]
 _REVERSE = EVENT_CODE["motor_reverse"]
-_WAVE_I = WAVENUMBER_INDEX  # the motor profile's wavenumber is p[_WAVE_I]
 
 
 @njit(cache=True, inline='always')
@@ -63,7 +62,7 @@ def run_loads(st, sx, et, ek, es, exb, exa, p, breaks, coefs, zone0, s0, out_s, 
             s = 1.0 if x[2] >= 0.0 else -1.0
             if x[2] == 0.0 and j == 0:
                 s = s0
-            mt = a * zone * s * np.cos(p[_WAVE_I] * x[0])
+            mt = a * zone * s * np.cos(p[WAVENUMBER_INDEX] * x[0])
             r = _hv(x, p, a * zone * s, mode, sigma)
             out_s[i, 0] = r[0]
             out_s[i, 1] = r[1]
