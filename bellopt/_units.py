@@ -14,13 +14,14 @@ __all__ = ["UNITS", "unit", "units_of", "units_of_columns"]
 #: Unit of each field name (SI; angles in rad).
 UNITS = {
     # lengths, m
-    "lr": "m", "l_r": "m", "L": "m", "l": "m", "l_c": "m", "free_lr": "m",
+    "lr": "m", "L": "m", "l": "m", "l_c": "m", "free_lr": "m",
     "margin_lr": "m", "robustness_margin_lr": "m", "stability_margin_lr": "m",
     # torques, N m
-    "torque": "N m", "T": "N m", "amax": "N m", "amin": "N m", "amplitude": "N m",
+    "torque": "N m", "amax": "N m", "amin": "N m", "amplitude": "N m",
     "amplitudes": "N m", "peak_torque": "N m", "peak_motor_torque": "N m",
-    "worst_peak_torque": "N m", "hold_torque": "N m", "margin_T": "N m",
-    "robustness_margin_T": "N m", "stability_margin_T": "N m", "target_amplitude": "N m",
+    "worst_peak_torque": "N m", "hold_torque": "N m", "margin_torque": "N m",
+    "robustness_margin_torque": "N m", "stability_margin_torque": "N m",
+    "target_amplitude": "N m",
     # times, s
     "t": "s", "t_start": "s", "t_end": "s", "at": "s", "window": "s", "time": "s",
     "period": "s", "half_period": "s", "duration": "s", "time_limit": "s", "hold_time": "s",
@@ -72,7 +73,7 @@ def unit(name: str) -> str | None:
     for s, u in _SUFFIX:
         if name.endswith(s):
             return u
-    if name.startswith(("T_min_", "T_max_")):
+    if name.startswith(("torque_min_", "torque_max_")):
         return "N m"
     return None
 

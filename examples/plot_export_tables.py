@@ -38,10 +38,11 @@ table = result.table
 print(result.status, "-", result.message)
 
 # %%
-# The formats. Units are SI: ``l_r`` m, ``T`` N m, margins m and N m,
+# The formats. Units are SI: ``lr`` m, ``torque`` N m, margins m and N m,
 # transient times s, energy J (see the user guide, 'Reading the outputs');
 # the spreadsheet gets them on a second sheet.
-UNITS = {"l_r": "m", "T": "N m", "robustness_margin_lr": "m", "robustness_margin_T": "N m",
+UNITS = {"lr": "m", "torque": "N m", "robustness_margin_lr": "m",
+         "robustness_margin_torque": "N m",
          "transient_constant": "s", "transient_quadratic": "s", "transient_optimised": "s",
          "max_energy_dissipated": "J", "peak_motor_torque": "N m"}
 table.to_csv(out / "designs.csv")                       # CSV

@@ -54,8 +54,9 @@ print(result.status, "-", result.message)
 # The design table, one row per candidate, sorted by the objective. It is
 # also on disk as ``design_table.csv`` (and ``design_table.md``).
 df = result.table.to_pandas()
-print(df[["l_r", "T", "scheme", "scheme_2min", "robustness_margin_lr", "robustness_margin_T",
-          "transient_constant", "transient_quadratic"]].to_string(index=False))
+print(df[["lr", "torque", "scheme", "scheme_2min", "robustness_margin_lr",
+          "robustness_margin_torque", "transient_constant", "transient_quadratic"]]
+      .to_string(index=False))
 
 same = pd.read_csv(result.out_dir / "design_table.csv")
 assert list(same.columns) == list(df.columns) and len(same) == len(df)
@@ -64,7 +65,7 @@ assert list(same.columns) == list(df.columns) and len(same) == len(df)
 # Plain pandas from here on: e.g. the candidates that are ``falling_2`` after
 # 2 minutes already, fastest constant-drive transient first.
 quick = df[df["scheme_2min"] == "falling_2"].sort_values("transient_constant")
-print(quick[["l_r", "T", "transient_constant"]].head().to_string(index=False))
+print(quick[["lr", "torque", "transient_constant"]].head().to_string(index=False))
 print("files:", sorted(p.name for p in result.out_dir.iterdir()))
 
 # %%

@@ -75,19 +75,19 @@ def test_design_stability_and_selecting_launch_keep_their_file_keys():
 
     margin = {"margin": 63.3, "lower_bound": False,
               "below": {"value": 166.3, "kind": "branch_point"}, "above": None}
-    ok = {"stability_margin_T": 63.3, "stability_margin_lr": 0.059,
+    ok = {"stability_margin_torque": 63.3, "stability_margin_lr": 0.059,
           "stability_margin_is_lower_bound": False, "basin_stability": 0.75,
-          "margin_T": margin, "margin_lr": dict(margin, lower_bound=True, below=None),
+          "margin_torque": margin, "margin_lr": dict(margin, lower_bound=True, below=None),
           "basin": {"share": 0.75}}
     got = DesignStability.from_dict(ok)
-    assert got.status == "ok" and got.margin_T.below.kind == "branch_point"
-    assert got.margin_lr.status == "lower_bound" and got.margin_T.above is None
+    assert got.status == "ok" and got.margin_torque.below.kind == "branch_point"
+    assert got.margin_lr.status == "lower_bound" and got.margin_torque.above is None
     assert list(got.to_dict().items()) == list(ok.items())
-    none = {"stability_margin_T": math.nan, "stability_margin_lr": math.nan,
+    none = {"stability_margin_torque": math.nan, "stability_margin_lr": math.nan,
             "stability_margin_is_lower_bound": False, "basin_stability": math.nan,
             "error": "no orbit"}
     got = DesignStability.from_dict(none)
-    assert got.status == "no_orbit" and got.message == "no orbit" and got.margin_T is None
+    assert got.status == "no_orbit" and got.message == "no orbit" and got.margin_torque is None
     assert list(got.to_dict()) == list(none) and got.to_dict()["error"] == "no orbit"
     sel = {"launch": None, "hold_torque": math.nan, "hold_time": math.nan, "validated": False}
     got = SelectingLaunch.from_dict(sel)

@@ -73,6 +73,8 @@ def cmd_solve(args) -> int:
 
     if problem.bell_note:
         print(f"note: {problem.bell_note}", file=sys.stderr)
+    for note in problem.notes:
+        print(f"note: {note}", file=sys.stderr)
 
     res = solve(problem, results_dir=args.results, workers=args.workers,
                 progress=None if not args.quiet else False, time_limit=args.time_limit, log=log)
@@ -87,7 +89,7 @@ def cmd_solve(args) -> int:
         print(f"  {rep.message} in {rep.wall_time:.2g} s")
     if len(res.table):
         best = res.table.frame.iloc[0]
-        print(f"  best: l_r = {best['l_r']:g} m, T = {best['T']:g} N m, {best['scheme']}, "
+        print(f"  best: l_r = {best['lr']:g} m, T = {best['torque']:g} N m, {best['scheme']}, "
               f"transient {best['transient_constant']:.4g} s (constant), "
               f"{best['transient_quadratic']:.4g} s (quadratic), "
               f"{best['transient_optimised']:.4g} s (optimised)")

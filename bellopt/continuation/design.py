@@ -1,7 +1,7 @@
 """Per-design stability figures for design tables: exact stability margins, basin stability,
 and launches that select one of several coexisting schemes.
 
-* :func:`stability_margin`: continue the design's orbit in ``T`` (or ``l_r``)
+* :func:`stability_margin`: continue the design's orbit in ``torque`` (or ``lr``)
   both ways to the first point where it loses stability, stops existing or
   stops being the design's scheme; the margin is the nearer distance.
 * :func:`design_stability`: both margins and the basin stability.
@@ -131,15 +131,15 @@ class DesignStability:
         (the figures are then NaN).
     message : str
         Empty, or why there is no orbit.
-    stability_margin_T : float
+    stability_margin_torque : float
         Margin in the torque, N m.
     stability_margin_lr : float
-        Margin in ``l_r``, m.
+        Margin in ``lr``, m.
     stability_margin_is_lower_bound : bool
         Either margin met no boundary within its reach.
     basin_stability : float
         Share of sampled disturbances that returned to the scheme.
-    margin_T, margin_lr : StabilityMargin or None
+    margin_torque, margin_lr : StabilityMargin or None
         The details of each margin (None with no orbit).
     basin : dict or None
         The basin stability's summary (:meth:`~bellopt.continuation.BasinResult.to_dict`,
@@ -148,23 +148,24 @@ class DesignStability:
 
     status: str
     message: str
-    stability_margin_T: float
+    stability_margin_torque: float
     stability_margin_lr: float
     stability_margin_is_lower_bound: bool
     basin_stability: float
-    margin_T: StabilityMargin | None = None
+    margin_torque: StabilityMargin | None = None
     margin_lr: StabilityMargin | None = None
     basin: dict | None = None
 
     def to_dict(self) -> dict:
         """The figures and details (with no orbit: the figures and ``error``)."""
-        d = {"stability_margin_T": self.stability_margin_T,
+        d = {"stability_margin_torque": self.stability_margin_torque,
              "stability_margin_lr": self.stability_margin_lr,
              "stability_margin_is_lower_bound": self.stability_margin_is_lower_bound,
              "basin_stability": self.basin_stability}
         if self.status != "ok":
             return dict(d, error=self.message)
-        return dict(d, margin_T=self.margin_T.to_dict(), margin_lr=self.margin_lr.to_dict(),
+        return dict(d, margin_torque=self.margin_torque.to_dict(),
+                    margin_lr=self.margin_lr.to_dict(),
                     basin=self.basin)
 
     @classmethod
@@ -179,7 +180,7 @@ class DesignStability:
         -------
         DesignStability
         """
-        fig = dict(stability_margin_T=d.get("stability_margin_T"),
+        fig = dict(stability_margin_torque=d.get("stability_margin_torque"),
                    stability_margin_lr=d.get("stability_margin_lr"),
                    stability_margin_is_lower_bound=d.get("stability_margin_is_lower_bound",
                                                          False),
@@ -187,8 +188,9 @@ class DesignStability:
         if "error" in d:
             return cls(status="no_orbit", message=d["error"], **fig)
         return cls(status="ok", message="", **fig,
-                   margin_T=StabilityMargin.from_dict(d["margin_T"]),
-                   margin_lr=StabilityMargin.from_dict(d["margin_lr"]), basin=d.get("basin"))
+                   margin_torque=StabilityMargin.from_dict(d["margin_torque"]),
+                   margin_lr=StabilityMargin.from_dict(d["margin_lr"]),
+                   basin=d.get("basin"))
 
 
 @dataclass(frozen=True)
@@ -317,9 +319,9 @@ def stability_margin(bell: Bell, *, lr: float, torque: float, scheme: str, param
 
 
 def design_stability(bell: Bell, *, lr: float, torque: float, scheme: str,
-                     reach_T: float = 150.0, reach_lr: float = 0.3, n_basin: int = 200,
+                     reach_torque: float = 150.0, reach_lr: float = 0.3, n_basin: int = 200,
                      seed: int = 0) -> DesignStability:
-    """Stability margins in ``T`` and ``l_r`` and the basin stability of one design.
+    """Stability margins in ``torque`` and ``lr`` and the basin stability of one design.
 
     Parameters
     ----------
@@ -327,7 +329,7 @@ def design_stability(bell: Bell, *, lr: float, torque: float, scheme: str,
     lr, torque : float
         The design, m and N m.
     scheme : str
-    reach_T, reach_lr : float
+    reach_torque, reach_lr : float
         Continuation range each way, N m and m.
     n_basin : int
         Sampled disturbances.
@@ -336,9 +338,9 @@ def design_stability(bell: Bell, *, lr: float, torque: float, scheme: str,
     Returns
     -------
     DesignStability
-        ``stability_margin_T`` (N m), ``stability_margin_lr`` (m),
+        ``stability_margin_torque`` (N m), ``stability_margin_lr`` (m),
         ``stability_margin_is_lower_bound``, ``basin_stability`` (share), and the
-        details: ``margin_T``, ``margin_lr``, ``basin`` (per kind).
+        details: ``margin_torque``, ``margin_lr``, ``basin`` (per kind).
         With no orbit of ``scheme`` at the design: status ``no_orbit``, NaNs, and the
         reason as the message (``error`` in ``to_dict()``).
     """
@@ -346,19 +348,19 @@ def design_stability(bell: Bell, *, lr: float, torque: float, scheme: str,
         st = start_orbit(bell, lr=lr, torque=torque, scheme=scheme)
     except OrbitNotFound as exc:
         return DesignStability(status="no_orbit", message=str(exc),
-                               stability_margin_T=math.nan, stability_margin_lr=math.nan,
+                               stability_margin_torque=math.nan, stability_margin_lr=math.nan,
                                stability_margin_is_lower_bound=False, basin_stability=math.nan)
     mT = stability_margin(bell, lr=lr, torque=torque, scheme=scheme, param="torque",
-                          reach=reach_T, step=2.0, start=st)
+                          reach=reach_torque, step=2.0, start=st)
     mL = stability_margin(bell, lr=lr, torque=torque, scheme=scheme, param="lr",
                           reach=reach_lr, step=0.005, start=st)
     basin = basin_stability(bell, lr=lr, torque=torque, scheme=scheme, n=n_basin, seed=seed,
                             orbit=st)
-    return DesignStability(status="ok", message="", stability_margin_T=mT.margin,
+    return DesignStability(status="ok", message="", stability_margin_torque=mT.margin,
                            stability_margin_lr=mL.margin,
                            stability_margin_is_lower_bound=bool(mT.lower_bound
                                                                 or mL.lower_bound),
-                           basin_stability=basin.share, margin_T=mT, margin_lr=mL,
+                           basin_stability=basin.share, margin_torque=mT, margin_lr=mL,
                            basin=basin.to_dict())
 
 

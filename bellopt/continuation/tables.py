@@ -18,7 +18,7 @@ from .design import DesignStability, SelectingLaunch, design_stability, selectin
 __all__ = ["STABILITY_COLUMNS", "grid_coexistence", "multi_scheme_designs", "stability_for_rows"]
 
 #: Columns added to a design table.
-STABILITY_COLUMNS = ("stability_margin_T", "stability_margin_lr", "coexisting_schemes",
+STABILITY_COLUMNS = ("stability_margin_torque", "stability_margin_lr", "coexisting_schemes",
                      "basin_stability")
 
 
@@ -51,13 +51,13 @@ def grid_coexistence(settled, *, bell, at: float, out_dir, workers=None, progres
 
 
 def stability_for_rows(bell, rows, cache, key_fn) -> list:
-    """:func:`~bellopt.continuation.design.design_stability` of each ``(lr, T, scheme)``, cached.
+    """:func:`~bellopt.continuation.design.design_stability` of each ``(lr, torque, scheme)``, cached.
 
     Parameters
     ----------
     bell : Bell
     rows : iterable of tuple
-        ``(lr, T, scheme)``, m, N m.
+        ``(lr, torque, scheme)``, m, N m.
     cache : object
         With ``get(key)`` and ``put(key, value)`` (JSON values).
     key_fn : callable
@@ -87,7 +87,7 @@ def stability_for_rows(bell, rows, cache, key_fn) -> list:
     return out
 
 
-def multi_scheme_designs(cmap, bell, schemes, lr_range, T_range, *, limit: int, cache, key_fn,
+def multi_scheme_designs(cmap, bell, schemes, lr_range, torque_range, *, limit: int, cache, key_fn,
                          t_settle: float):
     """Cells of the design range where two or more wanted schemes are stable, each with
     the launch that selects it.
@@ -98,10 +98,10 @@ def multi_scheme_designs(cmap, bell, schemes, lr_range, T_range, *, limit: int, 
     bell : Bell
     schemes : sequence of str
         The wanted schemes.
-    lr_range, T_range : Range
+    lr_range, torque_range : Range
         The design range (``lo``, ``hi``), m and N m.
     limit : int
-        Most cells examined (those with the most wanted schemes, then lowest ``T``).
+        Most cells examined (those with the most wanted schemes, then lowest torque).
     cache, key_fn
         As in :func:`stability_for_rows`.
     t_settle : float
@@ -110,7 +110,7 @@ def multi_scheme_designs(cmap, bell, schemes, lr_range, T_range, *, limit: int, 
     Returns
     -------
     pandas.DataFrame
-        One row per (cell, scheme): ``l_r``, ``T``, ``scheme``, ``launch``
+        One row per (cell, scheme): ``lr``, ``torque``, ``scheme``, ``launch``
         (``constant``, ``quadratic``, ``hold``), ``hold_torque`` (N m), ``hold_time`` (s),
         ``validated``; only cells where at least two wanted schemes got a validated launch.
     """
@@ -120,7 +120,8 @@ def multi_scheme_designs(cmap, bell, schemes, lr_range, T_range, *, limit: int, 
 
     t = cmap.table
     inside = ((t["lr"] >= lr_range.lo - 1e-9) & (t["lr"] <= lr_range.hi + 1e-9)
-              & (t["torque"] >= T_range.lo - 1e-9) & (t["torque"] <= T_range.hi + 1e-9))
+              & (t["torque"] >= torque_range.lo - 1e-9)
+              & (t["torque"] <= torque_range.hi + 1e-9))
     n_wanted = np.array([sum(x in schemes for x in str(s).split("|")) for s in t["stable_schemes"]])
     keep = inside.to_numpy() & (n_wanted >= 2)
     cells = sorted(zip(-n_wanted[keep], t["torque"].to_numpy()[keep], t["lr"].to_numpy()[keep],
@@ -137,8 +138,8 @@ def multi_scheme_designs(cmap, bell, schemes, lr_range, T_range, *, limit: int, 
                 cache.put(key, sel.to_dict())
             else:
                 sel = SelectingLaunch.from_dict(hit)
-            got.append({"l_r": lr, "T": T, "scheme": s, **sel.to_dict()})
+            got.append({"lr": lr, "torque": T, "scheme": s, **sel.to_dict()})
         if sum(g["validated"] for g in got) >= 2:
             rows += got
-    return pd.DataFrame(rows, columns=["l_r", "T", "scheme", "launch", "hold_torque",
+    return pd.DataFrame(rows, columns=["lr", "torque", "scheme", "launch", "hold_torque",
                                        "hold_time", "validated"])

@@ -12,9 +12,9 @@ def plot_pareto(frame, *, title: str = ""):
     Parameters
     ----------
     frame : pandas.DataFrame
-        Rows of a design table with ``transient_worst`` (s), ``stability_margin_T``
-        (N m), ``basin_stability``, ``pareto``, ``recommended_design``, ``l_r`` (m)
-        and ``T`` (N m).
+        Rows of a design table with ``transient_worst`` (s), ``stability_margin_torque``
+        (N m), ``basin_stability``, ``pareto``, ``recommended_design``, ``lr`` (m)
+        and ``torque`` (N m).
     title : str
 
     Returns
@@ -30,7 +30,7 @@ def plot_pareto(frame, *, title: str = ""):
 
     fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
     f = frame[frame["transient_worst"].notna()]
-    x = f["stability_margin_T"].astype(float)
+    x = f["stability_margin_torque"].astype(float)
     y = f["transient_worst"].astype(float).where(lambda v: v.map(math.isfinite))
     c = f["basin_stability"].astype(float)
     front = f["pareto"].astype(bool)
@@ -41,7 +41,7 @@ def plot_pareto(frame, *, title: str = ""):
     rec = f["recommended_design"].astype(bool)
     ax.scatter(x[rec], y[rec], marker="*", s=320, facecolors="none", edgecolors="magenta",
                linewidths=1.8, label="recommended")
-    for xi, yi, lr, T in zip(x, y, f["l_r"], f["T"]):
+    for xi, yi, lr, T in zip(x, y, f["lr"], f["torque"]):
         if math.isfinite(xi) and math.isfinite(yi):
             ax.annotate(f"({lr:g}, {T:g})", (xi, yi), textcoords="offset points",
                         xytext=(5, 4), fontsize=7)

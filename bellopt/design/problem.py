@@ -34,7 +34,7 @@ __all__ = ["Problem", "Range", "MotorLimits", "load_problem", "ProblemError", "O
 #: What a problem can optimise, and the design-table column it sorts by.
 OBJECTIVES = {
     "shortest_launch": "transient_best",
-    "smallest_motor": "T",
+    "smallest_motor": "torque",
     "largest_robustness": "robustness_score",
     "smallest_impact_energy": "max_energy_dissipated",
     "smallest_horizontal_load": "peak_horizontal_kN",
@@ -52,7 +52,7 @@ class Range:
     Attributes
     ----------
     lo, hi : float
-        Bounds, in the variable's unit (m for ``l_r``, N m for ``T``).
+        Bounds, in the variable's unit (m for ``lr``, N m for ``torque``).
     step : float
         Grid step, same unit; ignored for a single value.
     """
@@ -137,8 +137,11 @@ class Problem:
         Compute the robust open-loop launch for the best candidates (default: when
         the objective is robustness).
     min_margin : tuple of float
-        ``(l_r, T)``, m and N m: the smallest from-rest robustness margins a design must
-        have (``[target]`` ``min_margin_lr``, ``min_margin_T``; 0: no requirement).
+        ``(lr, torque)``, m and N m: the smallest from-rest robustness margins a design
+        must have (``[target]`` ``min_margin_lr``, ``min_margin_torque``; 0: no requirement).
+    notes : tuple of str
+        One line per deprecated key the file used (read under its current name); the
+        CLI prints each as a ``note:``.
     """
 
     name: str
@@ -166,6 +169,7 @@ class Problem:
     limits: dict = field(default_factory=dict)
     robust_open_loop: bool = False
     min_margin: tuple = (0.0, 0.0)
+    notes: tuple = ()
 
     @property
     def wants_loads(self) -> bool:
@@ -188,7 +192,7 @@ _SCHEMA = {
     "motor": {"amax": _NUM, "amin": _NUM, "braking": bool, "quadratic_D1": _NUM,
               "quadratic_D2": _NUM, "sensor": str, "zone_deg": _NUM, "zone": _NUM,
               "profile": str},
-    "target": {"schemes": list, "min_margin_lr": _NUM, "min_margin_T": _NUM},
+    "target": {"schemes": list, "min_margin_lr": _NUM, "min_margin_torque": _NUM},
     "objective": {"minimise": str, "maximise": str, "candidates": int, "weights": dict,
                   **{k: _NUM for k in LIMIT_KEYS}},
     "outputs": {"optimise_launch": bool, "figures": bool, "settled_at": _NUM,
@@ -202,6 +206,38 @@ _OBJECTIVE_WORDS = {("minimise", "launch_time"): "shortest_launch",
 #: How each objective is written in problem files (``minimise = "launch_time"``): the one
 #: name outputs use for it.
 OBJECTIVE_TEXT = {v: f"{k[0]} {k[1]}" for k, v in _OBJECTIVE_WORDS.items()}
+
+
+#: Deprecated problem-file keys: (table, old key) -> the key they are read as.
+DEPRECATED_KEYS = {("target", "min_margin_T"): "min_margin_torque",
+                   ("objective", "min_stability_margin_T"): "min_stability_margin_torque",
+                   ("objective.weights", "stability_margin_T"): "stability_margin_torque"}
+
+
+def _current_keys(data: dict, where: str):
+    """``data`` with every deprecated key of :data:`DEPRECATED_KEYS` under its current name,
+    and one note per such key. Giving a key under both names is a :class:`ProblemError`."""
+    data = dict(data)
+    notes = []
+    for (table, old), new in DEPRECATED_KEYS.items():
+        parts = table.split(".")
+        tab = data
+        for part in parts:
+            tab = tab.get(part) if isinstance(tab, dict) else None
+        if not isinstance(tab, dict) or old not in tab:
+            continue
+        if new in tab:
+            raise ProblemError(f"{where}: [{table}] gives both {old} and {new}; keep {new} "
+                               f"({old} is its deprecated name)")
+        node = data
+        for part in parts:  # copies on the way down: the caller's tables stay as they were
+            child = dict(node[part])
+            node[part] = child
+            node = child
+        node[new] = node.pop(old)
+        notes.append(f"{where}: [{table}] {old} is deprecated; read as {new} (rename it in "
+                     "the file)")
+    return data, tuple(notes)
 
 
 def _type_name(t):
@@ -283,6 +319,7 @@ def load_problem(path) -> Problem:
 def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
                       path: Path | None = None) -> Problem:
     """Validate a problem given as a dict (the parsed TOML)."""
+    data, notes = _current_keys(data, where)
     for key, value in data.items():
         if key in _SCHEMA and key != "":
             if not isinstance(value, dict):
@@ -353,7 +390,7 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
     if len(set(schemes)) != len(schemes):
         raise ProblemError(f"{where}: target.schemes lists a scheme twice")
     min_margin = []
-    for key, unit in (("min_margin_lr", "m"), ("min_margin_T", "N m")):
+    for key, unit in (("min_margin_lr", "m"), ("min_margin_torque", "N m")):
         v = target.get(key, 0.0)
         if not (math.isfinite(v) and v >= 0):
             raise ProblemError(f"{where}: target.{key} must be a number of {unit} >= 0, "
@@ -415,7 +452,7 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
                    weights={k: float(v) for k, v in weights.items()}, limits=limits,
                    robust_open_loop=out.get("robust_open_loop",
                                             objective == "largest_robustness"),
-                   min_margin=tuple(min_margin))
+                   min_margin=tuple(min_margin), notes=notes)
 
 
 def _uncertainty(table, where: str, bell: Bell, lr: Range, path: Path | None = None):

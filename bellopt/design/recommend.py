@@ -202,7 +202,7 @@ def recommend_launch(launches, *, sensor: str = DEFAULT_SENSOR) -> LaunchRecomme
 #: Design criteria: name -> (design-table column, sense: +1 larger is better, -1 smaller, unit).
 CRITERIA = {
     "launch_worst": ("transient_worst", -1, "s"),
-    "stability_margin_T": ("stability_margin_T", +1, "N m"),
+    "stability_margin_torque": ("stability_margin_torque", +1, "N m"),
     "stability_margin_lr": ("stability_margin_lr", +1, "m"),
     "basin_stability": ("basin_stability", +1, ""),
     "peak_motor_torque": ("peak_motor_torque", -1, "N m"),
@@ -351,12 +351,12 @@ def rank_designs(frame, *, weights=None, limits=None, scored: bool = True) -> De
     if not judged["meets_limits"].any():
         i = viol.idxmin()
         r = judged.loc[i]
-        closest = {"l_r": float(r["l_r"]), "T": float(r["T"]),
+        closest = {"lr": float(r["lr"]), "torque": float(r["torque"]),
                    **{k: float(r[CRITERIA[LIMIT_KEYS[k][0]][0]]) for k in limits}}
         lims = ", ".join(f"{k} = {v:g}" for k, v in limits.items())
         got = ", ".join(f"{CRITERIA[LIMIT_KEYS[k][0]][0]} = {closest[k]:.4g}" for k in limits)
         raise LimitsError(f"no candidate meets the limits {lims}; closest: l_r = "
-                          f"{closest['l_r']:g} m, T = {closest['T']:g} N m ({got})", closest)
+                          f"{closest['lr']:g} m, T = {closest['torque']:g} N m ({got})", closest)
     ok = judged[judged["meets_limits"]]
     # Larger is better on every column of M (the sense folded in); NaN counts as worst.
     M = np.column_stack([CRITERIA[c][1] * ok[CRITERIA[c][0]].to_numpy(float) for c in crit]) \
@@ -381,7 +381,7 @@ def rank_designs(frame, *, weights=None, limits=None, scored: bool = True) -> De
     best = idx[int(np.argmax(score))] if scored else idx[0]
     judged.loc[best, "recommended_design"] = True
     r = judged.loc[best]
-    return DesignRanking("ok", f"l_r = {float(r['l_r']):g} m, T = {float(r['T']):g} N m: "
+    return DesignRanking("ok", f"l_r = {float(r['lr']):g} m, T = {float(r['torque']):g} N m: "
                          f"score {float(r['design_score']):.3g} on a front of {int(front.sum())} "
                          f"of {len(judged)} judged candidate(s)", judged, best, crit, weights,
                          limits)

@@ -126,6 +126,20 @@ def _key(*parts) -> str:
     return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+#: Older top-level names of the launch and stability entries in a user's ``cache.json``,
+#: and the names they are read as: the cache's keys (hashes of the inputs) do not depend on
+#: them, so such an entry is still a hit and must read like a fresh one.
+_CACHED_NAMES = {"l_r": "lr", "T": "torque", "stability_margin_T": "stability_margin_torque",
+                 "margin_T": "margin_torque"}
+
+
+def _current_names(value):
+    """A cache entry with the design table's names (see :data:`_CACHED_NAMES`)."""
+    if isinstance(value, dict) and not _CACHED_NAMES.keys().isdisjoint(value):
+        return {_CACHED_NAMES.get(k, k): v for k, v in value.items()}
+    return value
+
+
 class _Cache:
     """Results of expensive per-design steps, keyed by their inputs (JSON file)."""
 
@@ -135,6 +149,9 @@ class _Cache:
             self.data = json.loads(path.read_text())
         except (OSError, ValueError):
             self.data = {}
+        if not isinstance(self.data, dict):  # not a cache: start afresh
+            self.data = {}
+        self.data = {k: _current_names(v) for k, v in self.data.items()}
         self.hits = 0
 
     def get(self, key):
@@ -314,20 +331,20 @@ def _candidate_frame(run: _Run, settled, perceived, cmap):
         f"launch of each")
     hits0 = cache.hits
     rows = []
-    cells = settled.table.rename(columns={"torque": "T"})
+    cells = settled.table
     for _, c in cand.iterrows():
         lr, T, scheme = float(c["lr"]), float(c["torque"]), str(c["scheme"])
-        m_lr, m_T, lower = robustness_margins(cells, lr, T, scheme, column="scheme")
+        m_lr, m_torque, lower = robustness_margins(cells, lr, T, scheme, column="scheme")
         key = _key("quadratic", problem.bell, lr, T, scheme, problem.settled_at,
                    *_quad_key(problem))
         q = cache.get(key)
         if q is None:
             q = _quadratic_transient(problem, lr, T, scheme)
             cache.put(key, list(q))
-        rows.append({"l_r": lr, "T": T, "scheme": scheme, "scheme_2min": c["scheme_2min"],
+        rows.append({"lr": lr, "torque": T, "scheme": scheme, "scheme_2min": c["scheme_2min"],
                      "scheme_settled": scheme, "robustness_margin_lr": m_lr,
-                     "robustness_margin_T": m_T, "margin_is_lower_bound": lower,
-                     "stability_margin_T": math.nan, "stability_margin_lr": math.nan,
+                     "robustness_margin_torque": m_torque, "margin_is_lower_bound": lower,
+                     "stability_margin_torque": math.nan, "stability_margin_lr": math.nan,
                      "stability_margin_is_lower_bound": math.nan,  # 1.0 / 0.0 once computed
                      "coexisting_schemes": coexist.get(int(c["cell"]), ""),
                      "basin_stability": math.nan,
@@ -354,7 +371,7 @@ def _judge_candidates(run: _Run, frame):
         columns += _add_loads(problem, frame, cache, say)
     steps = (problem.lr.step, problem.torque.step)
     frame["robustness_score"] = np.minimum(frame["robustness_margin_lr"] / steps[0],
-                                           frame["robustness_margin_T"] / steps[1])
+                                           frame["robustness_margin_torque"] / steps[1])
     frame["transient_best"] = frame[["transient_constant", "transient_quadratic"]].min(axis=1)
     if any(problem.min_margin):
         columns.append("margin_ok")
@@ -384,7 +401,7 @@ def _launch_stage(run: _Run, frame, time_limit):
     top = frame.head(problem.candidates).index
     for idx in top:
         r = frame.loc[idx]
-        lr, T, scheme = float(r["l_r"]), float(r["T"]), str(r["scheme"])
+        lr, T, scheme = float(r["lr"]), float(r["torque"]), str(r["scheme"])
         hits0 = cache.hits
         say(f"launch optimisation at l_r = {lr:g} m, T = {T:g} N m ({scheme})")
         comp = _launch(problem, lr, T, scheme, cache, time_limit, out, say)
@@ -407,7 +424,7 @@ def _stability_stage(run: _Run, frame) -> list:
     t0 = time.perf_counter()
     top = list(frame.head(problem.candidates).index)
     say(f"stability margins and basin stability of {len(top)} design(s)")
-    designs = [(float(frame.loc[i, "l_r"]), float(frame.loc[i, "T"]),
+    designs = [(float(frame.loc[i, "lr"]), float(frame.loc[i, "torque"]),
                 str(frame.loc[i, "scheme"])) for i in top]
     hits0 = cache.hits
     got = stab.stability_for_rows(problem.bell, designs, cache, _key)
@@ -420,8 +437,8 @@ def _stability_stage(run: _Run, frame) -> list:
                 frame.loc[i, col] = math.nan if v is None else v
         frame.loc[i, "stability_margin_is_lower_bound"] = float(
             g.stability_margin_is_lower_bound)
-        stability_rows.append({"l_r": float(frame.loc[i, "l_r"]),
-                               "T": float(frame.loc[i, "T"]),
+        stability_rows.append({"lr": float(frame.loc[i, "lr"]),
+                               "torque": float(frame.loc[i, "torque"]),
                                "scheme": str(frame.loc[i, "scheme"]), **g.to_dict()})
     timings["stability"] = time.perf_counter() - t0
     return stability_rows
@@ -540,7 +557,7 @@ def _add_loads(problem: Problem, frame, cache, say) -> list:
     say(f"loads of {len(frame)} candidate(s)")
     got_rows = []
     for idx in frame.index:
-        lr, T = float(frame.loc[idx, "l_r"]), float(frame.loc[idx, "T"])
+        lr, T = float(frame.loc[idx, "lr"]), float(frame.loc[idx, "torque"])
         launch = str(frame.loc[idx, "_launch"])
         key = _key("loads-2", problem.bell, lr, T, launch, problem.settled_at, repr(problem.belfry))
         got = cache.get(key)
@@ -560,7 +577,7 @@ def _margin_ok(frame, min_margin):
     lower bound (the grid's edge is nearer than another scheme) and falls short is not
     known to be enough: False."""
     return ((frame["robustness_margin_lr"] >= min_margin[0] - 1e-12)
-            & (frame["robustness_margin_T"] >= min_margin[1] - 1e-9)).astype(bool)
+            & (frame["robustness_margin_torque"] >= min_margin[1] - 1e-9)).astype(bool)
 
 
 def _acceptable(frame) -> np.ndarray:
@@ -758,7 +775,7 @@ def _launch(problem, lr, T, scheme, cache, time_limit, out, say=lambda m: None):
     best = rows.get("optimised", {})
     robustness = {sm.launch: sm.to_dict() for sm in comp.robustness.summaries}
     rec = recommend_launch(robustness, sensor=problem.motor.sensor)
-    entry = {"l_r": lr, "T": T, "scheme": scheme, "status": opt.status, "message": opt.message,
+    entry = {"lr": lr, "torque": T, "scheme": scheme, "status": opt.status, "message": opt.message,
              "transient_time": float(opt.transient_time) if opt.ok else math.nan,
              "peak_torque": float(best.get("peak_torque", math.nan)),
              "launches": [{k: r[k] for k in ("launch", "transient_time", "scheme_2min",
@@ -853,21 +870,22 @@ def _extra_kinds(problem) -> tuple:
 
 
 def _yoke_summary(table: DesignTable, schemes):
-    """One row per yoke of a several-scheme problem: where each scheme lies in T.
+    """One row per yoke of a several-scheme problem: where each scheme lies in torque.
 
-    Columns ``l_r`` (m), then per scheme ``T_min_<s>``, ``T_max_<s>`` (N m) and
+    Columns ``lr`` (m), then per scheme ``torque_min_<s>``, ``torque_max_<s>`` (N m) and
     ``cells_<s>``; in the order the yokes first appear in the sorted table.
     """
     import pandas as pd
 
     f = table.frame
     rows = []
-    for lr in dict.fromkeys(f["l_r"]):
-        g = f[f["l_r"] == lr]
-        row = {"l_r": lr}
+    for lr in dict.fromkeys(f["lr"]):
+        g = f[f["lr"] == lr]
+        row = {"lr": lr}
         for s in schemes:
-            T = g.loc[g["scheme"] == s, "T"]
-            row.update({f"T_min_{s}": T.min(), f"T_max_{s}": T.max(), f"cells_{s}": len(T)})
+            T = g.loc[g["scheme"] == s, "torque"]
+            row.update({f"torque_min_{s}": T.min(), f"torque_max_{s}": T.max(),
+                        f"cells_{s}": len(T)})
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -882,7 +900,7 @@ def _markdown_report(problem: Problem, table: DesignTable, message: str, yokes=N
             "over the sampled plants among the launches this drive can run (the rule: "
             "summary.json, launch_rule); the first row is the recommended design "
             "(design_rule).", "",
-            "Units: l_r m, T N m, margins m and N m (a margin marked as lower bound found no "
+            "Units: lr m, torque N m, margins m and N m (a margin marked as lower bound found no "
             "other scheme within the diagram), transient times s, energy J.", ""]
     text = "\n".join(head) + (table.to_markdown() if len(table) else "(no candidate)\n")
     if yokes is not None and len(yokes):
@@ -903,9 +921,9 @@ def _figures(problem, settled, perceived, table):
         ax = fig.axes[0]
         if len(table):
             f = table.frame
-            ax.plot(f["l_r"], f["T"], "o", mfc="none", mec="magenta", ms=7, mew=1.5,
+            ax.plot(f["lr"], f["torque"], "o", mfc="none", mec="magenta", ms=7, mew=1.5,
                     label="candidates")
-            ax.plot(f["l_r"].iloc[:1], f["T"].iloc[:1], "*", color="magenta", ms=16,
+            ax.plot(f["lr"].iloc[:1], f["torque"].iloc[:1], "*", color="magenta", ms=16,
                     label="best")
         files[name] = figure_bytes(fig, dpi=120)
     return files

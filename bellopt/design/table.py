@@ -14,8 +14,9 @@ __all__ = ["DesignTable", "robustness_margins", "DESIGN_COLUMNS", "LAUNCH_COLUMN
            "RANKING_COLUMNS"]
 
 #: Columns of a design table, in order (units: docs/guide/outputs.rst).
-DESIGN_COLUMNS = ("l_r", "T", "scheme", "scheme_2min", "scheme_settled", "robustness_margin_lr",
-                  "robustness_margin_T", "margin_is_lower_bound", "stability_margin_T",
+DESIGN_COLUMNS = ("lr", "torque", "scheme", "scheme_2min", "scheme_settled",
+                  "robustness_margin_lr", "robustness_margin_torque", "margin_is_lower_bound",
+                  "stability_margin_torque",
                   "stability_margin_lr", "stability_margin_is_lower_bound",
                   "coexisting_schemes", "basin_stability",
                   "transient_constant",
@@ -34,23 +35,24 @@ RANKING_COLUMNS = ("meets_limits", "pareto", "design_score", "recommended_design
 DESIGN_COLUMNS = DESIGN_COLUMNS + LAUNCH_COLUMNS + RANKING_COLUMNS
 
 
-def robustness_margins(cells, lr0: float, T0: float, scheme: str, *, column="scheme_settled"):
+def robustness_margins(cells, lr0: float, torque0: float, scheme: str, *,
+                       column="scheme_settled"):
     """Distance from a design to the nearest grid cell of another scheme.
 
-    Along the ``l_r`` axis at the design's ``T``, and along ``T`` at its ``l_r``.
+    Along the ``lr`` axis at the design's torque, and along ``torque`` at its ``lr``.
 
     Parameters
     ----------
     cells : pandas.DataFrame
-        Diagram cells with columns ``lr`` (m), ``T`` (N m) and ``column``.
-    lr0, T0 : float
+        Diagram cells with columns ``lr`` (m), ``torque`` (N m) and ``column``.
+    lr0, torque0 : float
         The design, m and N m; must be a cell of the grid.
     scheme : str
         The design's scheme.
 
     Returns
     -------
-    margin_lr, margin_T : float
+    margin_lr, margin_torque : float
         m and N m: the distance to the nearest cell of another scheme along
         the axis or, if a grid edge is nearer, the distance to that edge (a
         lower bound: beyond the edge the scheme is not known).
@@ -59,8 +61,8 @@ def robustness_margins(cells, lr0: float, T0: float, scheme: str, *, column="sch
     """
     out = []
     lower = False
-    for axis, other, v0 in (("lr", "T", lr0), ("T", "lr", T0)):
-        fixed = T0 if axis == "lr" else lr0
+    for axis, other, v0 in (("lr", "torque", lr0), ("torque", "lr", torque0)):
+        fixed = torque0 if axis == "lr" else lr0
         line = cells[np.isclose(cells[other], fixed, rtol=0, atol=1e-9)]
         vals = line[axis].to_numpy()
         diff = line[line[column] != scheme][axis].to_numpy()
@@ -83,7 +85,7 @@ class DesignTable:
     Attributes
     ----------
     frame : pandas.DataFrame
-        Columns :data:`DESIGN_COLUMNS`: ``l_r`` m, ``T`` N m, schemes, the grid-based
+        Columns :data:`DESIGN_COLUMNS`: ``lr`` m, ``torque`` N m, schemes, the grid-based
         from-rest margins ``robustness_margin_*`` (m, N m: distance to the nearest cell
         whose run from rest ends elsewhere), the exact ``stability_margin_*`` (N m, m:
         distance to where the scheme's orbit loses stability or stops existing, by

@@ -196,7 +196,7 @@ def _p(text: str) -> str:
 
 def _launch_entry(summary: dict, best: dict):
     for e in summary.get("launches") or []:
-        if math.isclose(e["l_r"], best["l_r"]) and math.isclose(e["T"], best["T"]):
+        if math.isclose(e["lr"], best["lr"]) and math.isclose(e["torque"], best["torque"]):
             return e
     return None
 
@@ -325,7 +325,7 @@ def _design_section(pg: _Page) -> str:
     summary, table, figs, best, folder = pg.summary, pg.table, pg.figs, pg.best, pg.folder
     rk = summary.get("design_ranking") or {}
     rows = [{"k": k, "v": best.get(c)} for k, c in (
-        ("l_r, m", "l_r"), ("T, N m", "T"), ("scheme", "scheme"),
+        ("l_r, m", "lr"), ("T, N m", "torque"), ("scheme", "scheme"),
         ("recommended launch", "recommended_launch"),
         ("its worst transient over the plants, s", "transient_worst"),
         ("its p95 transient, s", "transient_p95"),
@@ -344,8 +344,8 @@ def _design_section(pg: _Page) -> str:
                        ["k", "v"], ["limit / weight", "value"])
     judged = table[table["transient_worst"].notna()] if "transient_worst" in table else \
         table.iloc[0:0]
-    cols = [c for c in ("l_r", "T", "scheme", "recommended_launch", "transient_worst",
-                        "stability_margin_T", "stability_margin_lr", "basin_stability",
+    cols = [c for c in ("lr", "torque", "scheme", "recommended_launch", "transient_worst",
+                        "stability_margin_torque", "stability_margin_lr", "basin_stability",
                         "peak_motor_torque", *[c for c in LOADS_COLUMNS if c in table],
                         "meets_limits", "pareto", "design_score") if c in table]
     judged = judged.copy()
@@ -362,7 +362,7 @@ def _design_section(pg: _Page) -> str:
                 for r in _records(judged[cols])]
             y = [v if math.isfinite(v) else None for v in judged["transient_worst"]]
             fig = go.Figure(go.Scatter(
-                x=judged["stability_margin_T"], y=y, mode="markers",
+                x=judged["stability_margin_torque"], y=y, mode="markers",
                 marker=dict(size=14, color=judged["basin_stability"], colorscale="Viridis",
                             cmin=0, cmax=1, colorbar=dict(title="basin"),
                             symbol=["star" if r else ("circle" if p else "circle-open")
@@ -385,13 +385,13 @@ def _scheme_section(pg: _Page) -> str:
     figs, best, folder = pg.figs, pg.best, pg.folder
     rows = [{"k": k, "v": best.get(c)} for k, c in (
         ("scheme (settled)", "scheme"), ("scheme at the perceived judgement", "scheme_2min"),
-        ("stability margin in T, N m", "stability_margin_T"),
+        ("stability margin in T, N m", "stability_margin_torque"),
         ("stability margin in l_r, m", "stability_margin_lr"),
         ("stability margin only a lower bound", "stability_margin_is_lower_bound"),
         ("basin stability", "basin_stability"),
         ("coexisting stable schemes", "coexisting_schemes"),
         ("grid margin in l_r, m", "robustness_margin_lr"),
-        ("grid margin in T, N m", "robustness_margin_T"),
+        ("grid margin in T, N m", "robustness_margin_torque"),
         ("largest energy dissipated at one impact, J", "max_energy_dissipated"))]
     body = _table(rows, ["k", "v"], ["", ""], "kv")
     cells = folder / "diagram_cells.csv"
@@ -414,7 +414,7 @@ def _scheme_section(pg: _Page) -> str:
             x=lrs, y=Ts, z=z, text=text, hoverinfo="text", zmin=-0.5, zmax=n + 0.5,
             colorscale="Turbo", colorbar=dict(tickvals=list(range(len(schemes))),
                                               ticktext=schemes)))
-        fig.add_trace(figs.go.Scatter(x=[best["l_r"]], y=[best["T"]], mode="markers",
+        fig.add_trace(figs.go.Scatter(x=[best["lr"]], y=[best["torque"]], mode="markers",
                                       marker=dict(symbol="star", size=16, color="white",
                                                   line=dict(color="black", width=1)),
                                       hovertext=["recommended design"], hoverinfo="text"))

@@ -74,9 +74,9 @@ def test_sensor_decides_what_is_eligible():
 
 def _frame():
     return pd.DataFrame({
-        "l_r": [-0.96, -0.96, -1.0, -1.02], "T": [575.0, 550.0, 550.0, 600.0],
+        "lr": [-0.96, -0.96, -1.0, -1.02], "torque": [575.0, 550.0, 550.0, 600.0],
         "transient_worst": [50.0, 60.0, 70.0, math.nan],
-        "stability_margin_T": [150.0, 150.0, 100.0, 10.0],
+        "stability_margin_torque": [150.0, 150.0, 100.0, 10.0],
         "stability_margin_lr": [0.3, 0.3, 0.4, 0.1], "basin_stability": [0.91, 0.915, 0.9, 0.5],
         "peak_motor_torque": [4955.0, 4383.0, 4709.0, 5000.0]})
 
@@ -93,7 +93,7 @@ def test_pareto_front_and_score():
     f = rank_designs(g).frame
     assert not f.loc[2, "pareto"] and math.isnan(f.loc[2, "design_score"])
     # weights decide: only the launch counts -> the fastest worst case
-    r = rank_designs(_frame(), weights={"launch_worst": 1, "stability_margin_T": 0,
+    r = rank_designs(_frame(), weights={"launch_worst": 1, "stability_margin_torque": 0,
                                         "stability_margin_lr": 0, "basin_stability": 0,
                                         "peak_motor_torque": 0})
     assert r.recommended == 0
@@ -132,10 +132,10 @@ def test_problem_file_errors(patch, match):
 def test_problem_file_keys():
     p = problem_from_dict({**BASE, "motor": {"sensor": "zone-switch"},
                            "objective": {"maximise": "robustness", "max_launch_worst": 60,
-                                         "min_stability_margin_T": 20,
+                                         "min_stability_margin_torque": 20,
                                          "weights": {"launch_worst": 2}}})
     assert p.motor.sensor == "zone-switch" and p.robust_open_loop
-    assert p.limits == {"max_launch_worst": 60.0, "min_stability_margin_T": 20.0}
+    assert p.limits == {"max_launch_worst": 60.0, "min_stability_margin_torque": 20.0}
     assert p.weights == {"launch_worst": 2.0}
     q = problem_from_dict(BASE)
     assert q.motor.sensor == "none" and not q.robust_open_loop
@@ -166,7 +166,7 @@ def test_shipped_tables_recommend_the_worst_case_best(folder):
         for k in LAUNCH_KINDS:
             other = row[f"worst_{k}"]
             if k in eligible and not (isinstance(other, float) and math.isnan(other)):
-                assert worst <= other, (folder.name, row["l_r"], row["T"], rec, k)
+                assert worst <= other, (folder.name, row["lr"], row["torque"], rec, k)
                 checked += 1
     assert checked > 0
     # each evaluated launch says where it lands; one that reaches the row's scheme on the

@@ -48,7 +48,7 @@ def test_outputs_and_table(solved):
     assert len(t) >= 2 and set(t["scheme_settled"]) == {"falling_2"}
     # sorted by the objective: smallest impact energy first
     assert t["max_energy_dissipated"].is_monotonic_increasing
-    assert (t["robustness_margin_lr"] >= 0).all() and (t["robustness_margin_T"] >= 0).all()
+    assert (t["robustness_margin_lr"] >= 0).all() and (t["robustness_margin_torque"] >= 0).all()
     assert t["transient_constant"].between(0, 900).all()
     s = json.loads((out / "summary.json").read_text())
     prov = s["provenance"]
@@ -88,6 +88,6 @@ def test_two_schemes_by_torque_gives_a_yoke_summary(tmp_path):
     assert len(yokes) >= 1
     # every listed yoke gives both schemes, falling_1 below falling_2 in torque
     assert (yokes["cells_falling_1"] > 0).all() and (yokes["cells_falling_2"] > 0).all()
-    assert (yokes["T_min_falling_1"] < yokes["T_max_falling_2"]).all()
+    assert (yokes["torque_min_falling_1"] < yokes["torque_max_falling_2"]).all()
     assert set(res.table.frame["scheme"]) == {"falling_1", "falling_2"}
     assert "Yokes that give every wanted scheme" in (tmp_path / "two" / "design_table.md").read_text()

@@ -69,20 +69,20 @@ def test_bad_belfry_table_is_refused(tmp_path, body, word):
 
 
 def test_min_margins_mark_designs_and_decide_the_best(solved, tmp_path):
-    """``[target] min_margin_lr/_T``: designs short of either margin get ``margin_ok =
+    """``[target] min_margin_lr/_torque``: designs short of either margin get ``margin_ok =
     False``, come after those that meet both and are never the best."""
     t0 = pd.read_csv(solved.out_dir / "design_table.csv")
-    # the grid's smallest l_r margin and its largest T margin: some designs fall short
+    # the grid's smallest lr margin and its largest torque margin: some designs fall short
     lr_need = float(t0["robustness_margin_lr"].min())
-    T_need = float(t0["robustness_margin_T"].max())
+    T_need = float(t0["robustness_margin_torque"].max())
     text = PROBLEM.format(limit=1.5).replace(
         'schemes = ["falling_2"]',
-        f'schemes = ["falling_2"]\nmin_margin_lr = {lr_need}\nmin_margin_T = {T_need}')
+        f'schemes = ["falling_2"]\nmin_margin_lr = {lr_need}\nmin_margin_torque = {T_need}')
     p = solved.out_dir.parent.parent / "p_margins.toml"
     p.write_text(text)
     got = solve(load_problem(p), results_dir=solved.out_dir.parent, workers=1, progress=False)
     t = pd.read_csv(got.out_dir / "design_table.csv")
-    meets = (t["robustness_margin_lr"] >= lr_need - 1e-12) & (t["robustness_margin_T"] >= T_need - 1e-9)
+    meets = (t["robustness_margin_lr"] >= lr_need - 1e-12) & (t["robustness_margin_torque"] >= T_need - 1e-9)
     assert (t["margin_ok"] == meets).all()
     assert 0 < meets.sum() < len(t)  # the limits cut: the check could fail either way
     ok = (t["margin_ok"] & t["belfry_ok"]).tolist()
@@ -114,7 +114,7 @@ def test_shipped_belfry_redesign_recommends_a_design_within_its_margins_and_limi
     assert prob.min_margin == (0.1, 50.0)
     best = t.iloc[0]
     assert best["robustness_margin_lr"] >= prob.min_margin[0] - 1e-12
-    assert best["robustness_margin_T"] >= prob.min_margin[1] - 1e-9
+    assert best["robustness_margin_torque"] >= prob.min_margin[1] - 1e-9
     assert best["belfry_ok"] and best["margin_ok"] and best["scheme"] == "falling_2"
     ok = (t["margin_ok"] & t["belfry_ok"]).tolist()
     assert ok == sorted(ok, reverse=True)

@@ -144,7 +144,7 @@ def test_every_number_comes_from_the_result_files(small, tmp_path):
     page = write_report(small, out=tmp_path / "small.html", interactive=False).path
     shown = _check_numbers(page, small)
     s = json.loads((small / "summary.json").read_text())
-    assert fmt(s["best"]["T"]) in shown and fmt(s["best"]["l_r"]) in shown
+    assert fmt(s["best"]["torque"]) in shown and fmt(s["best"]["lr"]) in shown
     for folder in _shipped():  # with launches, pushes and robustness
         _check_numbers(write_report(folder, out=tmp_path / f"{folder.name}.html").path, folder)
 
