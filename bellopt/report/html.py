@@ -183,6 +183,10 @@ def _load(folder: Path):
     except (OSError, ValueError) as exc:
         raise ReportError(f"{folder}: cannot read the results ({exc}); re-run 'bellopt solve'") \
             from None
+    if len(table.columns) and "lr" not in table.columns:  # e.g. the columns l_r, T
+        raise ReportError(f"{folder}: design_table.csv has no lr column (an older bellopt "
+                          "wrote it); re-run 'bellopt solve PROBLEM.toml' (it reuses its "
+                          "cache.json) and then the report")
     return summary, table
 
 

@@ -185,6 +185,18 @@ def test_folder_without_results_names_the_command(tmp_path, capsys):
     assert "bellopt solve" in capsys.readouterr().err
 
 
+def test_a_table_without_the_lr_column_asks_for_a_re_run(tmp_path, capsys):
+    folder = tmp_path / "old"
+    shutil.copytree(SOLVED, folder)
+    t = folder / "design_table.csv"
+    head, rest = t.read_text().split("\n", 1)
+    t.write_text(head.replace("lr,torque,", "l_r,T,", 1) + "\n" + rest)
+    with pytest.raises(ReportError, match="no lr column.*re-run 'bellopt solve"):
+        write_report(folder)
+    assert main(["report", str(folder)]) == 2
+    assert "re-run 'bellopt solve" in capsys.readouterr().err
+
+
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
