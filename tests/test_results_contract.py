@@ -2,6 +2,7 @@
 and every task's entry function reachable from ``import bellopt``."""
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 import sys
@@ -75,19 +76,36 @@ def test_design_stability_and_selecting_launch_keep_their_file_keys():
 
     margin = {"margin": 63.3, "lower_bound": False,
               "below": {"value": 166.3, "kind": "branch_point"}, "above": None}
+    basin = {"status": "ok", "message": "75.0% of 4 disturbances return to falling_2",
+             "scheme": "falling_2", "lr": 0.0, "torque": 229.6, "n": 4, "seed": 0,
+             "share": 0.75, "per_kind": {"bell_velocity": {"n": 4, "returned": 3, "share": 0.75,
+                                                           "goes_to": {"falling_1": 1}}},
+             "options": {"bell_velocity": 0.3, "clapper_angle": 0.15, "clapper_velocity": 0.5,
+                         "dip_min": 2.0, "dip_max": 5.0, "return_tol": 1e-3, "t_max": 600.0,
+                         "check_every": 30.0, "scale_with_bell": False},
+             "wall_time": 12.5}
     ok = {"stability_margin_torque": 63.3, "stability_margin_lr": 0.059,
           "stability_margin_is_lower_bound": False, "basin_stability": 0.75,
           "margin_torque": margin, "margin_lr": dict(margin, lower_bound=True, below=None),
-          "basin": {"share": 0.75}}
+          "basin": basin}
     got = DesignStability.from_dict(ok)
     assert got.status == "ok" and got.margin_torque.below.kind == "branch_point"
     assert got.margin_lr.status == "lower_bound" and got.margin_torque.above is None
+    assert got.basin.share == 0.75 and got.basin.per_kind["bell_velocity"]["returned"] == 3
     assert list(got.to_dict().items()) == list(ok.items())
+    # through JSON (as the cache and summary.json hold it): the same keys and values
+    again = DesignStability.from_dict(json.loads(json.dumps(got.to_dict())))
+    assert again == got and json.dumps(again.to_dict()) == json.dumps(ok)
+    # a basin summary's options are kept as stored (one from before scale_with_bell too)
+    older = dict(ok, basin=dict(basin, options={k: v for k, v in basin["options"].items()
+                                                if k != "scale_with_bell"}))
+    assert json.dumps(DesignStability.from_dict(older).to_dict()) == json.dumps(older)
     none = {"stability_margin_torque": math.nan, "stability_margin_lr": math.nan,
             "stability_margin_is_lower_bound": False, "basin_stability": math.nan,
             "error": "no orbit"}
     got = DesignStability.from_dict(none)
     assert got.status == "no_orbit" and got.message == "no orbit" and got.margin_torque is None
+    assert got.basin is None
     assert list(got.to_dict()) == list(none) and got.to_dict()["error"] == "no orbit"
     sel = {"launch": None, "hold_torque": math.nan, "hold_time": math.nan, "validated": False}
     got = SelectingLaunch.from_dict(sel)

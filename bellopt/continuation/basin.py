@@ -35,7 +35,7 @@ from ..sim.simulator import LEAN, Simulator
 from .api import StartOrbit, start_orbit
 from .orbits import start_offset, start_state
 
-__all__ = ["DISTURBANCES", "BasinOptions", "BasinResult", "basin_stability"]
+__all__ = ["DISTURBANCES", "BasinOptions", "BasinResult", "BasinSummary", "basin_stability"]
 
 #: Disturbance kinds, in sampling order.
 DISTURBANCES = ("bell_velocity", "clapper", "missed_push", "missed_two_pushes", "double_push",
@@ -156,17 +156,86 @@ class BasinResult:
     wall_time: float = math.nan
 
     def to_dict(self) -> dict:
-        """Summary (no per-sample rows)."""
-        return {"status": self.status, "message": self.message, "scheme": self.scheme,
-                "lr": self.lr, "torque": self.torque, "n": self.n, "seed": self.seed,
-                "share": self.share, "per_kind": self.per_kind,
-                "options": dict(self.options.__dict__), "wall_time": self.wall_time}
+        """Summary (no per-sample rows): :meth:`BasinSummary.to_dict` of :meth:`summary`."""
+        return self.summary().to_dict()
+
+    def summary(self) -> BasinSummary:
+        """The result without its per-sample rows.
+
+        Returns
+        -------
+        BasinSummary
+        """
+        return BasinSummary(status=self.status, message=self.message, scheme=self.scheme,
+                            lr=self.lr, torque=self.torque, n=self.n, seed=self.seed,
+                            share=self.share, per_kind=self.per_kind,
+                            options=dict(self.options.__dict__), wall_time=self.wall_time)
 
     def to_pandas(self):
         """One row per sampled disturbance."""
         import pandas as pd
 
         return pd.DataFrame(list(self.samples))
+
+
+@dataclass(frozen=True)
+class BasinSummary:
+    """A :class:`BasinResult` without its per-sample rows: what a design's stability
+    figures keep (:class:`~bellopt.continuation.design.DesignStability`, caches,
+    ``summary.json``).
+
+    Attributes
+    ----------
+    status, message, scheme : str
+    lr, torque : float
+        m, N m.
+    n, seed : int
+    share : float
+    per_kind : dict
+        As :attr:`BasinResult.per_kind`.
+    options : dict
+        The :class:`BasinOptions` fields the disturbances were sampled with, as stored.
+    wall_time : float
+        s.
+    """
+
+    status: str
+    message: str
+    scheme: str
+    lr: float
+    torque: float
+    n: int
+    seed: int
+    share: float
+    per_kind: dict
+    options: dict
+    wall_time: float
+
+    def to_dict(self) -> dict:
+        """``status``, ``message``, ``scheme``, ``lr``, ``torque``, ``n``, ``seed``, ``share``,
+        ``per_kind``, ``options``, ``wall_time``."""
+        return {"status": self.status, "message": self.message, "scheme": self.scheme,
+                "lr": self.lr, "torque": self.torque, "n": self.n, "seed": self.seed,
+                "share": self.share, "per_kind": self.per_kind, "options": dict(self.options),
+                "wall_time": self.wall_time}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> BasinSummary:
+        """The summary of a :meth:`to_dict` (e.g. read back from a cache).
+
+        Parameters
+        ----------
+        d : dict
+
+        Returns
+        -------
+        BasinSummary
+            Its :meth:`to_dict` gives ``d`` again.
+        """
+        return cls(status=d["status"], message=d["message"], scheme=d["scheme"], lr=d["lr"],
+                   torque=d["torque"], n=d["n"], seed=d["seed"], share=d["share"],
+                   per_kind=d["per_kind"], options=dict(d["options"]),
+                   wall_time=d["wall_time"])
 
 
 def _pushes(orbit: StartOrbit, t_from: float, horizon: float) -> list:

@@ -22,7 +22,7 @@ from ..params import Bell
 from ..sim.schedules import PiecewiseConstant
 from ..sim.simulator import simulate
 from .api import StartOrbit, continue_orbit, start_orbit
-from .basin import basin_stability
+from .basin import BasinSummary, basin_stability
 from .result import ContinuationOptions
 
 __all__ = ["DesignStability", "MarginBoundary", "SelectingLaunch", "StabilityMargin",
@@ -141,9 +141,8 @@ class DesignStability:
         Share of sampled disturbances that returned to the scheme.
     margin_torque, margin_lr : StabilityMargin or None
         The details of each margin (None with no orbit).
-    basin : dict or None
-        The basin stability's summary (:meth:`~bellopt.continuation.BasinResult.to_dict`,
-        per kind), None with no orbit.
+    basin : BasinSummary or None
+        The basin stability's summary (per kind; no per-sample rows), None with no orbit.
     """
 
     status: str
@@ -154,7 +153,7 @@ class DesignStability:
     basin_stability: float
     margin_torque: StabilityMargin | None = None
     margin_lr: StabilityMargin | None = None
-    basin: dict | None = None
+    basin: BasinSummary | None = None
 
     def to_dict(self) -> dict:
         """The figures and details (with no orbit: the figures and ``error``)."""
@@ -166,7 +165,7 @@ class DesignStability:
             return dict(d, error=self.message)
         return dict(d, margin_torque=self.margin_torque.to_dict(),
                     margin_lr=self.margin_lr.to_dict(),
-                    basin=self.basin)
+                    basin=None if self.basin is None else self.basin.to_dict())
 
     @classmethod
     def from_dict(cls, d: dict) -> DesignStability:
@@ -190,7 +189,7 @@ class DesignStability:
         return cls(status="ok", message="", **fig,
                    margin_torque=StabilityMargin.from_dict(d["margin_torque"]),
                    margin_lr=StabilityMargin.from_dict(d["margin_lr"]),
-                   basin=d.get("basin"))
+                   basin=None if d.get("basin") is None else BasinSummary.from_dict(d["basin"]))
 
 
 @dataclass(frozen=True)
@@ -361,7 +360,7 @@ def design_stability(bell: Bell, *, lr: float, torque: float, scheme: str,
                            stability_margin_is_lower_bound=bool(mT.lower_bound
                                                                 or mL.lower_bound),
                            basin_stability=basin.share, margin_torque=mT, margin_lr=mL,
-                           basin=basin.to_dict())
+                           basin=basin.summary())
 
 
 def _reaches(bell, lr, torque, schedule, scheme, t_end):
