@@ -29,13 +29,13 @@ import time
 from dataclasses import dataclass, field, fields
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from .._io import json_safe
 from ..control.estimator import EstimatorSettings, _impact_residual, apply_estimate
 from ..control.staged import audible
 from ..params import MOTOR_FIELDS, Bell, ParameterError
 from ..sim.simulator import SimulationOptions, Simulator
+from .lsq import covariance, least_squares_fit, profile_interval
 from .recording import Recording
 
 __all__ = ["FITTABLE", "IdentifyOptions", "IdentifyResult", "WHICH_RECORDING", "identify",
@@ -65,9 +65,7 @@ _OPTS = SimulationOptions(record_turns=False, record_zero_passages=False)
 #: Parameters that act on the bell's swing only through the clapper's strikes.
 _CLAPPER = ("D_c", "k", "B_c", "l", "alpha")
 _LR_SPREAD = 0.01   # m per unit of lr's offset
-_FD_STEP = 1e-6     # absolute finite-difference step of the offsets
 _BAD = 1e3          # residual of a parameter set the model cannot run
-_JUMP = 1.0         # noise units: a residual change this large over one FD step is a jump
 
 
 @dataclass(frozen=True)
@@ -113,6 +111,14 @@ class IdentifyOptions:
     max_strike_rms : float
         So is a fit whose strike times are further than this RMS from the model's, s
         (a microphone's timing noise is a few ms).
+    intervals : str
+        ``"profile"`` (default): each 95 % interval is where the parameter's profile
+        likelihood (the cost with it held and every other unknown refitted) rises by
+        ``chi2_1(0.95) / 2`` (see :mod:`bellopt.identify.lsq`); ``"linear"``: estimate
+        +- 1.96 standard errors, faster and too narrow for the poorly determined
+        parameters of a swing.
+    profile_nfev : int
+        Residual evaluations per profile point.
     """
 
     start: str = "rest"
@@ -128,10 +134,15 @@ class IdentifyOptions:
     horizons: tuple = (0.25, 0.5, 1.0)
     poor_fit: float = 1.5
     max_strike_rms: float = 0.05
+    intervals: str = "profile"
+    profile_nfev: int = 30
 
     def __post_init__(self):
         if self.clapper not in ("free", "tied"):
             raise ParameterError(f"identify: clapper must be 'free' or 'tied', got {self.clapper!r}")
+        if self.intervals not in ("profile", "linear"):
+            raise ParameterError("identify: intervals must be 'profile' or 'linear', got "
+                                 f"{self.intervals!r}")
         if self.start not in ("rest", "moving"):
             raise ParameterError(f"identify: start must be 'rest' or 'moving', got {self.start!r}")
         for name in ("sigma_strike", "audible_speed", "max_strike_shift", "max_rel_se",
@@ -170,7 +181,8 @@ class IdentifyResult:
     estimates, prior, std_errors : dict
         ``{parameter: value}`` in the Bell's units (``lr`` m, ``torque_gain`` plain).
     intervals : dict
-        ``{parameter: (low, high)}``: 95 % confidence intervals (estimate +- 1.96 SE).
+        ``{parameter: (low, high)}``: 95 % confidence intervals, by the profile
+        likelihood unless the options ask for the linearised ones.
     correlations : dict
         ``{parameter: {parameter: correlation}}`` of the fitted parameters.
     kept : dict
@@ -188,7 +200,9 @@ class IdentifyResult:
     tried : tuple of str
         What the fit did, in order (for the message of a fit that fails).
     stats : dict
-        ``wall_time`` (s), ``n_runs`` (model runs).
+        ``wall_time`` (s), ``n_runs`` (model runs), ``profile_fits``.
+    intervals_linear : dict
+        ``{parameter: (low, high)}``: estimate +- 1.96 standard errors.
     """
 
     status: str
@@ -212,6 +226,7 @@ class IdentifyResult:
     recording: Recording
     tried: tuple = ()
     stats: dict = field(default_factory=dict)
+    intervals_linear: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -230,7 +245,9 @@ class IdentifyResult:
         """
         out = {}
         for p in self.fitted:
-            hw = 1.959964 * self.std_errors[p]
+            # the wider side of an interval that need not be symmetric
+            lo, hi = self.intervals[p]
+            hw = max(hi - self.estimates[p], self.estimates[p] - lo)
             out[p] = float(hw if p == "lr" else hw / abs(self.estimates[p]))
         return out
 
@@ -243,6 +260,7 @@ class IdentifyResult:
                 "relative_std_errors": {p: (self.std_errors[p] / abs(self.estimates[p])
                                             if p != "lr" else None) for p in self.fitted},
                 "intervals_95": {p: list(v) for p, v in self.intervals.items()},
+                "intervals_95_linear": {p: list(v) for p, v in self.intervals_linear.items()},
                 "correlations": self.correlations, "kept_at_prior": self.kept,
                 "nuisance": self.nuisance, "residual": self.residual,
                 "uncertainty": self.uncertainty_ranges(), "tried": list(self.tried),
@@ -524,33 +542,8 @@ class _Problem:
 
 
 def _lsq(prob, theta, t_end, nfev):
-    lo, hi = prob.bounds()
-    theta = np.clip(theta, lo, hi)
-    last = {}
-
-    def fun(th):
-        r = prob.residual(th, t_end)
-        last["x"], last["r"] = np.array(th), r
-        return r
-
-    def jac(th):
-        # Absolute steps: the offsets sit near 0, where scipy's relative step vanishes.
-        r0 = last["r"] if "x" in last and np.array_equal(last["x"], th) else fun(th)
-        J = np.empty((len(r0), len(th)))
-        for i in range(len(th)):
-            q = np.array(th, float)
-            h = _FD_STEP if q[i] + _FD_STEP <= hi[i] else -_FD_STEP
-            q[i] += h
-            d = prob.residual(q, t_end) - r0
-            # A strike that changes partner (or audibility) within the step jumps by up to
-            # the cap; a smooth change is ~1e-4 noise units here. Jumps are not slopes: as
-            # slopes they swamped the column (the fit froze, its error bar shrank to 1e-8).
-            d[np.abs(d) > _JUMP] = 0.0
-            J[:, i] = d / h
-        return J
-
-    return least_squares(fun, theta, jac=jac, bounds=(lo, hi), method="trf", x_scale="jac",
-                         max_nfev=nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10)
+    return least_squares_fit(lambda th: prob.residual(th, t_end), theta, prob.bounds(),
+                             nfev=nfev)
 
 
 def _physics_start(prob, theta, tried):
@@ -606,14 +599,6 @@ def _physics_start(prob, theta, tried):
                     break
             tried.append(f"first-swing match: torque gain {prob.gain0 * (1 + theta[i]):.4g}")
     return theta
-
-
-def _covariance(J):
-    JtJ = J.T @ J
-    try:
-        return np.linalg.pinv(JtJ, rcond=1e-14)
-    except np.linalg.LinAlgError:
-        return np.full(JtJ.shape, np.inf)
 
 
 def _which(p: str) -> str:
@@ -800,7 +785,7 @@ def _undetermined(prob, J, theta, opts) -> dict:
     if n == 0:
         return {}
     J = np.asarray(J)
-    cov = _covariance(J)
+    cov = covariance(J)
     out = {}
     norms = np.linalg.norm(J[:, :n], axis=0)
     scale = np.max(norms) if np.max(norms) > 0 else 1.0
@@ -840,7 +825,7 @@ def _result(prob, theta, r, kept, tried, experiment, t_wall, explicit) -> Identi
     n = len(prob.params)
     bell, lr, gain, x0 = prob.unpack(theta)
     ang, res = prob.run(theta)
-    cov = _covariance(np.asarray(r.jac))
+    cov = covariance(np.asarray(r.jac))
     z_se = np.sqrt(np.maximum(np.diag(cov), 0))
     values, prior_v, se = {}, {}, {}
     for i, p in enumerate(prob.params):
@@ -854,8 +839,9 @@ def _result(prob, theta, r, kept, tried, experiment, t_wall, explicit) -> Identi
     for p in kept:
         prior_v[p] = prob.gain0 if p == "torque_gain" else (
             prob.lr0 if p == "lr" else getattr(prob.prior, p))
-    intervals = {p: (values[p] - 1.959964 * se[p], values[p] + 1.959964 * se[p])
-                 for p in prob.params}
+    linear = {p: (values[p] - 1.959964 * se[p], values[p] + 1.959964 * se[p])
+              for p in prob.params}
+    intervals, n_profile = _intervals(prob, theta, r, z_se, values, linear)
     d = np.sqrt(np.maximum(np.diag(cov)[:n], 1e-300))
     corr = cov[:n, :n] / np.outer(d, d)
     correlations = {p: {q: float(corr[i, j]) for j, q in enumerate(prob.params)}
@@ -904,8 +890,27 @@ def _result(prob, theta, r, kept, tried, experiment, t_wall, explicit) -> Identi
         intervals={k: (float(a), float(b)) for k, (a, b) in intervals.items()},
         correlations=correlations, kept=dict(kept), nuisance=nuis, residual=residual,
         model_t=rec.t.copy(), model_angle=ang, model_strikes=strikes_m, recording=rec,
+        intervals_linear={k: (float(a), float(b)) for k, (a, b) in linear.items()},
         tried=tuple(tried), stats={"wall_time": time.perf_counter() - t_wall,
-                                   "n_runs": prob.n_runs, "explicit_fit": explicit})
+                                   "n_runs": prob.n_runs, "explicit_fit": explicit,
+                                   "profile_fits": n_profile})
+
+
+def _intervals(prob, theta, r, z_se, values, linear):
+    """The 95 % intervals: the profile likelihood's (default) or the linearised ones."""
+    if prob.opts.intervals == "linear" or not np.all(np.isfinite(z_se)):
+        return linear, 0
+    out, n_fits = {}, 0
+    cost0 = 0.5 * float(np.sum(prob.residual(theta) ** 2))
+    for i, p in enumerate(prob.params):
+        # value = a + slope z: the offsets map affinely onto the parameter
+        slope = (prob.gain0 if p == "torque_gain" else _LR_SPREAD if p == "lr"
+                 else getattr(prob.prior, p))
+        lo, hi, n = profile_interval(prob.residual, theta, prob.bounds(), i, z_se[i], cost0,
+                                     nfev=prob.opts.profile_nfev)
+        n_fits += n
+        out[p] = (values[p] + slope * (lo - theta[i]), values[p] + slope * (hi - theta[i]))
+    return out, n_fits
 
 
 def _audible(res, prob, t0):
