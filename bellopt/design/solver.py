@@ -537,6 +537,8 @@ def _finish(run: _Run, grid, frame, columns, settled, perceived, cmap, multi, la
             write_csv(out / "yokes.csv", yokes)
         write_atomic(out / "design_table.md", report)
         write_csv(out / "diagram_cells.csv", cells_out)
+        if len(judged):
+            write_csv(out / "pareto_front.csv", judged)
         for name, png in figures.items():
             write_atomic(out / name, png)
         write_json(out / "summary.json", summary)

@@ -1,11 +1,13 @@
 """`bellopt solve` end to end on a small problem: outputs, provenance, reuse."""
 import json
+from pathlib import Path
 
 import pandas as pd
 import pytest
 
 from bellopt.cli import main
 from bellopt.design.problem import load_problem
+from bellopt.design.recommend import LAUNCH_KINDS
 from bellopt.design.solver import solve
 from bellopt.design.table import DESIGN_COLUMNS
 
@@ -91,3 +93,24 @@ def test_two_schemes_by_torque_gives_a_yoke_summary(tmp_path):
     assert (yokes["torque_min_falling_1"] < yokes["torque_max_falling_2"]).all()
     assert set(res.table.frame["scheme"]) == {"falling_1", "falling_2"}
     assert "Yokes that give every wanted scheme" in (tmp_path / "two" / "design_table.md").read_text()
+
+
+def test_candidates_replayed_on_plants_are_written_as_the_pareto_front(tmp_path):
+    """A solve whose candidate is replayed on sampled plants writes pareto_front.csv: the
+    design table's rows with a worst transient, with the ranking columns."""
+    bell = json.dumps(str(Path(__file__).resolve().parents[2] / "problems" / "bells"
+                          / "bell_150kg.toml"))
+    (tmp_path / "p.toml").write_text(
+        f'name = "front"\n[bell]\nfile = {bell}\n[design]\nlr = 0.02\ntorque = 14.0\n'
+        '[target]\nschemes = ["falling_2"]\n[objective]\nminimise = "launch_time"\n'
+        'candidates = 1\n[uncertainty]\nplants = 2\nD_b = 0.1\n[outputs]\n'
+        'optimise_launch = true\nfigures = false\nsettled_at = 900.0\n')
+    res = solve(load_problem(tmp_path / "p.toml"), results_dir=tmp_path / "out", workers=1,
+                progress=False)
+    assert res.status == "ok"
+    front = pd.read_csv(res.out_dir / "pareto_front.csv")
+    table = pd.read_csv(res.out_dir / "design_table.csv")
+    replayed = table[table["transient_worst"].notna()].reset_index(drop=True)
+    assert len(front) == len(replayed) == 1
+    pd.testing.assert_frame_equal(front, replayed)
+    assert bool(front.loc[0, "pareto"]) and front.loc[0, "recommended_launch"] in LAUNCH_KINDS
