@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -273,6 +273,47 @@ def _admissible_crossings(a: _Pt, b: _Pt) -> list:
             if k in a.tests and a.tests[k] > 0 and v <= 0]
 
 
+#: The largest arclength step (in the scaled unknowns, where the first tangent is (1, 1) / sqrt 2).
+_DS_MAX = math.sqrt(2.0)
+
+
+@dataclass
+class _Walk:
+    """The walk along a branch that the steps of :func:`run_branch` share: the engine, the
+    accepted point, the step length, and the branch and special points emitted so far."""
+
+    br: _Branch
+    cur: _Pt
+    ds_min: float
+    progress: object = None  # progress(BranchPoint) or None
+    ds: float = _DS_MAX
+    n_changes: int = 0
+    status: str = "stopped"
+    message: str = ""
+    points: list = field(default_factory=list)
+    special: list = field(default_factory=list)
+
+
+@dataclass
+class _Trial:
+    """One predictor-corrector step from the current point: the point found (None if the
+    corrector failed or turned too sharply), its arclength and whether it is the target."""
+
+    new: _Pt | None
+    step_s: float
+    final: bool
+
+
+@dataclass
+class _Cut:
+    """Where the step is cut: the first zero of an admissibility test on it (``name``), or
+    the whole step (``name`` None, ``pt`` the new point)."""
+
+    s: float
+    pt: _Pt
+    name: str | None = None
+
+
 def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
                scheme: str, start_info: str, options: ContinuationOptions | None = None,
                progress=None, direction=None) -> ContinuationResult:
@@ -305,6 +346,19 @@ def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
     """
     opts = ContinuationOptions() if options is None else options
     t_wall = time.perf_counter()
+    walk = _start(bell, q0, param, target, system, z0, opts, progress, direction)
+    while _step(walk):
+        pass
+    br = walk.br
+    return ContinuationResult(
+        status=walk.status, message=walk.message, param=param, start=br.lam0,
+        target=float(target), scheme=walk.points[0].scheme, start_info=start_info,
+        points=tuple(walk.points), special=tuple(walk.special), systems=tuple(br.systems),
+        base={"bell": bell, "q0": br.q0.copy()}, wall_time=time.perf_counter() - t_wall)
+
+
+def _start(bell, q0, param, target, system, z0, opts, progress, direction) -> _Walk:
+    """The engine, scaled by the first tangent, and the walk at the start point (emitted)."""
     lam0 = 0.0 if direction is not None else float(q0[PARAM_INDEX[param]])
     h = opts.step if opts.step is not None else max(abs(target - lam0) / 50, 1e-9)
     br = _Branch(bell, q0, param, target, opts, h, direction)
@@ -319,144 +373,176 @@ def run_branch(bell, q0, param: str, target: float, system: PhaseSystem, z0, *,
     cur = br.make_point(0, z0, lam0, t0, err0)
     if cur.t[-1] * br.dir < 0:
         cur.t = -cur.t
-    points, special = [], []
+    walk = _Walk(br, cur, ds_min=_DS_MAX * opts.min_step_fraction, progress=progress)
+    _emit(walk, cur)
+    return walk
 
-    def emit(p: _Pt):
-        sys = br.systems[p.seg]
-        q = br.q(p.lam)
-        phases = update_phases(sys, p.z, q)
-        a_b, a_c = amplitudes(sys.trajectory(p.z, q))
-        bp = BranchPoint(value=float(p.lam), period=float(sys.unpack(p.z)[1].sum()),
-                         bell_amplitude=a_b, clapper_amplitude=a_c,
-                         multipliers=tuple(complex(m) for m in p.mu),
-                         stable=bool(np.max(np.abs(p.mu)) < 1.0), signature=sys.signature,
-                         scheme=orbit_scheme(phases, q[:-1]), residual=p.err, segment=p.seg,
-                         z=p.z.copy())
-        points.append(bp)
-        if progress is not None:
-            progress(bp)
-        return len(points) - 1
 
-    def stop(reason, **detail):
-        special.append(SpecialPoint("stop", float(cur.lam), len(points) - 1,
-                                    {"reason": reason, **detail}))
-        return reason
+def _step(walk: _Walk) -> bool:
+    """One step along the branch, with the special points on it; False when the walk ends."""
+    if len(walk.points) >= walk.br.opts.max_points:
+        return _stop(walk, f"reached the limit of {walk.br.opts.max_points} points")
+    trial = _predict_correct(walk)
+    if trial.new is None:
+        return _shrink(walk, trial)
+    cut = _first_cut(walk, trial)
+    _stability_points(walk, trial, cut)
+    if cut.name is None:
+        return _accept(walk, trial)
+    return _change_sequence(walk, trial, cut)
 
-    emit(cur)
-    ds_max = math.sqrt(2.0)
-    ds_min = ds_max * opts.min_step_fraction
-    ds = ds_max
-    n_changes = 0
-    status, message = "stopped", ""
-    while True:
-        if len(points) >= opts.max_points:
-            message = stop(f"reached the limit of {opts.max_points} points")
-            break
-        y = np.append(cur.z, cur.lam / h)
-        final = False
-        lam_rate = cur.t[-1] * h  # d lam / d s
-        if lam_rate * br.dir > 0 and (target - cur.lam) / lam_rate <= ds:
-            s_end = (target - cur.lam) / lam_rate
-            got = br.correct(cur.seg, y + s_end * cur.t, cur.t, lam_fixed=target, J0=cur.J)
-            step_s, final = s_end, True
-        else:
-            got = br.correct(cur.seg, y + ds * cur.t, cur.t, J0=cur.J) if opts.pseudo_arclength \
-                else br.correct(cur.seg, y + ds * cur.t, cur.t, lam_fixed=cur.lam + ds * lam_rate,
-                                J0=cur.J)
-            step_s = ds
-        new = None
-        if got is not None:
-            new = br.make_point(cur.seg, got[0], got[1], cur.t, got[2], got[3])
-            if br._dot(new.t, cur.t) < 0.8 and ds > ds_min:  # turned too sharply: smaller step
-                new = None
-        if new is None:
-            if final and step_s < ds_min:
-                message = stop(f"no convergence at the target value {target:g}")
-                break
-            ds = min(ds, step_s) / 2
-            if ds < ds_min:
-                message = stop(f"the corrector failed at steps down to {ds * 2 * h / ds_max:.3g} "
-                               f"(parameter units) beyond {cur.lam:.6g}; no orbit found further "
-                               "along the branch", last_residual=None)
-                break
-            continue
-        # -- special points between cur and new ---------------------------
-        crossing = _admissible_crossings(cur, new)
-        s_cut, cut_pt, cut_name = step_s, new, None
-        for name in crossing:
-            s_loc, p_loc = br.locate(cur, step_s, new, name)
-            if s_loc <= s_cut:
-                s_cut, cut_pt, cut_name = s_loc, p_loc, name
-        events = []
-        sa, sb = br.stability_tests(cur.mu), br.stability_tests(
-            cut_pt.mu if cut_name else new.mu)
-        for name in ("fold", "period_doubling", "torus"):
-            if (sa[name] > 0) != (sb[name] > 0):
-                s_loc, p_loc = br.locate(cur, s_cut, cut_pt, name)
-                events.append((s_loc, name, p_loc))
-        events.sort(key=lambda e: e[0])
-        prev_pt = cur
-        for _s_loc, name, p_loc in events:
-            kind = name
-            mu = p_loc.mu
-            j = int(np.argmin(np.abs(np.abs(mu) - 1)))
-            if name == "fold":
-                kind = "fold" if p_loc.t[-1] * prev_pt.t[-1] < 0 or cur.t[-1] * new.t[-1] < 0 \
-                    else "branch_point"
-            elif name == "torus" and (abs(mu[j].imag) < 1e-6 or abs(abs(mu[j]) - 1) > 1e-3):
-                continue  # a real pair with product 1 (neutral saddle): not a bifurcation
-            idx = emit(p_loc)
-            stable_before = bool(np.max(np.abs(prev_pt.mu)) < 1)
-            special.append(SpecialPoint(kind, float(p_loc.lam), idx, {
-                "critical_multiplier": [float(mu[j].real), float(mu[j].imag)],
-                "multipliers": [[float(m.real), float(m.imag)] for m in mu],
-                "stable_before": stable_before,
-                "stable_after": bool(np.max(np.abs(new.mu)) < 1) if not cut_name else
-                bool(np.max(np.abs(cut_pt.mu)) < 1),
-                "signature": br.systems[p_loc.seg].signature,
-                "symmetric_orbit": _symmetric(br.systems[p_loc.seg], p_loc.z)}))
-            prev_pt = p_loc
-        if cut_name is None:
-            cur = new
-            emit(cur)
-            if final:
-                status, message = "ok", f"reached {param} = {target:g}"
-                special.append(SpecialPoint("end", float(cur.lam), len(points) - 1, {}))
-                break
-            if got[3] <= 5:
-                ds = min(ds * 1.5, ds_max)
-            if (cur.lam - lam0) * br.dir < -abs(h):
-                message = stop("the branch turned back past its start value (after a fold)")
-                break
-            continue
-        # -- the sequence stops describing the motion at cut_pt -------------
-        idx = emit(cut_pt)
-        kind = "grazing" if cut_name.split(":")[0] in _GRAZING_TESTS else "sequence_change"
-        old_sig = br.systems[cut_pt.seg].signature
-        detail = {"test": cut_name, "from": old_sig}
-        cur = cut_pt
-        switched = None
-        if n_changes < opts.max_sequence_changes:
-            switched = _switch(br, cut_pt, step_s - s_cut)
-        if switched is None:
-            detail.update(continued=False)
-            detail.update(_fate(br, cut_pt))
-            special.append(SpecialPoint(kind, float(cut_pt.lam), idx, detail))
-            message = stop(f"{kind} at {param} = {cut_pt.lam:.6g} ({cut_name}); no orbit with a "
-                           f"new phase sequence continues it", **{k: v for k, v in detail.items()
-                                                                  if k == "goes_to"})
-            break
-        n_changes += 1
-        cur = switched
-        detail.update(continued=True, to=br.systems[cur.seg].signature)
-        special.append(SpecialPoint(kind, float(cut_pt.lam), idx, detail))
-        emit(cur)
-        ds = max(ds / 2, ds_min)
-    return ContinuationResult(
-        status=status, message=message, param=param, start=lam0, target=float(target),
-        scheme=points[0].scheme, start_info=start_info, points=tuple(points), special=tuple(special),
-        systems=tuple(br.systems), base={"bell": bell, "q0": br.q0.copy()},
-        wall_time=time.perf_counter() - t_wall)
+
+def _emit(walk: _Walk, p: _Pt) -> int:
+    """Record ``p`` as a branch point (and report it): its index."""
+    br = walk.br
+    sys = br.systems[p.seg]
+    q = br.q(p.lam)
+    phases = update_phases(sys, p.z, q)
+    a_b, a_c = amplitudes(sys.trajectory(p.z, q))
+    bp = BranchPoint(value=float(p.lam), period=float(sys.unpack(p.z)[1].sum()),
+                     bell_amplitude=a_b, clapper_amplitude=a_c,
+                     multipliers=tuple(complex(m) for m in p.mu),
+                     stable=bool(np.max(np.abs(p.mu)) < 1.0), signature=sys.signature,
+                     scheme=orbit_scheme(phases, q[:-1]), residual=p.err, segment=p.seg,
+                     z=p.z.copy())
+    walk.points.append(bp)
+    if walk.progress is not None:
+        walk.progress(bp)
+    return len(walk.points) - 1
+
+
+def _stop(walk: _Walk, reason: str, **detail) -> bool:
+    """End the walk at the current point for ``reason`` (a ``stop`` special point): False."""
+    walk.special.append(SpecialPoint("stop", float(walk.cur.lam), len(walk.points) - 1,
+                                     {"reason": reason, **detail}))
+    walk.message = reason
+    return False
+
+
+def _predict_correct(walk: _Walk) -> _Trial:
+    """Predict along the tangent by the step (or onto the target, if it is nearer) and correct."""
+    br, cur, ds = walk.br, walk.cur, walk.ds
+    y = np.append(cur.z, cur.lam / br.h)
+    lam_rate = cur.t[-1] * br.h  # d lam / d s
+    if lam_rate * br.dir > 0 and (br.target - cur.lam) / lam_rate <= ds:
+        step_s, final = (br.target - cur.lam) / lam_rate, True
+        got = br.correct(cur.seg, y + step_s * cur.t, cur.t, lam_fixed=br.target, J0=cur.J)
+    else:
+        step_s, final = ds, False
+        lam_fixed = None if br.opts.pseudo_arclength else cur.lam + ds * lam_rate
+        got = br.correct(cur.seg, y + ds * cur.t, cur.t, lam_fixed=lam_fixed, J0=cur.J)
+    new = None
+    if got is not None:
+        z, lam, err, iters = got
+        new = br.make_point(cur.seg, z, lam, cur.t, err, iters)
+        if br._dot(new.t, cur.t) < 0.8 and ds > walk.ds_min:  # turned too sharply: smaller step
+            new = None
+    return _Trial(new, step_s, final)
+
+
+def _shrink(walk: _Walk, trial: _Trial) -> bool:
+    """After a failed step: halve the step, or stop when it is below the smallest."""
+    if trial.final and trial.step_s < walk.ds_min:
+        return _stop(walk, f"no convergence at the target value {walk.br.target:g}")
+    walk.ds = min(walk.ds, trial.step_s) / 2
+    if walk.ds < walk.ds_min:
+        return _stop(walk, f"the corrector failed at steps down to "
+                           f"{walk.ds * 2 * walk.br.h / _DS_MAX:.3g} (parameter units) beyond "
+                           f"{walk.cur.lam:.6g}; no orbit found further along the branch",
+                     last_residual=None)
+    return True
+
+
+def _first_cut(walk: _Walk, trial: _Trial) -> _Cut:
+    """The first zero on the step of an admissibility test (the sequence ends there)."""
+    cut = _Cut(trial.step_s, trial.new)
+    for name in _admissible_crossings(walk.cur, trial.new):
+        s_loc, p_loc = walk.br.locate(walk.cur, trial.step_s, trial.new, name)
+        if s_loc <= cut.s:
+            cut = _Cut(s_loc, p_loc, name)
+    return cut
+
+
+def _stability_points(walk: _Walk, trial: _Trial, cut: _Cut) -> None:
+    """Locate and emit, in order along the step, the stability changes before the cut."""
+    br, cur = walk.br, walk.cur
+    sa, sb = br.stability_tests(cur.mu), br.stability_tests(cut.pt.mu)
+    events = []
+    for name in ("fold", "period_doubling", "torus"):
+        if (sa[name] > 0) != (sb[name] > 0):
+            s_loc, p_loc = br.locate(cur, cut.s, cut.pt, name)
+            events.append((s_loc, name, p_loc))
+    events.sort(key=lambda e: e[0])
+    prev = cur
+    for _s_loc, name, p_loc in events:
+        if _stability_point(walk, name, p_loc, prev, trial.new, cut.pt):
+            prev = p_loc
+
+
+def _stability_point(walk: _Walk, name: str, p: _Pt, prev: _Pt, new: _Pt, after: _Pt) -> bool:
+    """Emit the zero ``p`` of stability test ``name`` as a special point (``prev``: the point
+    before it, ``after``: the end of the step), unless it is no bifurcation; whether emitted."""
+    mu = p.mu
+    j = int(np.argmin(np.abs(np.abs(mu) - 1)))
+    kind = name
+    if name == "fold":
+        kind = "fold" if p.t[-1] * prev.t[-1] < 0 or walk.cur.t[-1] * new.t[-1] < 0 \
+            else "branch_point"
+    elif name == "torus" and (abs(mu[j].imag) < 1e-6 or abs(abs(mu[j]) - 1) > 1e-3):
+        return False  # a real pair with product 1 (neutral saddle): not a bifurcation
+    idx = _emit(walk, p)
+    sys = walk.br.systems[p.seg]
+    walk.special.append(SpecialPoint(kind, float(p.lam), idx, {
+        "critical_multiplier": [float(mu[j].real), float(mu[j].imag)],
+        "multipliers": [[float(m.real), float(m.imag)] for m in mu],
+        "stable_before": bool(np.max(np.abs(prev.mu)) < 1),
+        "stable_after": bool(np.max(np.abs(after.mu)) < 1),
+        "signature": sys.signature,
+        "symmetric_orbit": _symmetric(sys, p.z)}))
+    return True
+
+
+def _accept(walk: _Walk, trial: _Trial) -> bool:
+    """Take the new point; end at the target, or after turning back past the start."""
+    br = walk.br
+    walk.cur = cur = trial.new
+    _emit(walk, cur)
+    if trial.final:
+        walk.status, walk.message = "ok", f"reached {br.param} = {br.target:g}"
+        walk.special.append(SpecialPoint("end", float(cur.lam), len(walk.points) - 1, {}))
+        return False
+    if cur.iters <= 5:
+        walk.ds = min(walk.ds * 1.5, _DS_MAX)
+    if (cur.lam - br.lam0) * br.dir < -abs(br.h):
+        return _stop(walk, "the branch turned back past its start value (after a fold)")
+    return True
+
+
+def _change_sequence(walk: _Walk, trial: _Trial, cut: _Cut) -> bool:
+    """The sequence stops describing the motion at the cut: go on with a new sequence found
+    just beyond it, or stop there (with where a simulation from there goes)."""
+    br, g = walk.br, cut.pt
+    idx = _emit(walk, g)
+    kind = "grazing" if cut.name.split(":")[0] in _GRAZING_TESTS else "sequence_change"
+    detail = {"test": cut.name, "from": br.systems[g.seg].signature}
+    walk.cur = g
+    switched = None
+    if walk.n_changes < br.opts.max_sequence_changes:
+        switched = _switch(br, g, trial.step_s - cut.s)
+    if switched is None:
+        detail.update(continued=False)
+        detail.update(_fate(br, g))
+        walk.special.append(SpecialPoint(kind, float(g.lam), idx, detail))
+        return _stop(walk, f"{kind} at {br.param} = {g.lam:.6g} ({cut.name}); no orbit with a "
+                           f"new phase sequence continues it",
+                     **{k: v for k, v in detail.items() if k == "goes_to"})
+    walk.n_changes += 1
+    walk.cur = switched
+    detail.update(continued=True, to=br.systems[switched.seg].signature)
+    walk.special.append(SpecialPoint(kind, float(g.lam), idx, detail))
+    _emit(walk, switched)
+    walk.ds = max(walk.ds / 2, walk.ds_min)
+    return True
 
 
 def _switch(br: _Branch, g: _Pt, rest: float):
