@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -112,8 +112,19 @@ def _sensitivity(orbit, side, p):
     return PM, min(max(rho, 1e-3), 0.999), E
 
 
+@dataclass(frozen=True)
+class _Scenario:
+    """A scenario plant of the NLP: its orbit of the target, the nominal schedule as it
+    realises it, and the nominal schedule's run on it."""
+
+    plant: object  # Plant
+    orbit: object  # PeriodicOrbit
+    schedule: object  # PiecewiseConstant
+    run: object  # SimulationResult
+
+
 def _scenario(plant, torque, target, nominal_sched, lr_nom):
-    """(plant, orbit, realised nominal schedule) or a reason string."""
+    """The :class:`_Scenario` of ``plant``, or a reason string."""
     sched = OpenLoopLaunch("nominal", nominal_sched, lr=lr_nom).realise(plant, torque)
     T = plant.torque_gain * torque
     run = simulate(plant.bell, lr=plant.lr, torque=T, t_end=2400.0, schedule=sched)
@@ -124,7 +135,7 @@ def _scenario(plant, torque, target, nominal_sched, lr_nom):
             orbit = find_orbit(plant.bell, lr=plant.lr, torque=T, target=target)
     except OrbitNotFound as exc:
         return f"{plant.label}: no {target} orbit ({exc})"
-    return plant, orbit, sched, run
+    return _Scenario(plant, orbit, sched, run)
 
 
 def _phases(plant, sched, torque, n_pass, t_end):
@@ -137,10 +148,10 @@ def _phases(plant, sched, torque, n_pass, t_end):
 def _solve(scen, n_pass, amp_guess, amin, amax, torque, t_end, tr, time_limit):
     """The multi-scenario NLP for ``n_pass`` passes; (schedule, info) or (None, info)."""
     chains = []
-    for plant, _orbit, sched, _ in scen:
-        ph = _phases(plant, sched, torque, n_pass, t_end)
+    for sc in scen:
+        ph = _phases(sc.plant, sc.schedule, torque, n_pass, t_end)
         if ph is None:
-            return None, {"passes": n_pass, "status": f"{plant.label}: fewer passes"}
+            return None, {"passes": n_pass, "status": f"{sc.plant.label}: fewer passes"}
         chains.append(ph)
     n_push = {max(p.push for p in ph) + 1 for ph in chains}
     if len(n_push) != 1:
@@ -148,14 +159,15 @@ def _solve(scen, n_pass, amp_guess, amin, amax, torque, t_end, tr, time_limit):
     n_push = n_push.pop()
     guess = np.full(n_push, float(torque))
     guess[:len(amp_guess)] = amp_guess[:n_push]
-    b = NLPBuilder(alpha=min(s[0].bell.alpha for s in scen))
+    b = NLPBuilder(alpha=min(sc.plant.bell.alpha for sc in scen))
     lb = np.full(n_push, amin / amax)
     lb[0] = max(lb[0], 0.01)  # the first push starts the bell in +phi1 (sgn(0) = +1)
     a = b.var("a", n_push, lb, 1.0, np.clip(guess / amax, lb, 1.0))
     z = b.var("z", 1, 0.0, math.inf, 0.0)
     tol = ClassifierOptions().transient_tol
     est, nominal_chain = [], None
-    for s, ((plant, orbit, _, run), ph) in enumerate(zip(scen, chains)):
+    for s, (sc, ph) in enumerate(zip(scen, chains)):
+        plant, orbit, run = sc.plant, sc.orbit, sc.run
         g = plant.torque_gain
         p_num = plant.bell.vector(plant.lr)
         amps = [g * amax * a[j] for j in range(n_push)]
@@ -214,9 +226,19 @@ def _judge(cands, sel, torque, target, bell, lr, uset, seed):
     return replace(ev, summaries=summaries, rows=rows)
 
 
+@dataclass(frozen=True)
+class _Polished:
+    """The polished table, the polish's report and the table's evaluation on the plants."""
+
+    name: str
+    schedule: object  # PiecewiseConstant
+    info: object  # PolishInfo
+    evaluation: object  # RobustnessResult
+
+
 def _polish(sched, ev, sel, bell, lr, torque, target, amin, amax, evaluations):
     """The kept candidate polished on the selection plants it can reach (and the nominal
-    one): (name, schedule, info, its evaluation) or None."""
+    one), or None."""
     reached = {r["plant"] for r in ev.rows if r["status"] == "ok"}
     plants = (nominal_plant(bell, lr),) + tuple(p for p in sel if p.label in reached)
     worst = max(s.worst for s in ev.summaries if math.isfinite(s.worst)) if any(
@@ -229,7 +251,7 @@ def _polish(sched, ev, sel, bell, lr, torque, target, amin, amax, evaluations):
     name = "polished"
     ev_p = evaluate_launches([OpenLoopLaunch(name, new, lr=lr)], plants[1:], torque=torque,
                              target=target, bell=bell, lr=lr, check_target=False)
-    return name, new, info, ev_p
+    return _Polished(name, new, info, ev_p)
 
 
 def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str | None = None,
@@ -284,7 +306,6 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
         (a :class:`~bellopt.optimize.results.RobustSearch`) holds the scenarios, the
         candidates (simulated worst transient over the scenarios) and which one was kept.
     """
-
     start = time.perf_counter()
     bell = heart_of_lodz() if bell is None else bell
     uset = UncertaintySet() if uncertainty is None else uncertainty
@@ -296,72 +317,133 @@ def optimize_robust_launch(bell=None, *, lr: float, torque: float, target: str |
     if not nom.ok:
         return replace(nom, message=f"robust schedule: the nominal optimisation failed: "
                                     f"{nom.message}")
-    amin = nom.settings.amin
-    target = nom.target
-    scen, dropped = [], []
+    search = _Search(bell=bell, lr=lr, torque=torque, target=nom.target,
+                           amin=nom.settings.amin, amax=amax, uset=uset, seed=seed, nom=nom)
+    _scenarios(search, scenarios)
+    _candidates(search, solve_limit)
+    _select(search, selection)
+    _polish_kept(search, polish_evaluations)
+    return _result(search, robustness, plants, start)
+
+
+@dataclass
+class _Search:
+    """The robust search of :func:`optimize_robust_launch`: the problem and the nominal
+    optimum it starts from (fixed), and what its steps add: the scenarios, the candidate
+    tables and the solve log, the selection plants, the candidates' evaluation there and
+    the kept candidate's summary."""
+
+    bell: object  # Bell
+    lr: float
+    torque: float
+    target: str
+    amin: float
+    amax: float
+    uset: UncertaintySet
+    seed: int
+    nom: object  # LaunchResult
+    scen: list = field(default_factory=list)  # of _Scenario
+    dropped: list = field(default_factory=list)  # why a scenario plant was left out
+    cands: dict = field(default_factory=dict)  # {name: schedule}
+    log: list = field(default_factory=list)  # the solver report's "robust" entries
+    sel: tuple = ()  # the selection plants
+    ev: object = None  # RobustnessResult of the candidates on them
+    best: object = None  # LaunchRobustness of the kept candidate
+
+
+def _scenarios(search: _Search, scenarios: int) -> None:
+    """The scenario plants (nominal first) whose target orbits are found."""
+    uset = search.uset
     # as many of the most influential keys' corners as the scenario count holds
     n_keys = max(1, min(len(uset.corners()), int(math.log2(max(scenarios, 2)))))
     s_set = replace(uset, corner_keys=uset.corners()[:n_keys])
-    for plant in (nominal_plant(bell, lr),) + sample_plants(s_set, bell, lr, n=scenarios,
-                                                            seed=seed + 1):
-        got = _scenario(plant, torque, target, nom.schedule, lr)
-        (dropped if isinstance(got, str) else scen).append(got)
+    for plant in (nominal_plant(search.bell, search.lr),) + sample_plants(
+            s_set, search.bell, search.lr, n=scenarios, seed=search.seed + 1):
+        got = _scenario(plant, search.torque, search.target, search.nom.schedule, search.lr)
+        (search.dropped if isinstance(got, str) else search.scen).append(got)
+
+
+def _candidates(search: _Search, solve_limit: float) -> None:
+    """The candidate tables: the nominal optimum, energy pumping, and the multi-scenario
+    optimum of each pass count tried."""
+    bell, lr, torque, nom = search.bell, search.lr, search.torque, search.nom
     run = simulate(bell, lr=lr, torque=torque, t_end=nom.objective + 2.0, schedule=nom.schedule)
     ph_nom = phases_from_events(run.events, n_passes=nom.passes)
     amp_guess = push_amplitudes(ph_nom, nom.schedule, torque, lr)
     half = nom.orbit.period / 2.0
-
-    pump, _ = energy_pumping(bell, lr=lr, torque=torque, amax=amax,
-                             orbit=find_orbit(bell, lr=lr, torque=torque, target=target))
-    cands, log = {"nominal_optimum": nom.schedule, "energy_pumping": pump}, []
+    pump, _ = energy_pumping(bell, lr=lr, torque=torque, amax=search.amax,
+                             orbit=find_orbit(bell, lr=lr, torque=torque, target=search.target))
+    search.cands.update(nominal_optimum=nom.schedule, energy_pumping=pump)
     tr = MultipleShooting(**TRANSCRIPTION)
     for extra in EXTRA_PASSES:
         n = nom.passes + extra
-        sched, info = _solve(scen, n, amp_guess, amin, amax, torque,
+        sched, info = _solve(search.scen, n, amp_guess, search.amin, search.amax, torque,
                              nom.objective + (extra + 3) * half * 1.3, tr, solve_limit)
-        log.append(info)
+        search.log.append(info)
         if sched is not None:
-            cands[f"robust_{n}_passes"] = sched
-    sel = sample_plants(uset, bell, lr, n=selection, seed=seed + 1)
-    ev = _judge(cands, sel, torque, target, bell, lr, uset, seed)
-    best = min(ev.summaries, key=lambda s: (s.n_missed, s.worst, s.p95, s.nominal))
-    polish = _polish(cands[best.launch], ev, sel, bell, lr, torque, target, amin, amax,
-                     polish_evaluations)
-    if polish is not None:
-        name, sched_p, pinfo, ev_p = polish
-        s_p = ev_p.summary(name)
-        log.append({"polish": best.launch, **pinfo.to_dict()})
-        cands[name] = sched_p
-        ev = replace(ev, summaries=ev.summaries + (s_p,))
-        if (s_p.n_missed, s_p.worst, s_p.p95) < (best.n_missed, best.worst, best.p95):
-            best = s_p
+            search.cands[f"robust_{n}_passes"] = sched
+
+
+def _select(search: _Search, selection: int) -> None:
+    """Replay the candidates on the selection plants; keep the one with the fewest misses,
+    then the smallest worst transient."""
+    search.sel = sample_plants(search.uset, search.bell, search.lr, n=selection,
+                               seed=search.seed + 1)
+    search.ev = _judge(search.cands, search.sel, search.torque, search.target, search.bell,
+                       search.lr, search.uset, search.seed)
+    search.best = min(search.ev.summaries, key=lambda s: (s.n_missed, s.worst, s.p95, s.nominal))
+
+
+def _polish_kept(search: _Search, evaluations: int) -> None:
+    """Polish the kept candidate; the polished table becomes a candidate, kept if better."""
+    best = search.best
+    polished = _polish(search.cands[best.launch], search.ev, search.sel, search.bell, search.lr,
+                       search.torque, search.target, search.amin, search.amax, evaluations)
+    if polished is None:
+        return
+    s_p = polished.evaluation.summary(polished.name)
+    search.log.append({"polish": best.launch, **polished.info.to_dict()})
+    search.cands[polished.name] = polished.schedule
+    search.ev = replace(search.ev, summaries=search.ev.summaries + (s_p,))
+    if (s_p.n_missed, s_p.worst, s_p.p95) < (best.n_missed, best.worst, best.p95):
+        search.best = s_p
+
+
+def _result(search: _Search, robustness: bool, plants: int, start: float):
+    """The kept table validated on the evaluation plants, as a :class:`LaunchResult`."""
+    bell, lr, torque, target, nom = search.bell, search.lr, search.torque, search.target, search.nom
+    best, ev = search.best, search.ev
     table = [{"candidate": s.launch, "selection_worst": s.worst, "selection_p95": s.p95,
               "nominal": s.nominal, "missed": s.n_missed} for s in ev.summaries]
-    sched = cands[best.launch]
+    sched = search.cands[best.launch]
     val = validate_schedule(bell, lr=lr, torque=torque, schedule=sched, target=target,
-                            robustness=robustness, uncertainty=uset, plants=plants, seed=seed)
+                            robustness=robustness, uncertainty=search.uset, plants=plants,
+                            seed=search.seed)
     settings = replace(nom.settings, extra={"robust": RobustSearch(
         status="ok", message=f"kept {best.launch} of {len(table)} candidate(s)",
         objective="worst-case transient over the scenarios",
-        scenarios=tuple(s[0].label for s in scen), dropped_scenarios=tuple(dropped),
-        selection_plants=tuple(p.label for p in sel),
-        solves=tuple(log), candidates=tuple(table), kept=best.launch, k_periods=K_PERIODS)})
+        scenarios=tuple(sc.plant.label for sc in search.scen),
+        dropped_scenarios=tuple(search.dropped),
+        selection_plants=tuple(p.label for p in search.sel),
+        solves=tuple(search.log), candidates=tuple(table), kept=best.launch,
+        k_periods=K_PERIODS)})
     # zone exits while the kept time table runs (energy pumping has no pass count of its own)
     kept_run = simulate(bell, lr=lr, torque=torque, t_end=sched.rows[-1][1], schedule=sched)
     kept_n = len(kept_run.events.select("zone_exit"))
-    res = type(nom)(status="ok" if val.passed else "failed_validation",
-                    message=(f"robust open-loop launch ({best.launch}): simulated worst transient "
-                             f"over {len(sel)} selection plants {best.worst:.4g} s "
-                             f"(nominal optimum: {ev.summary('nominal_optimum').worst:.4g} s)"
-                             if val.passed else "the robust schedule failed validation: "
-                             + "; ".join(val.reasons)),
-                    schedule=sched if val.passed else None, objective=math.nan,
-                    transient_time=val.transient_time, lr=lr, torque=torque, target=target,
-                    passes=kept_n, amplitudes=np.array([r[2] for r in sched.rows]),
-                    validation=val,
-                    solver=SolverStats(extra={"nominal": nom.solver.to_dict(), "robust": log}),
-                    orbit=nom.orbit, bound=nom.bound, settings=settings,
-                    launch_loads=launch_peak_loads(bell, lr=lr, torque=torque, schedule=sched,
-                                                   t_end=sched.rows[-1][1]),
-                    wall_time=time.perf_counter() - start)
-    return res
+    return type(nom)(status="ok" if val.passed else "failed_validation",
+                     message=(f"robust open-loop launch ({best.launch}): simulated worst "
+                              f"transient over {len(search.sel)} selection plants "
+                              f"{best.worst:.4g} s (nominal optimum: "
+                              f"{ev.summary('nominal_optimum').worst:.4g} s)"
+                              if val.passed else "the robust schedule failed validation: "
+                              + "; ".join(val.reasons)),
+                     schedule=sched if val.passed else None, objective=math.nan,
+                     transient_time=val.transient_time, lr=lr, torque=torque, target=target,
+                     passes=kept_n, amplitudes=np.array([r[2] for r in sched.rows]),
+                     validation=val,
+                     solver=SolverStats(extra={"nominal": nom.solver.to_dict(),
+                                               "robust": search.log}),
+                     orbit=nom.orbit, bound=nom.bound, settings=settings,
+                     launch_loads=launch_peak_loads(bell, lr=lr, torque=torque, schedule=sched,
+                                                    t_end=sched.rows[-1][1]),
+                     wall_time=time.perf_counter() - start)
