@@ -18,6 +18,7 @@ import os
 import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, wait
+from dataclasses import dataclass
 from pathlib import Path
 
 from .. import _interrupt
@@ -156,6 +157,39 @@ def _submit_dask(fn, spec, todo, client):
     return results(), lambda finished: client.cancel(futures)
 
 
+@dataclass
+class _Chunks:
+    """The chunks of a :func:`run_cells` run: the cells of each, the folder their files go
+    to (None: in memory), and the rows of those done, found on disk or computed now."""
+
+    n_cells: int
+    cells: list  # cells[k]: the cells of chunk k
+    folder: Path | None
+    done: dict  # {k: rows}
+    resumed: int  # cells of the chunks found on disk
+    compute: float = 0.0  # s, summed over the chunks computed now
+
+    def todo(self) -> list:
+        """``[(k, cells)]`` of the chunks not done."""
+        return [(k, cells) for k, cells in enumerate(self.cells) if k not in self.done]
+
+    def record(self, k: int, rows: list, wall: float) -> None:
+        """Keep chunk ``k``'s rows as its file holds them (decoded JSON: see the module)."""
+        text = json.dumps({"chunk": k, "cells": self.cells[k], "rows": rows})
+        if self.folder is not None:
+            write_atomic(self.folder / f"chunk-{k:05d}.json", text)
+        self.done[k] = json.loads(text)["rows"]
+        self.compute += wall
+
+    def rows(self) -> list:
+        """One row per cell, in cell order."""
+        rows = [None] * self.n_cells
+        for k, cells in enumerate(self.cells):
+            for i, row in zip(cells, self.done[k]):
+                rows[i] = row
+        return rows
+
+
 def run_cells(fn, spec, n_cells: int, *, manifest: dict, out_dir=None, workers=None,
               client=None, scheduler=None, chunk_size=None, progress=None, overwrite=False):
     """Run ``fn(spec, cells) -> (rows, wall)`` over all cells, chunk by chunk.
@@ -195,46 +229,72 @@ def run_cells(fn, spec, n_cells: int, *, manifest: dict, out_dir=None, workers=N
         ``cells_computed``, ``cells_resumed``, ``chunks``.
     """
     start = time.perf_counter()
+    chunk_size = _chunk_size(n_cells, chunk_size)
+    workers = _workers(workers)
+    ch = _plan(n_cells, chunk_size, manifest, out_dir, overwrite)
+    own_client = None
+    if client is None and scheduler is not None:
+        own_client = client = _connect(scheduler)
+    try:
+        _compute(fn, spec, ch, client, workers, progress)
+    finally:
+        if own_client is not None:
+            own_client.close()
+    stats = {"wall": time.perf_counter() - start, "compute": ch.compute,
+             "cells_computed": n_cells - ch.resumed, "cells_resumed": ch.resumed,
+             "chunks": len(ch.cells)}
+    return ch.rows(), stats
+
+
+def _chunk_size(n_cells: int, chunk_size) -> int:
     chunk_size = default_chunk_size(n_cells) if chunk_size is None else int(chunk_size)
     if chunk_size < 1:
         raise ParameterError(f"chunk_size must be >= 1, got {chunk_size}")
+    return chunk_size
+
+
+def _workers(workers) -> int:
     if workers is not None and (isinstance(workers, bool) or int(workers) != workers
                                 or workers < 1):
         raise ParameterError(f"workers must be an integer >= 1, got {workers!r}")
-    workers = int(workers) if workers is not None else (os.cpu_count() or 1)
+    return int(workers) if workers is not None else (os.cpu_count() or 1)
+
+
+def _plan(n_cells: int, chunk_size: int, manifest: dict, out_dir, overwrite: bool) -> _Chunks:
+    """The chunks, with those a run with the same manifest left in ``out_dir`` done."""
     chunks = _chunks(n_cells, chunk_size)
     manifest = dict(manifest, chunk_size=chunk_size, n_chunks=len(chunks))
-    chunk_dir = None
-    done = {}
+    folder, done = None, {}
     if out_dir is not None:
-        chunk_dir = _open_out_dir(Path(out_dir), manifest, overwrite)
-        done = _load_done(chunk_dir, len(chunks))
-    todo = [(k, cells) for k, cells in enumerate(chunks) if k not in done]
-    resumed = sum(len(chunks[k]) for k in done)
-    own_client = None
-    if client is None and scheduler is not None:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise ParameterError("running on a Dask scheduler needs dask.distributed: "
-                                 "pip install 'bellopt[distributed]'") from None
-        try:
-            own_client = client = Client(scheduler, timeout=CONNECT_TIMEOUT)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise ParameterError(f"cannot connect to the Dask scheduler at {scheduler} "
-                                 f"({exc})") from None
-    compute = 0.0
+        folder = _open_out_dir(Path(out_dir), manifest, overwrite)
+        done = _load_done(folder, len(chunks))
+    return _Chunks(n_cells, chunks, folder, done, resumed=sum(len(chunks[k]) for k in done))
+
+
+def _connect(scheduler: str):
+    """A Dask client of the scheduler at ``scheduler``."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ParameterError("running on a Dask scheduler needs dask.distributed: "
+                             "pip install 'bellopt[distributed]'") from None
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ParameterError(f"cannot connect to the Dask scheduler at {scheduler} "
+                             f"({exc})") from None
+
+
+def _compute(fn, spec, ch: _Chunks, client, workers: int, progress) -> None:
+    """Compute the chunks not done, on ``client`` or local workers, recording each at once."""
+    todo = ch.todo()
     bar, stop, finished = None, (lambda finished: None), False
     try:
         it, stop = (_submit_dask(fn, spec, todo, client) if client is not None
                     else _submit_local(fn, spec, todo, min(workers, max(1, len(todo)))))
-        bar = _progress(n_cells, resumed, progress)  # after the fork: tqdm starts a thread
+        bar = _progress(ch.n_cells, ch.resumed, progress)  # after the fork: tqdm starts a thread
         for k, (rows, wall) in it:
-            text = json.dumps({"chunk": k, "cells": chunks[k], "rows": rows})
-            if chunk_dir is not None:
-                write_atomic(chunk_dir / f"chunk-{k:05d}.json", text)
-            done[k] = json.loads(text)["rows"]
-            compute += wall
+            ch.record(k, rows, wall)
             if bar is not None:
                 bar.update(len(rows))
         finished = True
@@ -242,13 +302,3 @@ def run_cells(fn, spec, n_cells: int, *, manifest: dict, out_dir=None, workers=N
         stop(finished)
         if bar is not None:
             bar.close()
-        if own_client is not None:
-            own_client.close()
-    rows = [None] * n_cells
-    for k, cells in enumerate(chunks):
-        for i, row in zip(cells, done[k]):
-            rows[i] = row
-    stats = {"wall": time.perf_counter() - start, "compute": compute,
-             "cells_computed": n_cells - resumed, "cells_resumed": resumed,
-             "chunks": len(chunks)}
-    return rows, stats
