@@ -608,6 +608,52 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
     # minute, then cached) must not use it up before the first solve.
     simulate(t_end=0.01)
     start = time.perf_counter()
+    pb = _problem(bell, lr, torque, amax, amin, braking, free_lr, max_horizontal)
+    if robustness:  # an impossible plant is refused before any work
+        uncertainty = UncertaintySet() if uncertainty is None else uncertainty
+        uncertainty.check(pb.bell, pb.lr)
+    tr = MultipleShooting() if transcription is None else transcription
+    settings = LaunchSettings(amax=pb.amax, amin=pb.amin, braking=braking, free_lr=pb.free_lr,
+                              transcription=tr.describe(), time_limit=time_limit,
+                              max_horizontal=max_horizontal)
+    # CPU seconds, not wall: on a loaded machine the search makes the same attempts.
+    deadline = time.process_time() + float(time_limit)
+    orbit = find_orbit(pb.bell, lr=pb.lr, torque=pb.torque, target=target)
+    bound = launch_time_bound(orbit, max(abs(pb.amin), pb.amax), pb.bell.vector(pb.lr))
+    base = dict(lr=pb.lr, torque=pb.torque, target=orbit.scheme, orbit=orbit, bound=bound,
+                settings=settings)
+    guess = _guess(pb, orbit, target)
+    if guess is None:
+        return LaunchResult(status="unreachable", wall_time=time.perf_counter() - start,
+                            message=f"A_max = {pb.amax:g} N m never brings the bell to the "
+                                    f"target orbit's energy: raise amax", **base)
+    search = _PassSearch(
+        bell=pb.bell, lr=pb.lr, torque=pb.torque, orbit=_pick_mirror(orbit, guess.run, guess.passes),
+        guess=guess.run, pump=guess.schedule, amin=pb.amin, amax=pb.amax, transcription=tr,
+        deadline=deadline, print_level=print_level, max_horizontal=max_horizontal,
+        guess_name=guess.name)
+    best = _best(search, guess, passes, max_extra_passes, pb.free_lr)
+    if best is None:
+        return _no_launch(search, base, start)
+    return _validated(search, best, pb.free_lr, base, start, robustness=robustness,
+                      uncertainty=uncertainty, plants=plants, seed=seed)
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """The checked arguments of :func:`optimize_launch`."""
+
+    bell: Bell
+    lr: float
+    torque: float
+    amax: float
+    amin: float
+    free_lr: tuple | None
+    max_horizontal: float | None
+
+
+def _problem(bell, lr, torque, amax, amin, braking, free_lr, max_horizontal) -> _Problem:
+    """The arguments checked (ParameterError) and completed with their defaults."""
     bell = heart_of_lodz() if bell is None else bell
     lr = bell.check_lr(lr, where="lr")
     torque = _positive(torque, "torque")
@@ -628,62 +674,74 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
         if not lo <= lr <= hi:
             raise ParameterError(f"lr = {lr:g} m must lie within free_lr = ({lo:g}, {hi:g})")
         free_lr = (lo, hi)
-    if robustness:  # an impossible plant is refused before any work
+    return _Problem(bell, lr, torque, amax, amin, free_lr, max_horizontal)
 
-        uncertainty = UncertaintySet() if uncertainty is None else uncertainty
-        uncertainty.check(bell, lr)
-    tr = MultipleShooting() if transcription is None else transcription
-    settings = LaunchSettings(amax=amax, amin=amin, braking=braking, free_lr=free_lr,
-                              transcription=tr.describe(), time_limit=time_limit,
-                              max_horizontal=max_horizontal)
-    # CPU seconds, not wall: on a loaded machine the search makes the same attempts.
-    deadline = time.process_time() + float(time_limit)
-    orbit = find_orbit(bell, lr=lr, torque=torque, target=target)
-    p = bell.vector(lr)
-    bound = launch_time_bound(orbit, max(abs(amin), amax), p)
-    base = dict(lr=lr, torque=torque, target=orbit.scheme, orbit=orbit, bound=bound,
-                settings=settings)
-    pump, t_sw = energy_pumping(bell, lr=lr, torque=torque, amax=amax, orbit=orbit)
+
+@dataclass(frozen=True)
+class _Guess:
+    """The launch whose run the search reads its phase sequences from: energy pumping, or a
+    seed of a scheme that coexists with the one reached from rest."""
+
+    schedule: PiecewiseConstant
+    run: object  # SimulationResult
+    passes: int  # zone exits while it pumps
+    name: str
+    coexisting: bool
+
+
+def _guess(pb: _Problem, orbit: PeriodicOrbit, target) -> _Guess | None:
+    """The search's guess; None if ``A_max`` never brings the bell to the orbit's energy."""
+    bell, lr, torque = pb.bell, pb.lr, pb.torque
+    pump, t_sw = energy_pumping(bell, lr=lr, torque=torque, amax=pb.amax, orbit=orbit)
     if not math.isfinite(t_sw):
-        return LaunchResult(status="unreachable", wall_time=time.perf_counter() - start,
-                            message=f"A_max = {amax:g} N m never brings the bell to the target "
-                                    f"orbit's energy: raise amax", **base)
+        return None
     guess = simulate(bell, lr=lr, torque=torque, t_end=t_sw + 120.0, schedule=pump)
     n_pump = int(np.count_nonzero(guess.events.select("zone_exit").t <= t_sw + 1e-9))
     coexist = None if target is None else coexisting_seed(bell, lr=lr, torque=torque,
-                                                          orbit=orbit, amax=amax, t_switch=t_sw)
+                                                          orbit=orbit, amax=pb.amax, t_switch=t_sw)
     if coexist is not None:  # a scheme that coexists with the one reached from rest
-        pump, guess, n_pump = coexist.schedule, coexist.run, coexist.passes
-    orbit = _pick_mirror(orbit, guess, n_pump)
-    search = _PassSearch(
-        bell=bell, lr=lr, torque=torque, orbit=orbit, guess=guess, pump=pump, amin=amin,
-        amax=amax, transcription=tr, deadline=deadline, print_level=print_level,
-        max_horizontal=max_horizontal,
-        guess_name=("energy pumping" if coexist is None
-                    else f"coexisting-scheme seed: {coexist.note}"))
+        return _Guess(coexist.schedule, coexist.run, coexist.passes,
+                      f"coexisting-scheme seed: {coexist.note}", coexisting=True)
+    return _Guess(pump, guess, n_pump, "energy pumping", coexisting=False)
+
+
+def _best(search: _PassSearch, guess: _Guess, passes, max_extra_passes: int,
+          free_lr) -> _Found | None:
+    """The shortest launch found: of ``passes`` passes or searched, then with l_r free."""
     if passes is not None:
         best = search.first_of(passes, GUESS_TAILS, MAX_ITER)
     else:
         # a coexisting-scheme seed ends near the target orbit: its own count comes first
-        best = search.run(n_pump + (SEARCH_START if coexist is None else 0), n_pump,
+        n_pump = guess.passes
+        best = search.run(n_pump + (0 if guess.coexisting else SEARCH_START), n_pump,
                           n_pump + max_extra_passes)
-    log = search.log
     if best is not None and free_lr is not None:
         best = _free_lr(search, best, free_lr)
-    if best is None:
-        last = next((e for e in reversed(log) if "status" in e), {"status": "not_run"})
-        st = last["status"]
-        hint = IPOPT_HINTS.get(st, "try other amplitude bounds or more passes")
-        if max_horizontal is not None:
-            # the launch ends on the orbit: no cap below the orbit's own peak |H| is feasible
-            hint += (f"; or raise the cap on |H| ({max_horizontal / 1e3:.4g} kN), which must "
-                     f"lie above the target orbit's own peak")
-        return LaunchResult(status="solver_failed", solver=SolverStats(attempts=tuple(log)),
-                            wall_time=time.perf_counter() - start,
-                            message=f"no launch found (IPOPT status {st}): {hint}", **base)
+    return best
+
+
+def _no_launch(search: _PassSearch, base: dict, start: float) -> LaunchResult:
+    """The result when no attempt gave a launch: the last IPOPT status and a hint."""
+    log = search.log
+    last = next((e for e in reversed(log) if "status" in e), {"status": "not_run"})
+    st = last["status"]
+    hint = IPOPT_HINTS.get(st, "try other amplitude bounds or more passes")
+    if search.max_horizontal is not None:
+        # the launch ends on the orbit: no cap below the orbit's own peak |H| is feasible
+        hint += (f"; or raise the cap on |H| ({search.max_horizontal / 1e3:.4g} kN), which must "
+                 f"lie above the target orbit's own peak")
+    return LaunchResult(status="solver_failed", solver=SolverStats(attempts=tuple(log)),
+                        wall_time=time.perf_counter() - start,
+                        message=f"no launch found (IPOPT status {st}): {hint}", **base)
+
+
+def _validated(search: _PassSearch, best: _Found, free_lr, base: dict, start: float, *,
+               robustness, uncertainty, plants, seed) -> LaunchResult:
+    """The best launch replayed by the simulator (and on the plants), with its loads."""
+    bell, torque, orbit, cap = search.bell, search.torque, search.orbit, search.max_horizontal
     sol, sched, n = best.solution, best.schedule, best.passes
     lr_opt = sol.lr
-    solver = SolverStats(attempts=tuple(log), **{k: getattr(sol, k) for k in (
+    solver = SolverStats(attempts=tuple(search.log), **{k: getattr(sol, k) for k in (
         "status", "iterations", "wall_time", "n_variables", "n_constraints", "g_violation")})
     val = validate_schedule(bell, lr=lr_opt, torque=torque, schedule=sched, target=orbit.scheme,
                             robustness=robustness, uncertainty=uncertainty, plants=plants,
@@ -693,16 +751,17 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
         try:
             moved = find_orbit(bell, lr=lr_opt, torque=torque, target=orbit.scheme)
             base["orbit"] = moved
-            base["bound"] = launch_time_bound(moved, max(abs(amin), amax), bell.vector(lr_opt))
+            base["bound"] = launch_time_bound(moved, max(abs(search.amin), search.amax),
+                                              bell.vector(lr_opt))
         except ParameterError as exc:
             val = val.failed(f"at the optimised l_r: {exc}")
     peaks = launch_peak_loads(bell, lr=lr_opt, torque=torque, schedule=sched,
                               t_end=sol.objective)
-    if max_horizontal is not None:
+    if cap is not None:
         peak = peaks["peak_horizontal"]
-        if peak > max_horizontal * (1 + CAP_TOL):
+        if peak > cap * (1 + CAP_TOL):
             val = val.failed(f"the simulated launch's peak |H| {peak / 1e3:.4g} kN exceeds the "
-                             f"cap {max_horizontal / 1e3:.4g} kN")
+                             f"cap {cap / 1e3:.4g} kN")
     ttr = val.transient_time
     base["bound"] = base["bound"].with_ratio(ttr)
     common = dict(objective=sol.objective, transient_time=ttr, passes=n,
@@ -717,7 +776,6 @@ def optimize_launch(bell: Bell | None = None, *, lr: float, torque: float,
                         message=f"launch of {n} passes onto {orbit.scheme} in "
                                 f"{sol.objective:.4g} s (simulated transient {ttr:.4g} s)",
                         **common)
-
 
 def _positive(v, name):
     try:
