@@ -9,7 +9,7 @@ torque, power and energy, and the response of the tower's modes.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numba import njit
@@ -535,6 +535,53 @@ def analyse_loads(bell=None, *, lr: float = 0.0, torque: float = REFERENCE_TORQU
     for m in tower:
         if not isinstance(m, TowerMode):
             raise ParameterError(f"tower modes must be TowerMode, got {type(m).__name__}")
+    run = _simulate(bell, lr, torque, schedule, x0, at, window, sample_rate, options,
+                    classifier_options)
+    res, ld, t0, per = run.res, run.ld, run.t0, run.period
+    harm = None if per is None else per.harmonics
+    t_launch = _launch_end(run, launch_end, torque, lr)
+    lau = window_peaks(ld, 0.0, t_launch)
+    launch_ld = _slice(ld, 0.0, t_launch)
+    resp = tuple(tower_response(m, harm, launch_ld, ld.weight) for m in tower)
+    return LoadAnalysis(status=res.status, message=res.message if res.ok else res.message,
+                        scheme=run.cls.scheme, settled=bool(run.settled and harm is not None),
+                        weight=ld.weight, lr=float(lr), torque=float(torque), window=(t0, float(at)),
+                        launch_window=(0.0, t_launch), launch_peak_horizontal=lau["peak_horizontal"],
+                        launch_peak_vertical=lau["peak_vertical"],
+                        launch_min_vertical=lau["min_vertical"], harmonics=harm,
+                        impulses=_impulses(run), motor=_motor(run, t_launch), tower=resp,
+                        window_loads=_slice(ld, t0, at), launch_loads=launch_ld,
+                        period_loads=None if per is None else per.loads, **_window_peaks(run))
+
+
+@dataclass(frozen=True)
+class _Period:
+    """The settled period re-run at quadrature nodes: its loads there, the nodes' weights
+    and its harmonics."""
+
+    loads: Loads
+    weights: np.ndarray
+    harmonics: Harmonics
+
+
+@dataclass(frozen=True)
+class _Run:
+    """The run :func:`analyse_loads` reads: the simulation, its classification and loads,
+    the judged window ``[t0, at]`` and its settled period (None if unsettled, or if no copy
+    of the run starts before it)."""
+
+    res: object  # SimulationResult
+    cls: object  # Classification
+    ld: Loads
+    t0: float
+    at: float
+    settled: bool
+    period: _Period | None
+
+
+def _simulate(bell, lr, torque, schedule, x0, at, window, sample_rate, options,
+              classifier_options) -> _Run:
+    """Run from rest (or ``x0``) to ``at``, sampled, and classify the window."""
     t0 = max(0.0, at - window)
     n = int(math.floor(at * sample_rate + 1e-9)) + 1
     sim = Simulator(bell, lr=lr, torque=torque, schedule=schedule, x0=x0,
@@ -550,73 +597,82 @@ def analyse_loads(bell=None, *, lr: float = 0.0, torque: float = REFERENCE_TORQU
     sim._compact()
     res = sim.result()
     copts = ClassifierOptions() if classifier_options is None else classifier_options
-    from dataclasses import replace
     cls = classify(res, options=replace(copts, window=window))
-    ld = loads(res)
     settled = res.ok and math.isfinite(cls.period)
-    harm, period_ld = None, None
-    weight = ld.weight
-    if settled:
-        ta, tb = _period_interval(res.events.t, res.t, cls.period)
-        ev = res.events.window(ta, tb).t
-        edges = np.concatenate([[ta], ev[(ev > ta) & (ev < tb)], [tb]])
-        tq, wq = _gauss_nodes(edges)
-        usable = [pr for pr in probes if pr.t <= ta]
-        if usable:
-            p2 = usable[-1].fork(sample_t=tq)
-            p2.advance(tb)
-            period_ld = loads(p2.result())
-            harm = harmonics(period_ld, wq, ta, cls.period)
+    period = _period(res, cls.period, probes) if settled else None
+    return _Run(res, cls, loads(res), t0, at, settled, period)
+
+
+def _period(res, period: float, probes) -> _Period | None:
+    """The last whole period of ``res`` re-run from the latest copy before it, at Gauss
+    nodes between its events."""
+    ta, tb = _period_interval(res.events.t, res.t, period)
+    ev = res.events.window(ta, tb).t
+    edges = np.concatenate([[ta], ev[(ev > ta) & (ev < tb)], [tb]])
+    tq, wq = _gauss_nodes(edges)
+    usable = [pr for pr in probes if pr.t <= ta]
+    if not usable:
+        return None
+    p2 = usable[-1].fork(sample_t=tq)
+    p2.advance(tb)
+    period_ld = loads(p2.result())
+    return _Period(period_ld, wq, harmonics(period_ld, wq, ta, period))
+
+
+def _launch_end(run: _Run, launch_end, torque, lr) -> float:
+    """The launch's end: given, else the schedule's last breakpoint, else the transient
+    time of the settled orbit, else the window's start; within ``[0, at]``."""
     t_launch = launch_end
     if t_launch is None:
-        brk = res.schedule.pieces(torque, lr)[0]
+        brk = run.res.schedule.pieces(torque, lr)[0]
         if len(brk) > 1 and brk[-1] > 0:
             t_launch = float(brk[-1])
-        elif settled and math.isfinite(cls.transient_time) and cls.transient_time > 0:
-            t_launch = float(cls.transient_time)
+        elif run.settled and math.isfinite(run.cls.transient_time) and run.cls.transient_time > 0:
+            t_launch = float(run.cls.transient_time)
         else:
-            t_launch = t0
-    t_launch = min(max(float(t_launch), 0.0), at)
-    win = window_peaks(ld, t0, at)
-    if period_ld is not None:
-        pp = window_peaks(period_ld, -math.inf, math.inf)
-        win = {"peak_horizontal": max(win["peak_horizontal"], pp["peak_horizontal"]),
-               "peak_vertical": max(win["peak_vertical"], pp["peak_vertical"]),
-               "min_vertical": min(win["min_vertical"], pp["min_vertical"])}
-    lau = window_peaks(ld, 0.0, t_launch)
-    iw = (ld.impulse_t >= t0) & (ld.impulse_t <= at)
-    if harm is not None:
+            t_launch = run.t0
+    return min(max(float(t_launch), 0.0), run.at)
+
+
+def _window_peaks(run: _Run) -> dict:
+    """Peaks over the window's samples and, when settled, the period's quadrature nodes."""
+    win = window_peaks(run.ld, run.t0, run.at)
+    if run.period is None:
+        return win
+    pp = window_peaks(run.period.loads, -math.inf, math.inf)
+    return {"peak_horizontal": max(win["peak_horizontal"], pp["peak_horizontal"]),
+            "peak_vertical": max(win["peak_vertical"], pp["peak_vertical"]),
+            "min_vertical": min(win["min_vertical"], pp["min_vertical"])}
+
+
+def _impulses(run: _Run) -> np.ndarray:
+    """``t, J_H, J_V`` of the impacts of the settled period, or of the window."""
+    ld = run.ld
+    iw = (ld.impulse_t >= run.t0) & (ld.impulse_t <= run.at)
+    if run.period is not None:
+        harm = run.period.harmonics
         iw = (ld.impulse_t > harm.t_start) & (ld.impulse_t <= harm.t_start + harm.period)
-    imp = np.column_stack([ld.impulse_t[iw], ld.impulse_horizontal[iw], ld.impulse_vertical[iw]])
+    return np.column_stack([ld.impulse_t[iw], ld.impulse_horizontal[iw], ld.impulse_vertical[iw]])
+
+
+def _motor(run: _Run, t_launch: float) -> MotorSizing:
+    """Peak torque and power over the run, RMS torques, energy per hour of settled ringing."""
+    ld, per = run.ld, run.period
     il = ld.t <= t_launch
-    wl = (ld.t >= t0)
-    if harm is not None:
-        rms_set = math.sqrt(float(wq @ period_ld.motor_torque ** 2) / harm.period)
-        e_hour = float(wq @ period_ld.power) / harm.period * _SECONDS_PER_HOUR
+    wl = (ld.t >= run.t0)
+    if per is not None:
+        rms_set = math.sqrt(float(per.weights @ per.loads.motor_torque ** 2) / per.harmonics.period)
+        e_hour = float(per.weights @ per.loads.power) / per.harmonics.period * _SECONDS_PER_HOUR
     else:
         rms_set = _rms(ld.motor_torque[wl])
         e_hour = float(np.mean(ld.power[wl])) * _SECONDS_PER_HOUR if wl.any() else math.nan
-    motor = MotorSizing(peak_torque=float(np.abs(ld.motor_torque).max()) if len(ld.t) else math.nan,
-                        peak_power=float(ld.power.max()) if len(ld.t) else math.nan,
-                        rms_torque_launch=_rms(ld.motor_torque[il]),
-                        rms_torque_settled=rms_set, energy_per_hour=e_hour)
-    launch_ld = _slice(ld, 0.0, t_launch)
-    window_ld = _slice(ld, t0, at)
-    resp = tuple(tower_response(m, harm, launch_ld, weight) for m in tower)
-    return LoadAnalysis(status=res.status, message=res.message if res.ok else res.message,
-                        scheme=cls.scheme, settled=bool(settled and harm is not None),
-                        weight=weight, lr=float(lr), torque=float(torque), window=(t0, float(at)),
-                        launch_window=(0.0, t_launch), launch_peak_horizontal=lau["peak_horizontal"],
-                        launch_peak_vertical=lau["peak_vertical"],
-                        launch_min_vertical=lau["min_vertical"], harmonics=harm, impulses=imp,
-                        motor=motor, tower=resp, window_loads=window_ld, launch_loads=launch_ld,
-                        period_loads=period_ld, **win)
-
+    return MotorSizing(peak_torque=float(np.abs(ld.motor_torque).max()) if len(ld.t) else math.nan,
+                       peak_power=float(ld.power.max()) if len(ld.t) else math.nan,
+                       rms_torque_launch=_rms(ld.motor_torque[il]),
+                       rms_torque_settled=rms_set, energy_per_hour=e_hour)
 
 def _slice(ld: Loads, t0: float, t1: float) -> Loads:
     """The samples, events and impulses of ``ld`` within ``[t0, t1]``."""
-    from dataclasses import replace
-
     i = (ld.t >= t0) & (ld.t <= t1)
     j = (ld.event_t >= t0) & (ld.event_t <= t1)
     k = (ld.impulse_t >= t0) & (ld.impulse_t <= t1)
