@@ -283,6 +283,47 @@ def load_problem(path) -> Problem:
 def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
                       path: Path | None = None) -> Problem:
     """Validate a problem given as a dict (the parsed TOML)."""
+    # The tables are checked in this order: the first error found is the one reported.
+    _check_keys(data, where)
+    bell_file = _bell(data.get("bell", {}), where, path)
+    lr, torque = _design(data.get("design", {}), where, bell_file.bell)
+    motor = data.get("motor", {})
+    bell = _with_drive(bell_file.bell, motor, where)
+    motor_limits = _motor_limits(motor, where)
+    quad = _quadratic(motor, bell, where)
+    target = data.get("target", {})
+    schemes = _schemes(target, where)
+    min_margin = _min_margin(target, where)
+    obj = data.get("objective", {})
+    objective = _objective(obj, where)
+    candidates = obj.get("candidates", 3)
+    if not 1 <= candidates <= 50:
+        raise ProblemError(f"{where}: objective.candidates must be 1..50, got {candidates!r}")
+    weights = _weights(obj, where)
+    limits = _limits(obj, where)
+    out = data.get("outputs", {})
+    settled_at = _judged_at(out, "settled", where)
+    perceived_at = _judged_at(out, "perceived", where)
+    name = data.get("name") or (path.stem if path else "problem")
+    if not name.replace("_", "").replace("-", "").isalnum():
+        raise ProblemError(f"{where}: name {name!r} may hold only letters, digits, - and _")
+    uset, plants, seed = _uncertainty(data.get("uncertainty"), where, bell, lr, path)
+    belfry = _belfry(data, where)
+    return Problem(name=name, description=data.get("description", ""), bell=bell, lr=lr,
+                   torque=torque, motor=motor_limits, schemes=tuple(schemes), objective=objective,
+                   candidates=int(candidates), optimise_launch=out.get("optimise_launch", True),
+                   settled_at=settled_at, perceived_at=perceived_at,
+                   figures=out.get("figures", True), source=source, path=path,
+                   uncertainty=uset, plants=plants, seed=seed, belfry=belfry,
+                   bell_note=bell_file.note, quadratic=quad,
+                   weights={k: float(v) for k, v in weights.items()}, limits=limits,
+                   robust_open_loop=out.get("robust_open_loop",
+                                            objective == "largest_robustness"),
+                   min_margin=min_margin)
+
+
+def _check_keys(data: dict, where: str) -> None:
+    """Every key known and of its type; every table a table."""
     for key, value in data.items():
         if key in _SCHEMA and key != "":
             if not isinstance(value, dict):
@@ -301,23 +342,31 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
                                    f"{', '.join(spec)}")
             _check_type(where, f"{table}.{key}", value, spec[key])
 
-    bell_file = _bell(data.get("bell", {}), where, path)
-    bell = bell_file.bell
-    design = data.get("design", {})
+
+def _design(design: dict, where: str, bell: Bell) -> tuple[Range, Range]:
+    """The ``[design]`` table: the ``l_r`` and ``T`` ranges."""
     if "lr" not in design or "torque" not in design:
         raise ProblemError(f"{where}: [design] needs lr (m) and torque (N m)")
     lr = _range(where, "design.lr", design["lr"], design.get("lr_step"), 0.01,
                 -10.0, bell.L, "m")
     torque = _range(where, "design.torque", design["torque"], design.get("torque_step"), 12.5,
                     0.0, math.inf, "N m")
+    return lr, torque
 
-    motor = data.get("motor", {})
+
+def _with_drive(bell: Bell, motor: dict, where: str) -> Bell:
+    """The bell with the ``[motor]`` table's drive zone and profile (parameters of the model)."""
     drive = {k: motor[k] for k in MOTOR_KEYS if k in motor}
-    if drive:  # the drive's zone and profile are parameters of the model: the bell's
-        try:
-            bell = dataclasses.replace(bell, **motor_fields(drive, f"{where} [motor]"))
-        except ParameterError as exc:
-            raise ProblemError(str(exc)) from None
+    if not drive:
+        return bell
+    try:
+        return dataclasses.replace(bell, **motor_fields(drive, f"{where} [motor]"))
+    except ParameterError as exc:
+        raise ProblemError(str(exc)) from None
+
+
+def _motor_limits(motor: dict, where: str) -> MotorLimits:
+    """The ``[motor]`` table's amplitude bounds and sensor."""
     amax = motor.get("amax")
     amin = float(motor.get("amin", 0.0))
     braking = motor.get("braking", False)
@@ -332,7 +381,12 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
     if sensor not in SENSORS:
         raise ProblemError(f"{where}: motor.sensor = {sensor!r} is not known; allowed: "
                            f"{', '.join(repr(x) for x in SENSORS)}")
+    return MotorLimits(amax=None if amax is None else float(amax), amin=amin, braking=braking,
+                       sensor=sensor)
 
+
+def _quadratic(motor: dict, bell: Bell, where: str) -> QuadraticLaunch:
+    """The quadratic launch: ``[motor]`` ``quadratic_D1``, ``quadratic_D2``, else the bell's."""
     quad = QuadraticLaunch.for_bell(bell)
     if "quadratic_D1" in motor or "quadratic_D2" in motor:
         try:
@@ -340,8 +394,11 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
                                    D2=float(motor.get("quadratic_D2", quad.D2)))
         except ParameterError as exc:
             raise ProblemError(f"{where}: [motor]: {exc}") from None
+    return quad
 
-    target = data.get("target", {})
+
+def _schemes(target: dict, where: str) -> list:
+    """The ``[target]`` table's schemes: one or more ringing schemes, none twice."""
     schemes = target.get("schemes")
     if not schemes:
         raise ProblemError(f"{where}: [target] needs schemes = [...], one or more of "
@@ -352,6 +409,11 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
                                f"allowed: {', '.join(x for x in SCHEMES if x != 'other')}")
     if len(set(schemes)) != len(schemes):
         raise ProblemError(f"{where}: target.schemes lists a scheme twice")
+    return schemes
+
+
+def _min_margin(target: dict, where: str) -> tuple:
+    """``(l_r, T)``: the ``[target]`` table's smallest robustness margins."""
     min_margin = []
     for key, unit in (("min_margin_lr", "m"), ("min_margin_T", "N m")):
         v = target.get(key, 0.0)
@@ -359,8 +421,11 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
             raise ProblemError(f"{where}: target.{key} must be a number of {unit} >= 0, "
                                f"got {v!r}")
         min_margin.append(float(v))
+    return tuple(min_margin)
 
-    obj = data.get("objective", {})
+
+def _objective(obj: dict, where: str) -> str:
+    """The objective the ``[objective]`` table names (``minimise`` or ``maximise``)."""
     words = [(k, obj[k]) for k in ("minimise", "maximise") if k in obj]
     if len(words) > 1:
         raise ProblemError(f"{where}: [objective] takes one of minimise or maximise, not both")
@@ -371,9 +436,11 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
             allowed = [f"{k} = \"{v}\"" for k, v in _OBJECTIVE_WORDS]
             raise ProblemError(f"{where}: objective.{words[0][0]} = {words[0][1]!r} is not "
                                f"known; allowed: {', '.join(allowed)}")
-    candidates = obj.get("candidates", 3)
-    if not 1 <= candidates <= 50:
-        raise ProblemError(f"{where}: objective.candidates must be 1..50, got {candidates!r}")
+    return objective
+
+
+def _weights(obj: dict, where: str) -> dict:
+    """The ``[objective.weights]`` table: criterion -> weight >= 0."""
     weights = dict(obj.get("weights", {}))
     for k, v in weights.items():
         if k not in CRITERIA:
@@ -382,41 +449,35 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
         if isinstance(v, bool) or not isinstance(v, _NUM) or not (math.isfinite(v) and v >= 0):
             raise ProblemError(f"{where}: objective.weights.{k} must be a number >= 0, "
                                f"got {v!r}")
+    return weights
+
+
+def _limits(obj: dict, where: str) -> dict:
+    """The ``[objective]`` table's limits: limit key -> finite bound."""
     limits = {k: float(obj[k]) for k in LIMIT_KEYS if k in obj}
     for k, v in limits.items():
         if not math.isfinite(v):
             raise ProblemError(f"{where}: objective.{k} must be a finite number, got {v!r}")
+    return limits
 
-    out = data.get("outputs", {})
-    settled_at = float(out.get("settled_at", DEFAULT_AT["settled"]))
-    perceived_at = float(out.get("perceived_at", DEFAULT_AT["perceived"]))
-    for key, v in (("settled_at", settled_at), ("perceived_at", perceived_at)):
-        if not (math.isfinite(v) and 0 < v <= 36000):
-            raise ProblemError(f"{where}: outputs.{key} must be in (0, 36000] s, got {v!r}")
 
-    name = data.get("name") or (path.stem if path else "problem")
-    if not name.replace("_", "").replace("-", "").isalnum():
-        raise ProblemError(f"{where}: name {name!r} may hold only letters, digits, - and _")
-    uset, plants, seed = _uncertainty(data.get("uncertainty"), where, bell, lr, path)
-    belfry = None
-    if "belfry" in data:
-        try:
-            belfry = belfry_from_table(data["belfry"], where)
-        except ParameterError as exc:
-            raise ProblemError(str(exc)) from None
-    return Problem(name=name, description=data.get("description", ""), bell=bell, lr=lr,
-                   torque=torque, motor=MotorLimits(amax=None if amax is None else float(amax),
-                                                    amin=amin, braking=braking, sensor=sensor),
-                   schemes=tuple(schemes), objective=objective, candidates=int(candidates),
-                   optimise_launch=out.get("optimise_launch", True), settled_at=settled_at,
-                   perceived_at=perceived_at, figures=out.get("figures", True),
-                   source=source, path=path, uncertainty=uset, plants=plants, seed=seed,
-                   belfry=belfry, bell_note=bell_file.note, quadratic=quad,
-                   weights={k: float(v) for k, v in weights.items()}, limits=limits,
-                   robust_open_loop=out.get("robust_open_loop",
-                                            objective == "largest_robustness"),
-                   min_margin=tuple(min_margin))
+def _judged_at(out: dict, judge: str, where: str) -> float:
+    """The ``[outputs]`` table's judging time of the ``judge`` diagram, s."""
+    key = f"{judge}_at"
+    v = float(out.get(key, DEFAULT_AT[judge]))
+    if not (math.isfinite(v) and 0 < v <= 36000):
+        raise ProblemError(f"{where}: outputs.{key} must be in (0, 36000] s, got {v!r}")
+    return v
 
+
+def _belfry(data: dict, where: str):
+    """The ``[belfry]`` table as a Belfry, or None."""
+    if "belfry" not in data:
+        return None
+    try:
+        return belfry_from_table(data["belfry"], where)
+    except ParameterError as exc:
+        raise ProblemError(str(exc)) from None
 
 def _uncertainty(table, where: str, bell: Bell, lr: Range, path: Path | None = None):
     """The ``[uncertainty]`` table: the set, the plant count and the seed (checked
