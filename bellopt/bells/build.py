@@ -357,43 +357,115 @@ def build_bell(*, clapper: Clapper, axis_z: float, profile: Profile | None = Non
         Naming what is impossible (a profile with ``r_inner >= r_outer``, a clapper
         that never reaches the bell, an axis at or below the centre of gravity...).
     """
-    prov, notes = {}, []
+    b = _Build()
+    sh = _shell(b, profile, diameter, mass, density)
+    bodies = _bodies(b, sh, yoke, clapper, axis_z, mass)
+    alpha, z_contact = _alpha(b, clapper, sh.profile)
     ref = heart_of_lodz()
+    M, L, B_b, cp = bodies.total.mass, bodies.L, bodies.total.about(axis_z), bodies.clapper
+    D_b = _damping(b, "D_b", D_b, ref.D_b, (M / ref.M) ** (1 / 3), f"M / {ref.M:g} kg")
+    D_c = _damping(b, "D_c", D_c, ref.D_c, (cp.mass / ref.m) ** (1 / 3), f"m / {ref.m:g} kg")
+    if k is None:
+        k = ASSUMED_K
+        b.prov["k"] = ("assumed", "the reference bell's restitution (bronze on iron)")
+    else:
+        b.prov["k"] = ("given", "")
+    b.prov["g"] = ("given" if g != 9.81 else "assumed", "standard gravity" if g == 9.81 else "")
+    bell = Bell(M=M, m=cp.mass, B_b=B_b, B_c=cp.about(0.0), L=L, l=cp.z,
+                l_c=clapper.pivot_z - axis_z, alpha=alpha, D_c=float(D_c), D_b=float(D_b),
+                k=float(k), g=g, name=name)
+    order = ("M", "B_b", "L", "m", "B_c", "l", "l_c", "alpha", "D_b", "D_c", "k", "g")
+    prov = {f: b.prov[f] for f in order}
+    period = 2 * math.pi * math.sqrt(B_b / (M * g * L))
+    profile = sh.profile
+    details = {"diameter": profile.diameter, "height": profile.height, "density": sh.rho,
+               "bell_mass": sh.props.mass, "z_cg": bodies.total.z, "axis_z": float(axis_z),
+               "pivot_z": float(clapper.pivot_z),
+               "z_contact": z_contact, "contact_fraction_of_height":
+               (z_contact - profile.z[0]) / profile.height if math.isfinite(z_contact)
+               else math.nan, "small_swing_period": period,
+               "profile_source": STANDARD_PROFILE_SOURCE if sh.src.startswith("standard")
+               else sh.src}
+    msg = (f"{name}: M = {M:.4g} kg, B_b = {B_b:.4g} kg m^2, L = {L:.4g} m, m = {cp.mass:.4g} kg, "
+           f"alpha = {math.degrees(alpha):.2f} deg ({alpha:.4f} rad); small-swing period "
+           f"{period:.3g} s")
+    if b.notes:
+        msg += "\n" + "\n".join(b.notes)
+    return BellBuild("ok", msg, bell, prov, bodies.parts, details)
+
+
+@dataclass
+class _Build:
+    """What the steps of :func:`build_bell` record: each field's provenance
+    (``{field: (kind, how)}``) and the notes and warnings for its message, in order."""
+
+    prov: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class _Shell:
+    """The bell's shell: its profile, density and mass properties, the profile's source and
+    how its mass was found."""
+
+    profile: Profile
+    rho: float
+    props: MassProperties
+    src: str
+    mass_how: str
+
+
+def _shell(b: _Build, profile, diameter, mass, density) -> _Shell:
+    """The shell: of ``profile``, or of the standard profile at ``diameter`` and/or ``mass``."""
     if profile is not None:
         if diameter is not None or mass is not None:
             raise ParameterError("bell: give a profile, or the standard profile's diameter "
                                  "and/or mass, not both")
         rho = BELL_BRONZE_DENSITY if density is None else float(density)
         src = f"profile {profile.where}"
-        shell_p = shell(profile, rho)
-        mass_how = f"{src}, density {rho:g} kg/m^3"
+        return _Shell(profile, rho, shell(profile, rho), src, f"{src}, density {rho:g} kg/m^3")
+    if diameter is None and mass is None:
+        raise ParameterError("bell: give a profile CSV, or a diameter and/or mass for the "
+                             "standard profile")
+    unit = standard_profile(1.0)
+    if diameter is None:
+        rho = BELL_BRONZE_DENSITY if density is None else float(density)
+        diameter = (float(mass) / shell(unit, rho).mass) ** (1 / 3)
+        b.notes.append(f"diameter {diameter:.4g} m from the mass {mass:g} kg in bronze of "
+                       f"{rho:g} kg/m^3")
+    profile = standard_profile(float(diameter))
+    if mass is not None and density is None:
+        rho = float(mass) / shell(profile, 1.0).mass
     else:
-        if diameter is None and mass is None:
-            raise ParameterError("bell: give a profile CSV, or a diameter and/or mass for the "
-                                 "standard profile")
-        unit = standard_profile(1.0)
-        if diameter is None:
-            rho = BELL_BRONZE_DENSITY if density is None else float(density)
-            diameter = (float(mass) / shell(unit, rho).mass) ** (1 / 3)
-            notes.append(f"diameter {diameter:.4g} m from the mass {mass:g} kg in bronze of "
-                         f"{rho:g} kg/m^3")
-        profile = standard_profile(float(diameter))
-        if mass is not None and density is None:
-            rho = float(mass) / shell(profile, 1.0).mass
-        else:
-            rho = BELL_BRONZE_DENSITY if density is None else float(density)
-        if mass is not None and density is not None:
-            raise ParameterError("bell: with the standard profile give mass or density, "
-                                 "not both")
-        src = f"standard profile at diameter {diameter:.4g} m"
-        shell_p = shell(profile, rho)
-        mass_how = (f"bell mass {mass:g} kg" if mass is not None else
-                    f"{src}, density {rho:g} kg/m^3")
-        if mass is not None and not 7000 <= rho <= 10000:
-            notes.append(f"warning: the mass and diameter imply a density of {rho:.0f} kg/m^3 "
-                         "(bell bronze: 8600); the standard profile may not fit this bell")
-    parts = {"bell": shell_p}
-    total = shell_p
+        rho = BELL_BRONZE_DENSITY if density is None else float(density)
+    if mass is not None and density is not None:
+        raise ParameterError("bell: with the standard profile give mass or density, "
+                             "not both")
+    src = f"standard profile at diameter {diameter:.4g} m"
+    mass_how = (f"bell mass {mass:g} kg" if mass is not None else
+                f"{src}, density {rho:g} kg/m^3")
+    if mass is not None and not 7000 <= rho <= 10000:
+        b.notes.append(f"warning: the mass and diameter imply a density of {rho:.0f} kg/m^3 "
+                       "(bell bronze: 8600); the standard profile may not fit this bell")
+    return _Shell(profile, rho, shell(profile, rho), src, mass_how)
+
+
+@dataclass(frozen=True)
+class _Bodies:
+    """The swinging parts: each part's mass properties (for the result), the bell with its
+    yoke (``total``), the clapper (in its own coordinates) and ``L``."""
+
+    parts: dict
+    total: MassProperties
+    clapper: MassProperties
+    L: float
+
+
+def _bodies(b: _Build, sh: _Shell, yoke, clapper, axis_z, mass) -> _Bodies:
+    """The bell, yoke and clapper combined about the swing axis (provenance of ``M, B_b, L,
+    m, B_c, l, l_c``)."""
+    parts = {"bell": sh.props}
+    total = sh.props
     yoke_how = "no yoke"
     if yoke is not None:
         yp, yoke_how = yoke.properties()
@@ -407,12 +479,10 @@ def build_bell(*, clapper: Clapper, axis_z: float, profile: Profile | None = Non
         raise ParameterError(f"axis: the swing axis at z = {axis_z:g} m is not above the centre "
                              f"of gravity of bell and yoke (z = {total.z:.4g} m); the model "
                              "needs L > 0 on its reference yoke")
-    l_c = clapper.pivot_z - axis_z
-    B_b = total.about(axis_z)
-    M = total.mass
+    prov = b.prov
     prov["M"] = ("given" if mass is not None and yoke is None else "computed",
-                 mass_how + (f" + {yoke_how}" if yoke is not None else ""))
-    prov["B_b"] = ("computed", f"shell of revolution ({src}) + {yoke_how}, about the axis at "
+                 sh.mass_how + (f" + {yoke_how}" if yoke is not None else ""))
+    prov["B_b"] = ("computed", f"shell of revolution ({sh.src}) + {yoke_how}, about the axis at "
                    f"z = {axis_z:g} m")
     prov["L"] = ("computed", f"centre of gravity of bell and yoke at z = {total.z:.6g} m, axis "
                  f"at z = {axis_z:g} m")
@@ -422,63 +492,39 @@ def build_bell(*, clapper: Clapper, axis_z: float, profile: Profile | None = Non
     prov["l"] = ("given" if shape_given else "computed", f"pivot to centre of gravity; "
                  f"{clapper_how}")
     prov["l_c"] = ("computed", f"pivot at z = {clapper.pivot_z:g} m, axis at z = {axis_z:g} m")
-    if clapper.alpha_deg is not None:
-        alpha = math.radians(clapper.alpha_deg)
-        prov["alpha"] = ("given", f"{clapper.alpha_deg:g} deg")
-        z_contact = math.nan
-    else:
-        if clapper.ball_diameter is None or clapper.ball_at is None:
-            raise ParameterError("clapper: the contact angle needs ball_diameter and ball_at "
-                                 "(or give alpha_deg)")
-        alpha, z_contact = contact_angle(profile, clapper.pivot_z, clapper.ball_at,
-                                         clapper.ball_diameter)
-        prov["alpha"] = ("computed", f"ball {clapper.ball_diameter * 1e3:g} mm at "
-                         f"{clapper.ball_at:g} m from the pivot meets the inner profile at "
-                         f"z = {z_contact:.4g} m")
-        frac = (z_contact - profile.z[0]) / profile.height
-        if frac < 0.8:
-            notes.append(f"warning: the ball meets the bell at {100 * frac:.0f} % of its height, "
-                         "above the sound bow (near 90 %)")
-    s_b = (M / ref.M) ** (1 / 3)
-    s_c = (cp.mass / ref.m) ** (1 / 3)
-    if D_b is None:
-        D_b = ref.D_b * s_b ** DAMPING_EXPONENT
-        prov["D_b"] = ("assumed", f"reference {ref.D_b:g} N m s x s^{DAMPING_EXPONENT:g}, "
-                       f"s = (M / {ref.M:g} kg)^(1/3) = {s_b:.4g}")
-    else:
-        prov["D_b"] = ("given", "")
-    if D_c is None:
-        D_c = ref.D_c * s_c ** DAMPING_EXPONENT
-        prov["D_c"] = ("assumed", f"reference {ref.D_c:g} N m s x s^{DAMPING_EXPONENT:g}, "
-                       f"s = (m / {ref.m:g} kg)^(1/3) = {s_c:.4g}")
-    else:
-        prov["D_c"] = ("given", "")
-    if k is None:
-        k = ASSUMED_K
-        prov["k"] = ("assumed", "the reference bell's restitution (bronze on iron)")
-    else:
-        prov["k"] = ("given", "")
-    prov["g"] = ("given" if g != 9.81 else "assumed", "standard gravity" if g == 9.81 else "")
-    bell = Bell(M=M, m=cp.mass, B_b=B_b, B_c=cp.about(0.0), L=L, l=cp.z, l_c=l_c, alpha=alpha,
-                D_c=float(D_c), D_b=float(D_b), k=float(k), g=g, name=name)
-    order = ("M", "B_b", "L", "m", "B_c", "l", "l_c", "alpha", "D_b", "D_c", "k", "g")
-    prov = {f: prov[f] for f in order}
-    period = 2 * math.pi * math.sqrt(B_b / (M * g * L))
-    details = {"diameter": profile.diameter, "height": profile.height, "density": rho,
-               "bell_mass": shell_p.mass, "z_cg": total.z, "axis_z": float(axis_z),
-               "pivot_z": float(clapper.pivot_z),
-               "z_contact": z_contact, "contact_fraction_of_height":
-               (z_contact - profile.z[0]) / profile.height if math.isfinite(z_contact)
-               else math.nan, "small_swing_period": period,
-               "profile_source": STANDARD_PROFILE_SOURCE if src.startswith("standard")
-               else src}
-    msg = (f"{name}: M = {M:.4g} kg, B_b = {B_b:.4g} kg m^2, L = {L:.4g} m, m = {cp.mass:.4g} kg, "
-           f"alpha = {math.degrees(alpha):.2f} deg ({alpha:.4f} rad); small-swing period "
-           f"{period:.3g} s")
-    if notes:
-        msg += "\n" + "\n".join(notes)
-    return BellBuild("ok", msg, bell, prov, parts, details)
+    return _Bodies(parts, total, cp, L)
 
+
+def _alpha(b: _Build, clapper: Clapper, profile: Profile):
+    """``(alpha, z_contact)``: the contact angle, given or where the ball meets the profile
+    (``z_contact`` NaN if given)."""
+    if clapper.alpha_deg is not None:
+        b.prov["alpha"] = ("given", f"{clapper.alpha_deg:g} deg")
+        return math.radians(clapper.alpha_deg), math.nan
+    if clapper.ball_diameter is None or clapper.ball_at is None:
+        raise ParameterError("clapper: the contact angle needs ball_diameter and ball_at "
+                             "(or give alpha_deg)")
+    alpha, z_contact = contact_angle(profile, clapper.pivot_z, clapper.ball_at,
+                                     clapper.ball_diameter)
+    b.prov["alpha"] = ("computed", f"ball {clapper.ball_diameter * 1e3:g} mm at "
+                       f"{clapper.ball_at:g} m from the pivot meets the inner profile at "
+                       f"z = {z_contact:.4g} m")
+    frac = (z_contact - profile.z[0]) / profile.height
+    if frac < 0.8:
+        b.notes.append(f"warning: the ball meets the bell at {100 * frac:.0f} % of its height, "
+                       "above the sound bow (near 90 %)")
+    return alpha, z_contact
+
+
+def _damping(b: _Build, key: str, given, ref_value: float, s: float, ratio: str) -> float:
+    """Damping ``key``: given, or the reference bell's scaled by the size ratio ``s``
+    (``ratio``: of what) to the power DAMPING_EXPONENT."""
+    if given is not None:
+        b.prov[key] = ("given", "")
+        return given
+    b.prov[key] = ("assumed", f"reference {ref_value:g} N m s x s^{DAMPING_EXPONENT:g}, "
+                   f"s = ({ratio})^(1/3) = {s:.4g}")
+    return ref_value * s ** DAMPING_EXPONENT
 
 _SPEC = {"": {"name", "bell", "yoke", "clapper", "axis", "assumed", "motor"},
          "bell": {"profile", "diameter", "mass", "density"},
