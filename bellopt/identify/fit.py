@@ -674,6 +674,20 @@ def identify(recording: Recording, *, prior: Bell, lr: float = 0.0, torque: floa
     lr = prior.check_lr(lr, where="lr")
     experiment = "drive" if torque is not None else "swing_down"
     explicit = fit is not None
+    params, kept = _parameters(fit, experiment, explicit, opts)
+    prob = _Problem(recording, prior, lr, torque, params, opts, float(prior_gain))
+    tried = []
+    theta = np.zeros(len(params) + len(prob.nuis))
+    theta = _physics_start(prob, theta, tried)
+    f = _Fit(prob, theta, explicit, kept, tried)
+    _bell_first(f, opts)
+    r = _fit_determined(f, opts)
+    return _result(prob, f.theta, r, kept, tried, experiment, t_wall, explicit)
+
+
+def _parameters(fit, experiment: str, explicit: bool, opts: IdentifyOptions):
+    """``(params, kept)``: the parameters to fit, and those kept at the prior by the
+    experiment (a tied clapper, a motor-off recording) with why."""
     params = tuple(_DEFAULT_FIT[experiment] if fit is None else
                    (fit.split(",") if isinstance(fit, str) else fit))
     params = tuple(p.strip() for p in params if p.strip())
@@ -697,61 +711,93 @@ def identify(recording: Recording, *, prior: Bell, lr: float = 0.0, torque: floa
             raise ParameterError("identify: torque_gain cannot be determined from a motor-off "
                                  f"recording; record {_which('torque_gain')}")
         params = tuple(p for p in params if p != "torque_gain")
-    prob = _Problem(recording, prior, lr, torque, params, opts, float(prior_gain))
-    tried = []
-    theta = np.zeros(len(params) + len(prob.nuis))
-    theta = _physics_start(prob, theta, tried)
+    return params, kept
 
-    # Growing spans, then two reweighting passes over the whole recording; if that fit is
-    # poor, once more from the physics start on finer spans.
+
+@dataclass
+class _Fit:
+    """The fit's state shared by the steps of :func:`identify`: the problem (whose fitted
+    parameters shrink as undetermined ones are kept at the prior), the offsets ``theta``
+    (fitted parameters, then nuisances), the start a poor fit is retried from, the spans of
+    the next passes, what was kept at the prior and the log of what was tried."""
+
+    prob: _Problem
+    theta: np.ndarray
+    explicit: bool
+    kept: dict
+    tried: list
+    theta_start: np.ndarray | None = None
+    horizons: tuple = ()
+
+
+def _bell_first(f: _Fit, opts: IdentifyOptions) -> None:
+    """Fit the bell's parameters with the clapper's at the prior (when both are fitted);
+    the spans of the next passes."""
     # The clapper's parameters change the swing only through the strikes, a small and
     # discontinuous effect: fitted first, they can trade against D_b into a wrong basin.
-    # So the bell's parameters are fitted first with the clapper's at the prior.
-    clapper = [i for i, p in enumerate(params) if p in _CLAPPER]
-    if clapper and len(clapper) < len(params):
-        bell_idx = [i for i in range(len(params)) if i not in clapper]
-        full = prob.params
-        prob.params = tuple(full[i] for i in bell_idx)
-        sub = np.r_[theta[bell_idx], theta[len(full):]]
-        tried.append(f"first {', '.join(prob.params)} with {', '.join(full[i] for i in clapper)}"
-                     " at the prior")
-        _, sub = _passes(prob, sub, opts.horizons, opts, tried)
-        theta[bell_idx] = sub[:len(bell_idx)]
-        theta[len(full):] = sub[len(bell_idx):]
-        prob.params = full
-        horizons = (1.0,)
-    else:
-        horizons = opts.horizons
-    theta_start = theta.copy()
+    prob = f.prob
+    full = prob.params
+    clapper = [i for i, p in enumerate(full) if p in _CLAPPER]
+    if not (clapper and len(clapper) < len(full)):
+        f.horizons = opts.horizons
+        return
+    bell_idx = [i for i in range(len(full)) if i not in clapper]
+    prob.params = tuple(full[i] for i in bell_idx)
+    sub = np.r_[f.theta[bell_idx], f.theta[len(full):]]
+    f.tried.append(f"first {', '.join(prob.params)} with {', '.join(full[i] for i in clapper)}"
+                   " at the prior")
+    _, sub = _passes(prob, sub, opts.horizons, opts, f.tried)
+    f.theta[bell_idx] = sub[:len(bell_idx)]
+    f.theta[len(full):] = sub[len(bell_idx):]
+    prob.params = full
+    f.horizons = (1.0,)
+
+
+def _fit_determined(f: _Fit, opts: IdentifyOptions):
+    """Growing spans, then two reweighting passes over the whole recording, until every
+    fitted parameter is determined; a poor fit is retried once from the physics start on
+    finer spans. The last least-squares result."""
+    f.theta_start = f.theta.copy()
     r, retried = None, False
     while True:
-        r, theta = _passes(prob, theta, horizons, opts, tried)
-        if _poor(prob, r) and not retried:
+        r, f.theta = _passes(f.prob, f.theta, f.horizons, opts, f.tried)
+        if _poor(f.prob, r) and not retried:
             retried = True
-            prob.sigma_a = opts.sigma_angle or math.radians(0.5)
-            prob.sigma_s = opts.sigma_strike
-            theta = theta_start[:len(theta)] if len(theta) == len(theta_start) else theta
-            horizons = (0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0)
-            tried.append("poor fit: again from the physics start on finer spans")
+            _retry_finer(f, opts)
             continue
-        if _poor(prob, r):
+        if _poor(f.prob, r):
             break  # reported as not converged; nothing is dropped on a fit that failed
-        drop = _undetermined(prob, r.jac, theta, opts)
+        drop = _undetermined(f.prob, r.jac, f.theta, opts)
         if not drop:
             break
-        for p, why in drop.items():
-            if explicit:
-                raise ParameterError(f"identify: {p} is not determined by this recording "
-                                     f"({why}); record {_which(p)}")
-            kept[p] = why
-        keep_idx = [i for i, p in enumerate(prob.params) if p not in drop]
-        theta = np.r_[theta[keep_idx], theta[len(prob.params):]]
-        theta_start = np.r_[theta_start[keep_idx], theta_start[len(prob.params):]]
-        prob.params = tuple(prob.params[i] for i in keep_idx)
-        tried.append(f"kept at the prior: {', '.join(drop)}")
-        horizons = (1.0,)
-    return _result(prob, theta, r, kept, tried, experiment, t_wall, explicit)
+        _keep_at_prior(f, drop)
+    return r
 
+
+def _retry_finer(f: _Fit, opts: IdentifyOptions) -> None:
+    """Back to the physics start, with the first noise levels, on finer spans."""
+    prob = f.prob
+    prob.sigma_a = opts.sigma_angle or math.radians(0.5)
+    prob.sigma_s = opts.sigma_strike
+    f.theta = f.theta_start[:len(f.theta)] if len(f.theta) == len(f.theta_start) else f.theta
+    f.horizons = (0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0)
+    f.tried.append("poor fit: again from the physics start on finer spans")
+
+
+def _keep_at_prior(f: _Fit, drop: dict) -> None:
+    """Stop fitting the undetermined parameters ``drop`` (refused if they were asked for)."""
+    prob = f.prob
+    for p, why in drop.items():
+        if f.explicit:
+            raise ParameterError(f"identify: {p} is not determined by this recording "
+                                 f"({why}); record {_which(p)}")
+        f.kept[p] = why
+    keep_idx = [i for i, p in enumerate(prob.params) if p not in drop]
+    f.theta = np.r_[f.theta[keep_idx], f.theta[len(prob.params):]]
+    f.theta_start = np.r_[f.theta_start[keep_idx], f.theta_start[len(prob.params):]]
+    prob.params = tuple(prob.params[i] for i in keep_idx)
+    f.tried.append(f"kept at the prior: {', '.join(drop)}")
+    f.horizons = (1.0,)
 
 def _passes(prob, theta, horizons, opts, tried):
     span = prob.rec.t[-1] - prob.t0
