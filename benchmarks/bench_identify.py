@@ -18,7 +18,9 @@ by the simulator from the true bell:
 The prior is wrong by 30 % on every fitted parameter (alternately +30 % and
 -30 %). For every case ``--trials`` noisy recordings are identified; per
 parameter the table gives the median and worst relative error against the
-truth and the share of trials whose 95 % interval holds the truth. The first
+truth and the share of trials whose 95 % interval holds the truth (the
+profile-likelihood interval identify reports; the JSON also has the share for
+the linearised interval, estimate +- 1.96 standard errors). The first
 trial's identified bell is checked against the true bell's settled scheme at
 the delivered torque. The plain scipy reference (``scipy.optimize.least_squares``
 on the residuals of the independent ``solve_ivp`` model of ``tests/``, started
@@ -222,6 +224,7 @@ def main(argv=None):
             rng = np.random.default_rng(int(1000 * s) + len(name))
             per = {p: [] for p in params}
             cover = {p: [] for p in params}
+            cover_lin = {p: [] for p in params}
             walls, statuses, kept, scheme, launch = [], [], {}, None, None
             for k in range(args.trials):
                 t, ang, heard, _ = _truth_run(truth, T, case, rng.uniform(0, 1 / case["rate"]))
@@ -236,6 +239,8 @@ def main(argv=None):
                         per[p].append(res.estimates[p] / tv - 1)
                         lo, hi = res.intervals[p]
                         cover[p].append(lo <= tv <= hi)
+                        lo, hi = res.intervals_linear[p]
+                        cover_lin[p].append(lo <= tv <= hi)
                     else:
                         kept[p] = kept.get(p, 0) + 1
                 if k == 0:
@@ -263,7 +268,9 @@ def main(argv=None):
                              "n_fitted": len(e), "kept_at_prior": kept.get(p, 0),
                              "median_abs_err": float(np.median(e)) if len(e) else None,
                              "max_abs_err": float(np.max(e)) if len(e) else None,
-                             "coverage_95": float(np.mean(cover[p])) if cover[p] else None})
+                             "coverage_95": float(np.mean(cover[p])) if cover[p] else None,
+                             "coverage_95_linear": (float(np.mean(cover_lin[p]))
+                                                    if cover_lin[p] else None)})
             summary.append({"bell": s, "recording": name, "trials": args.trials,
                             "converged": statuses.count("ok"),
                             "wall_median": float(np.median(walls)), "wall_max": float(np.max(walls)),

@@ -7,7 +7,10 @@ A case (bell, recording type) in a later file replaces the same case in an earli
 from __future__ import annotations
 
 import json
+import math
 import sys
+
+from scipy.stats import binom
 
 ORDER = ("encoder drive", "video drive", "encoder swing-down", "video swing-down")
 PARAMS = ("torque_gain", "D_b", "B_b", "D_c", "k")
@@ -62,9 +65,11 @@ def main(argv=None):
                 cells.append("n/a")
                 continue
             hit = round(r["coverage_95"] * r["n_fitted"]) if r["coverage_95"] is not None else 0
-            a = pool.setdefault((rec, p), [0, 0])
+            a = pool.setdefault((rec, p), [0, 0, 0])
             a[0] += hit
             a[1] += r["n_fitted"]
+            if r.get("coverage_95_linear") is not None:
+                a[2] += round(r["coverage_95_linear"] * r["n_fitted"])
             kept = f" (kept {r['kept_at_prior']})" if r["kept_at_prior"] else ""
             cells.append(f"{_pct(r['median_abs_err'])} / {_pct(r['max_abs_err'])}, "
                          f"{hit}/{r['n_fitted']}{kept}")
@@ -90,10 +95,17 @@ def main(argv=None):
     total = sum(a[1] for a in pool.values())
     low = [(rec, bell, p, by[(rec, bell)][p]["coverage_95"]) for (rec, bell) in by
            for p in PARAMS if p in by[(rec, bell)] and by[(rec, bell)][p]["coverage_95"] < 0.9]
+    lin = sum(a[2] for a in pool.values())
+    n_cells = sum(1 for d in by.values() for p in PARAMS if p in d)
+    trials = max((r["n_fitted"] for d in by.values() for r in d.values()), default=0)
+    # how many cells calibrated 95 % intervals would leave below 90 % by chance alone
+    chance = n_cells * binom.cdf(math.ceil(0.9 * trials) - 1, trials, 0.95) if trials else 0
     print()
-    print(f"{hits} of {total} intervals ({100 * hits / max(total, 1):.0f} %) hold the truth; "
-          f"below 90 %: " + (", ".join(f"{rec} {bell} {p} {100 * c:.0f} %"
-                                      for rec, bell, p, c in low) or "none"))
+    print(f"{hits} of {total} intervals ({100 * hits / max(total, 1):.1f} %) hold the truth "
+          f"(linearised intervals: {lin}, {100 * lin / max(total, 1):.1f} %); below 90 % of "
+          f"its trials: {len(low)} of {n_cells} cells (exact 95 % intervals: {chance:.1f} "
+          "expected by chance): " + (", ".join(f"{rec} {bell} {p} {100 * c:.0f} %"
+                                              for rec, bell, p, c in low) or "none"))
 
 
 if __name__ == "__main__":
