@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .._io import save_figure
 from ._common import (
     EXIT_INCOMPLETE,
     EXIT_OK,
@@ -61,13 +62,16 @@ def register(sub) -> None:
                         "as one body; D_c and k are not fitted)")
     p.add_argument("--torque-gain", type=_positive, default=1.0, metavar="G",
                    help="prior delivered over commanded torque (default 1)")
+    p.add_argument("--intervals", choices=("linear", "profile"), default="linear",
+                   help="95 %% intervals: estimate +- 1.96 standard errors (default) or where "
+                        "the profile likelihood rises by chi2_1(0.95)/2 (lopsided where the "
+                        "swing is not linear in the parameter; 2-4 refits per parameter)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output directory")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     p.set_defaults(func=cmd_identify)
 
 
 def cmd_identify(args) -> int:
-    # lazy: import time (a command loads only what it runs)
     # lazy: import time (a command loads only what it runs)
     from ..identify import IdentifyOptions, identify, read_recording
     from ..identify.io import write_identification
@@ -86,15 +90,13 @@ def cmd_identify(args) -> int:
     res = identify(rec, prior=prior, lr=lr, torque=args.torque, motor_off=args.motor_off,
                    fit=args.fit, prior_gain=args.torque_gain,
                    options=IdentifyOptions(start=args.start,
-                                           clapper="tied" if args.clapper_tied else "free"))
+                                           clapper="tied" if args.clapper_tied else "free",
+                                           intervals=args.intervals))
     paths = write_identification(res, out)
-    import matplotlib
-
-    matplotlib.use("Agg")
     # lazy: matplotlib (figures only)
     from ..identify.plot import plot_fit
 
-    plot_fit(res).savefig(out / "fit.png", dpi=120)
+    save_figure(plot_fit(res), out / "fit.png", dpi=120)
     if args.json:
         _print_json(res.to_dict())
     else:

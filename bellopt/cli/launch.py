@@ -22,7 +22,7 @@ import math
 from pathlib import Path
 
 from .. import _interrupt
-from .._io import figure_bytes, write_atomic, write_json
+from .._io import figure_bytes, save_figure, write_atomic, write_json
 from ._common import (
     EXIT_INCOMPLETE,
     EXIT_OK,
@@ -186,13 +186,10 @@ def _launch_zone_switch(args) -> int:
                           f"{args.torque_gain * zs.torque!r} --lr {lr!r}"
                           + (f" --bell {args.bell}" if args.bell else "")))
     write_json(out / "report.json", report)
-    import matplotlib
-
-    matplotlib.use("Agg")
     # lazy: matplotlib (figures only)
     from ..control.plot import plot_zone_switch
 
-    plot_zone_switch(res).savefig(out / "launch.png", dpi=130)
+    save_figure(plot_zone_switch(res), out / "launch.png", dpi=130)
     if args.json:
         _print_json(report)
     else:

@@ -23,9 +23,6 @@ def plot_pareto(frame, *, title: str = ""):
         Front members filled, others hollow; the recommended design starred;
         colour: basin stability.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)

@@ -7,10 +7,11 @@ nuisances included, fitted again) rises by ``chi2_1(0.95) / 2 = 1.92`` above
 the minimum. The linearised interval (estimate +- 1.96 standard errors from
 ``(J^T J)^-1``) is the same thing for a model linear in its parameters. A
 swing is not: along the poorly determined combinations (the bell's bearing
-damping against the clapper's, the restitution against both) the cost is
-flatter away from the minimum than its curvature there says, and the
-linearised intervals of those parameters held the truth in only 78-88 % of
-noisy trials where 95 % was asked for. The profile follows the cost itself.
+damping against the clapper's, the restitution against both) the cost can be
+flatter, or steeper, away from the minimum than its curvature there says, and
+the profile follows the cost itself. On the identification benchmark's 2700
+intervals the two kinds hold the truth equally often (see the identification
+guide), so the linearised one is the default.
 """
 from __future__ import annotations
 

@@ -20,9 +20,6 @@ def plot_loads(analysis, *, periods: int = 3):
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     a = analysis
