@@ -220,7 +220,7 @@ def run_coexistence(args, diagram) -> None:
     from ..diagram import compute_diagram
 
     start = time.perf_counter()
-    quad = compute_diagram(diagram.grid, judge="settled", at=args.at, schedule="quadratic",
+    quad = compute_diagram(diagram.grid, judge="settled", at=args.at, launch="quadratic",
                            bell=diagram.bell, early_stop=not args.no_early_stop,
                            workers=args.workers, out_dir=args.out / "quadratic",
                            chunk_size=args.chunk_size, progress=False if args.quiet else None,

@@ -243,7 +243,7 @@ def cmd_diagram(args) -> int:
     check_coexistence(args)
 
     start = time.perf_counter()
-    d = compute_diagram(grid, judge=args.judge, at=args.at, schedule=schedule, bell=bell,
+    d = compute_diagram(grid, judge=args.judge, at=args.at, launch=schedule, bell=bell,
                         early_stop=not args.no_early_stop, workers=args.workers,
                         scheduler=args.scheduler, out_dir=args.out, chunk_size=args.chunk_size,
                         progress=False if args.quiet else None, overwrite=args.overwrite,
@@ -275,7 +275,7 @@ def cmd_diagram_1d(args) -> int:
 
     start = time.perf_counter()
     d = compute_diagram_1d(grid.x, torque=grid.torque, lr=grid.lr, judge=args.judge, at=args.at,
-                           schedule=schedule, bell=bell, early_stop=args.early_stop or None,
+                           launch=schedule, bell=bell, early_stop=args.early_stop or None,
                            workers=args.workers, scheduler=args.scheduler, out_dir=args.out,
                            chunk_size=args.chunk_size, progress=False if args.quiet else None,
                            overwrite=args.overwrite)

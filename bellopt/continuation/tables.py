@@ -45,7 +45,7 @@ def grid_coexistence(settled, *, bell, at: float, out_dir, workers=None, progres
     CoexistenceMap
     """
 
-    quad = compute_diagram(settled.grid, judge="settled", at=at, schedule="quadratic", bell=bell,
+    quad = compute_diagram(settled.grid, judge="settled", at=at, launch="quadratic", bell=bell,
                            workers=workers, out_dir=out_dir, progress=progress, overwrite=True)
     return coexistence_map(settled, quadratic=quad, workers=workers or 2, sweeps=sweeps)
 

@@ -30,6 +30,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -299,6 +300,17 @@ class DiagramDifference:
         write_csv(path, self.table)
 
 
+def _launch_keyword(launch, schedule, where: str):
+    """``launch``, or the deprecated ``schedule`` keyword that used to name it."""
+    if schedule is None:
+        return launch
+    if launch is not None:
+        raise ParameterError(f"{where}: give launch= only (schedule= is its deprecated name)")
+    warnings.warn(f"{where}(schedule=...) is deprecated; use launch=", DeprecationWarning,
+                  stacklevel=3)
+    return schedule
+
+
 def _prepare(grid, judge, at, schedule, bell, early_stop, simulation, classifier, indicators,
              loads=False):
     if judge not in JUDGES:
@@ -365,11 +377,12 @@ def _run(grid, judge, at, schedule, bell, early_stop, simulation, classifier, in
 
 
 def compute_diagram(grid: Grid | None = None, *, judge: str = "settled", at: float | None = None,
-                    schedule=None, bell: Bell | None = None, early_stop=True,
+                    launch=None, bell: Bell | None = None, early_stop=True,
                     workers: int | None = None, client=None, scheduler: str | None = None,
                     out_dir=None, chunk_size: int | None = None, progress: bool | None = None,
                     overwrite: bool = False, simulation: SimulationOptions | None = None,
-                    classifier: ClassifierOptions | None = None, loads: bool = False) -> Diagram:
+                    classifier: ClassifierOptions | None = None, loads: bool = False,
+                    schedule=None) -> Diagram:
     """Two-parameter ringing-scheme diagram: classify every cell, each run from rest.
 
     Parameters
@@ -381,11 +394,12 @@ def compute_diagram(grid: Grid | None = None, *, judge: str = "settled", at: flo
     judge : {"settled", "perceived"}
     at : float, optional
         Judging time, s (default 2400 settled, 120 perceived; see the module notes).
-    schedule : Schedule or str, optional
-        Launch: ``"constant"`` (default), ``"quadratic"``, a CSV path or a Schedule;
-        ``"best"`` (judge ``"perceived"``): each cell launched onto its settled
-        scheme by :func:`bellopt.diagram.best.compute_best_diagram` (its
-        defaults; ``early_stop``, ``simulation``, ``classifier`` unused).
+    launch : Schedule or str, optional
+        The launch (``--launch`` of ``bellopt diagram``): ``"constant"`` (default),
+        ``"quadratic"``, a CSV path or a Schedule; ``"best"`` (judge ``"perceived"``):
+        each cell launched onto its settled scheme by
+        :func:`bellopt.diagram.best.compute_best_diagram` (its defaults;
+        ``early_stop``, ``simulation``, ``classifier`` unused).
     bell : Bell, optional
         Default: the reference bell.
     early_stop : EarlyStop, bool or None
@@ -417,6 +431,8 @@ def compute_diagram(grid: Grid | None = None, *, judge: str = "settled", at: flo
         ``peak_horizontal``, ``peak_vertical`` (N), ``horizontal_factor``,
         ``vertical_factor`` (over the weight), see docs/guide/loads.md.
 
+    schedule : Schedule or str, optional
+        Deprecated name of ``launch`` (a ``DeprecationWarning``).
     Returns
     -------
     Diagram
@@ -427,12 +443,13 @@ def compute_diagram(grid: Grid | None = None, *, judge: str = "settled", at: flo
         Bad grid (empty, reversed, zero step, ``l_r >= L``, ...), judge, ``at``,
         schedule or output directory -- all before any cell runs.
     """
+    schedule = _launch_keyword(launch, schedule, "compute_diagram")
     grid = Grid() if grid is None else grid
     if isinstance(grid, Grid) and grid.y is None:
         raise ParameterError("compute_diagram needs two axes; use compute_diagram_1d for one")
     if isinstance(schedule, str) and schedule == "best":  # each cell its own launch
         if judge != "perceived":
-            raise ParameterError("schedule='best' judges at 2 minutes: use judge='perceived'")
+            raise ParameterError("launch='best' judges at 2 minutes: use judge='perceived'")
         return LAUNCH_DIAGRAMS["best"](grid, at=at, bell=bell, workers=workers, client=client,
                                        scheduler=scheduler, out_dir=out_dir,
                                        chunk_size=chunk_size, progress=progress,
@@ -449,12 +466,13 @@ def compute_diagram(grid: Grid | None = None, *, judge: str = "settled", at: flo
 
 
 def compute_diagram_1d(axis: Axis = DEFAULT_LR, *, torque: float = 412.5, lr: float = 0.0,
-                       judge: str = "settled", at: float | None = None, schedule=None,
+                       judge: str = "settled", at: float | None = None, launch=None,
                        bell: Bell | None = None, early_stop=None, workers: int | None = None,
                        client=None, scheduler: str | None = None, out_dir=None,
                        chunk_size: int | None = None, progress: bool | None = None,
                        overwrite: bool = False, simulation: SimulationOptions | None = None,
-                       classifier: ClassifierOptions | None = None) -> Diagram1D:
+                       classifier: ClassifierOptions | None = None,
+                       schedule=None) -> Diagram1D:
     """One-parameter diagram: scheme and indicators against one parameter.
 
     The indicators are those of docs/model.rst, 'Ringing schemes'.
@@ -473,8 +491,8 @@ def compute_diagram_1d(axis: Axis = DEFAULT_LR, *, torque: float = 412.5, lr: fl
         Yoke offset when ``axis`` is not ``lr``, m.
     early_stop : EarlyStop, bool or None
         Default None: every cell runs the full time, as in the paper.
-    judge, at, schedule, bell, workers, client, scheduler, out_dir, chunk_size, progress,
-    overwrite, simulation, classifier
+    judge, at, launch, bell, workers, client, scheduler, out_dir, chunk_size, progress,
+    overwrite, simulation, classifier, schedule
         As in :func:`compute_diagram` (``out_dir`` gets ``diagram_1d.csv``,
         ``diagram_1d_indicators.csv``, ``diagram_1d.json``).
 
@@ -484,6 +502,7 @@ def compute_diagram_1d(axis: Axis = DEFAULT_LR, *, torque: float = 412.5, lr: fl
     """
     import pandas as pd
 
+    schedule = _launch_keyword(launch, schedule, "compute_diagram_1d")
     if not isinstance(axis, Axis):
         raise ParameterError(f"axis must be an Axis, got {type(axis).__name__}")
     grid = Grid(x=axis, y=None, lr=lr, torque=torque)

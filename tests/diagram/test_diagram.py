@@ -75,7 +75,7 @@ def test_two_workers_give_the_same_table(small_perceived):
 
 
 def test_quadratic_launch_changes_the_two_minute_diagram(small_perceived):
-    q = compute_diagram(SMALL, judge="perceived", schedule="quadratic", workers=2)
+    q = compute_diagram(SMALL, judge="perceived", launch="quadratic", workers=2)
     diff = compare_diagrams(small_perceived, q)
     assert 0 < diff.n_changed < 48
     assert sum(diff.transitions().values()) == diff.n_changed
@@ -145,9 +145,9 @@ def test_out_dir_tables_and_resume_without_recomputing(tmp_path, small_perceived
     pd.testing.assert_frame_equal(again.table, d.table)
     # another run in the same directory is refused (unless overwrite)
     with pytest.raises(ParameterError, match="different run"):
-        compute_diagram(SMALL, judge="perceived", schedule="quadratic", out_dir=out,
+        compute_diagram(SMALL, judge="perceived", launch="quadratic", out_dir=out,
                         chunk_size=4)
-    compute_diagram(SMALL, judge="perceived", schedule="quadratic", out_dir=out, chunk_size=4,
+    compute_diagram(SMALL, judge="perceived", launch="quadratic", out_dir=out, chunk_size=4,
                     overwrite=True, workers=2)
 
 
@@ -340,3 +340,14 @@ def test_recording_switched_on_mid_run_logs_what_a_full_run_logs():
     sim.advance(260.0)
     assert sim.events_since(200.0 + 1e-9).count("clapper_turn") == 0
     assert len(sim.events_since(150.0)) == len(sim.events.window(150.0))
+
+
+def test_the_launch_keyword_and_its_deprecated_name():
+    """``schedule=`` still works, with a DeprecationWarning; both names are an error."""
+    with pytest.warns(DeprecationWarning, match="use launch="):
+        d = compute_diagram(SMALL, judge="perceived", schedule="quadratic", workers=1)
+    assert "Quadratic" in d.schedule
+    with pytest.raises(ParameterError, match="give launch= only"):
+        compute_diagram(SMALL, judge="perceived", launch="quadratic", schedule="quadratic")
+    with pytest.raises(ParameterError, match="give launch= only"):
+        compute_diagram_1d(launch="quadratic", schedule="quadratic")

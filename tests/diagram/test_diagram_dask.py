@@ -10,14 +10,14 @@ GRID = Grid(x=Axis("lr", -1.0, 0.2, 0.3), y=Axis("torque", 150, 550, 200))  # 5 
 
 
 def test_local_cluster_gives_the_local_table(tmp_path):
-    local = compute_diagram(GRID, judge="perceived", schedule="quadratic", workers=1)
+    local = compute_diagram(GRID, judge="perceived", launch="quadratic", workers=1)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
-        remote = compute_diagram(GRID, judge="perceived", schedule="quadratic", client=client,
+        remote = compute_diagram(GRID, judge="perceived", launch="quadratic", client=client,
                                  chunk_size=2, out_dir=tmp_path)
         # the scheduler-address form opens (and closes) its own client
-        by_address = compute_diagram(GRID, judge="perceived", schedule="quadratic",
+        by_address = compute_diagram(GRID, judge="perceived", launch="quadratic",
                                      scheduler=cluster.scheduler_address, chunk_size=3)
     pd.testing.assert_frame_equal(remote.table, local.table)
     pd.testing.assert_frame_equal(by_address.table, local.table)

@@ -58,7 +58,7 @@ def test_settled_early_stop_agrees_with_full_38_minute_runs():
 
 def test_perceived_lean_logging_agrees_with_full_two_minute_runs():
     for schedule in ("constant", "quadratic"):
-        d = compute_diagram(SPREAD, judge="perceived", schedule=schedule, workers=2)
+        d = compute_diagram(SPREAD, judge="perceived", launch=schedule, workers=2)
         ref = _reference(SPREAD, 120.0, "perceived", schedule)
         share, bad = _agreement(d, ref)
         assert share >= 0.995, (schedule, bad)
