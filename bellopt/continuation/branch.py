@@ -528,7 +528,7 @@ def _change_sequence(walk: _Walk, trial: _Trial, cut: _Cut) -> bool:
     walk.cur = g
     switched = None
     if walk.n_changes < br.opts.max_sequence_changes:
-        switched = _switch(br, g, trial.step_s - cut.s)
+        switched = _switch(br, g)
     if switched is None:
         detail.update(continued=False)
         detail.update(_fate(br, g))
@@ -545,7 +545,7 @@ def _change_sequence(walk: _Walk, trial: _Trial, cut: _Cut) -> bool:
     return True
 
 
-def _switch(br: _Branch, g: _Pt, rest: float):
+def _switch(br: _Branch, g: _Pt):
     """Orbit with a new phase sequence just beyond the point ``g`` (None if none is found)."""
     sys = br.systems[g.seg]
     s_b = min(max(0.05 * math.sqrt(2), 20 * br.ltol / max(abs(g.t[-1]) * br.h, 1e-12)), 0.5)

@@ -543,7 +543,7 @@ def analyse_loads(bell=None, *, lr: float = 0.0, torque: float = REFERENCE_TORQU
     lau = window_peaks(ld, 0.0, t_launch)
     launch_ld = _slice(ld, 0.0, t_launch)
     resp = tuple(tower_response(m, harm, launch_ld, ld.weight) for m in tower)
-    return LoadAnalysis(status=res.status, message=res.message if res.ok else res.message,
+    return LoadAnalysis(status=res.status, message=res.message,
                         scheme=run.cls.scheme, settled=bool(run.settled and harm is not None),
                         weight=ld.weight, lr=float(lr), torque=float(torque), window=(t0, float(at)),
                         launch_window=(0.0, t_launch), launch_peak_horizontal=lau["peak_horizontal"],
