@@ -19,8 +19,9 @@ The prior is wrong by 30 % on every fitted parameter (alternately +30 % and
 -30 %). For every case ``--trials`` noisy recordings are identified; per
 parameter the table gives the median and worst relative error against the
 truth and the share of trials whose 95 % interval holds the truth (the
-profile-likelihood interval identify reports; the JSON also has the share for
-the linearised interval, estimate +- 1.96 standard errors). The first
+interval identify reports, ``--intervals linear|bootstrap|profile``; the JSON
+also has the share for the linearised interval, estimate +- 1.96 standard
+errors). The first
 trial's identified bell is checked against the true bell's settled scheme at
 the delivered torque. The plain scipy reference (``scipy.optimize.least_squares``
 on the residuals of the independent ``solve_ivp`` model of ``tests/``, started
@@ -200,6 +201,8 @@ def main(argv=None):
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--scipy", action="store_true", help="run the plain scipy reference")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--intervals", default="linear", choices=("linear", "bootstrap", "profile"),
+                    help="the intervals identify reports (their coverage is the table's)")
     ap.add_argument("--launch", action="store_true",
                     help="also optimise a launch for each case's first identified bell and run "
                          "it on the true bell, against the true bell's own optimum")
@@ -230,7 +233,8 @@ def main(argv=None):
                 t, ang, heard, _ = _truth_run(truth, T, case, rng.uniform(0, 1 / case["rate"]))
                 rec = _noisy(t, ang, heard, case, rng)
                 res = identify(rec, prior=prior, torque=T if case["drive"] else None,
-                               motor_off=not case["drive"], prior_gain=prior_gain)
+                               motor_off=not case["drive"], prior_gain=prior_gain,
+                               options=IdentifyOptions(intervals=args.intervals))
                 walls.append(res.stats["wall_time"])
                 statuses.append(res.status)
                 for p in params:

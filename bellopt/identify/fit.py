@@ -29,13 +29,14 @@ import time
 from dataclasses import dataclass, field, fields
 
 import numpy as np
+from scipy.stats import t as student_t
 
 from .._io import json_safe
 from ..control.estimator import EstimatorSettings, _impact_residual, apply_estimate
 from ..control.staged import audible
 from ..params import MOTOR_FIELDS, Bell, ParameterError
 from ..sim.simulator import SimulationOptions, Simulator
-from .lsq import covariance, least_squares_fit, profile_interval
+from .lsq import bootstrap_spread, covariance, least_squares_fit, profile_interval
 from .recording import Recording
 
 __all__ = ["FITTABLE", "IdentifyOptions", "IdentifyResult", "WHICH_RECORDING", "identify",
@@ -112,7 +113,9 @@ class IdentifyOptions:
         So is a fit whose strike times are further than this RMS from the model's, s
         (a microphone's timing noise is a few ms).
     intervals : str
-        ``"linear"`` (default): estimate +- 1.96 standard errors; ``"profile"``: each
+        ``"linear"`` (default): estimate +- 1.96 standard errors; ``"bootstrap"``: from
+        the spread of refits on recordings simulated from the fit (``n_bootstrap``);
+        ``"profile"``: each
         95 % interval is where the parameter's profile likelihood (the cost with it held
         and every other unknown refitted) rises by ``chi2_1(0.95) / 2`` (see
         :mod:`bellopt.identify.lsq`): lopsided where the model is not linear in the
@@ -121,6 +124,13 @@ class IdentifyOptions:
         for the restitution from video swing-downs, worse for the drive's gain from video.
     profile_nfev : int
         Residual evaluations per profile point.
+    n_bootstrap : int
+        With ``intervals="bootstrap"``: recordings simulated from the fit (its angles
+        and heard strikes plus Gaussian noise at the fit's estimated levels) and
+        refitted from it; the interval is the estimate +- Student's t quantile
+        (``n_bootstrap - 1`` degrees of freedom) times the refits' standard deviation.
+    seed : int
+        Seed of the bootstrap's noise.
     """
 
     start: str = "rest"
@@ -138,13 +148,18 @@ class IdentifyOptions:
     max_strike_rms: float = 0.05
     intervals: str = "linear"
     profile_nfev: int = 30
+    n_bootstrap: int = 20
+    seed: int = 0
 
     def __post_init__(self):
         if self.clapper not in ("free", "tied"):
             raise ParameterError(f"identify: clapper must be 'free' or 'tied', got {self.clapper!r}")
-        if self.intervals not in ("profile", "linear"):
-            raise ParameterError("identify: intervals must be 'profile' or 'linear', got "
-                                 f"{self.intervals!r}")
+        if self.intervals not in ("linear", "profile", "bootstrap"):
+            raise ParameterError("identify: intervals must be 'linear', 'profile' or "
+                                 f"'bootstrap', got {self.intervals!r}")
+        if not (isinstance(self.n_bootstrap, int) and self.n_bootstrap >= 5):
+            raise ParameterError(f"identify: n_bootstrap must be an integer >= 5, got "
+                                 f"{self.n_bootstrap!r}")
         if self.start not in ("rest", "moving"):
             raise ParameterError(f"identify: start must be 'rest' or 'moving', got {self.start!r}")
         for name in ("sigma_strike", "audible_speed", "max_strike_shift", "max_rel_se",
@@ -202,7 +217,8 @@ class IdentifyResult:
     tried : tuple of str
         What the fit did, in order (for the message of a fit that fails).
     stats : dict
-        ``wall_time`` (s), ``n_runs`` (model runs), ``profile_fits``.
+        ``wall_time`` (s), ``n_runs`` (model runs), ``interval_fits`` (refits made for
+        the profile or bootstrap intervals).
     intervals_linear : dict
         ``{parameter: (low, high)}``: estimate +- 1.96 standard errors.
     """
@@ -941,24 +957,57 @@ def _result(prob, theta, r, kept, tried, experiment, t_wall, explicit) -> Identi
         intervals_linear={k: (float(a), float(b)) for k, (a, b) in linear.items()},
         tried=tuple(tried), stats={"wall_time": time.perf_counter() - t_wall,
                                    "n_runs": prob.n_runs, "explicit_fit": explicit,
-                                   "profile_fits": n_profile})
+                                   "interval_fits": n_profile})
+
+
+def _slope(prob, p):
+    # value = a + slope z: the offsets map affinely onto the parameter
+    return (prob.gain0 if p == "torque_gain" else _LR_SPREAD if p == "lr"
+            else getattr(prob.prior, p))
 
 
 def _intervals(prob, theta, r, z_se, values, linear):
-    """The 95 % intervals: the linearised ones (default) or the profile likelihood's."""
+    """The 95 % intervals: linearised (default), profile likelihood or bootstrap."""
     if prob.opts.intervals == "linear" or not np.all(np.isfinite(z_se)):
         return linear, 0
+    if prob.opts.intervals == "bootstrap":
+        return _bootstrap_intervals(prob, theta, values)
     out, n_fits = {}, 0
     cost0 = 0.5 * float(np.sum(prob.residual(theta) ** 2))
     for i, p in enumerate(prob.params):
-        # value = a + slope z: the offsets map affinely onto the parameter
-        slope = (prob.gain0 if p == "torque_gain" else _LR_SPREAD if p == "lr"
-                 else getattr(prob.prior, p))
+        slope = _slope(prob, p)
         lo, hi, n = profile_interval(prob.residual, theta, prob.bounds(), i, z_se[i], cost0,
                                      nfev=prob.opts.profile_nfev)
         n_fits += n
         out[p] = (values[p] + slope * (lo - theta[i]), values[p] + slope * (hi - theta[i]))
     return out, n_fits
+
+
+def _bootstrap_intervals(prob, theta, values):
+    """Estimate +- t quantile times the spread of refits on recordings simulated from the
+    fit (its angles and heard strikes, plus Gaussian noise at the fit's own levels)."""
+    n = len(prob.params)
+    ang, res = prob.run(theta)
+    heard = _audible(res, prob, prob.start(theta))
+    rec, rng = prob.rec, np.random.default_rng(prob.opts.seed)
+
+    def synthetic():
+        for _ in range(prob.opts.n_bootstrap):
+            strikes = (np.sort(heard + rng.normal(0.0, prob.sigma_s, len(heard)))
+                       if len(rec.strikes) else np.zeros(0))
+            prob.rec = Recording(t=rec.t, angle=ang + rng.normal(0.0, prob.sigma_a, len(ang)),
+                                 strikes=strikes, source="bootstrap")
+            yield prob.residual
+
+    try:
+        sd, n_draws = bootstrap_spread(synthetic(), theta, prob.bounds(),
+                                       nfev=prob.opts.max_nfev)
+    finally:
+        prob.rec = rec
+    # the spread is itself estimated from n_draws refits: Student's t, not the normal 1.96
+    q = float(student_t.ppf(0.975, n_draws - 1))
+    return {p: (values[p] - q * _slope(prob, p) * sd[i], values[p] + q * _slope(prob, p) * sd[i])
+            for i, p in enumerate(prob.params[:n])}, n_draws
 
 
 def _audible(res, prob, t0):

@@ -183,3 +183,34 @@ def profile_interval(residual, theta, bounds, i: int, se: float, cost0: float, *
         ends.append(float(np.clip(x_hat + d, min(lo[i], hi[i]), max(lo[i], hi[i])))
                     if end is None else end)
     return ends[0], ends[1], n_fits
+
+
+def bootstrap_spread(residuals, theta, bounds, *, nfev: int = 60):
+    """Standard deviation of the refitted unknowns over synthetic recordings.
+
+    A parametric bootstrap: each recording is simulated from the fitted model
+    with the fit's own noise levels, and refitted from the fit (``theta``).
+    Unlike ``(J^T J)^-1`` it sees how the estimate moves with the noise beyond
+    the minimum's curvature: where impacts (strikes that change partner, a
+    clapper that sticks or not) make the cost rougher than a quadratic bowl.
+
+    Parameters
+    ----------
+    residuals : iterable of callable
+        One ``residual(theta) -> ndarray`` (noise units) per synthetic recording.
+    theta : ndarray, shape (n,)
+        The fit's unknowns (each refit's start).
+    bounds : (ndarray, ndarray)
+        Bounds of every unknown.
+    nfev : int
+        Residual evaluations per refit.
+
+    Returns
+    -------
+    sd : ndarray, shape (n,)
+        Standard deviation of each unknown over the refits (``ddof = 1``).
+    n_draws : int
+        Refits made.
+    """
+    draws = [least_squares_fit(res, theta, bounds, nfev=nfev).x for res in residuals]
+    return np.std(np.array(draws), axis=0, ddof=1), len(draws)

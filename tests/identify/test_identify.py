@@ -73,6 +73,25 @@ def test_swing_down_identifies_bearing_damping_and_inertia():
     assert set(d["uncertainty"]) == {"D_b", "B_b"}
 
 
+@pytest.mark.parametrize("kind", ["bootstrap", "profile"])
+def test_bootstrap_and_profile_intervals_hold_the_estimate_and_match_the_linearised_width(kind):
+    """On a well-determined swing-down both other kinds of interval are close to the
+    linearised one (within a factor 2 in width) and are reported with their refits."""
+    from bellopt.identify.fit import IdentifyOptions
+
+    t, ang, _ = _swing_down()
+    rec = Recording.from_degrees(t, _encoder(ang))
+    res = identify(rec, prior=_wrong(TRUTH, ("D_b", "B_b")), motor_off=True,
+                   fit=("D_b", "B_b"), options=IdentifyOptions(intervals=kind))
+    assert res.ok, res.message
+    assert res.stats["interval_fits"] >= (20 if kind == "bootstrap" else 4)
+    for p in ("D_b", "B_b"):
+        lo, hi = res.intervals[p]
+        llo, lhi = res.intervals_linear[p]
+        assert lo < res.estimates[p] < hi
+        assert 0.5 < (hi - lo) / (lhi - llo) < 2.0, (p, (lo, hi), (llo, lhi))
+
+
 def test_drive_identifies_gain_and_damping():
     t = np.arange(0.0, 60.0, 0.02)
     ang, res = model_angles(TRUTH, lr=0.0, t=t, amplitude=0.85 * T)

@@ -4,7 +4,13 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq, minimize_scalar
 
-from bellopt.identify.lsq import PROFILE_RISE, covariance, least_squares_fit, profile_interval
+from bellopt.identify.lsq import (
+    PROFILE_RISE,
+    bootstrap_spread,
+    covariance,
+    least_squares_fit,
+    profile_interval,
+)
 
 T = np.linspace(0.0, 4.0, 40)
 BOUNDS = (np.array([-5.0, -5.0]), np.array([5.0, 5.0]))
@@ -69,3 +75,35 @@ def test_an_end_beyond_the_bounds_is_the_bound():
     lo, hi, _ = profile_interval(residual, r.x, tight, 1, se[1], float(r.cost))
     assert lo == pytest.approx(tight[0][1])
     assert hi == pytest.approx(r.x[1] + 1.959964 * se[1], rel=1e-6)
+
+
+def test_the_bootstrap_spread_of_a_linear_model_is_its_standard_error():
+    rng = np.random.default_rng(4)
+    y = 0.3 + 0.7 * T + rng.normal(0.0, 1.0, len(T))
+
+    def residual(th):
+        return th[0] + th[1] * T - y
+
+    r, se = _fit(residual, [0.0, 0.0])
+    fitted = r.x[0] + r.x[1] * T
+    draw = np.random.default_rng(5)
+
+    def synthetic(n):
+        for _ in range(n):
+            y_b = fitted + draw.normal(0.0, 1.0, len(T))
+            yield lambda th, y_b=y_b: th[0] + th[1] * T - y_b
+
+    sd, n = bootstrap_spread(synthetic(400), r.x, BOUNDS)
+    assert n == 400
+    # 400 draws: the spread's own relative error is about 1 / sqrt(800) = 3.5 %
+    assert sd == pytest.approx(se, rel=0.12)
+
+
+def test_interval_options_are_checked():
+    from bellopt.identify.fit import IdentifyOptions
+    from bellopt.params import ParameterError
+
+    with pytest.raises(ParameterError, match="intervals must be"):
+        IdentifyOptions(intervals="jackknife")
+    with pytest.raises(ParameterError, match="n_bootstrap"):
+        IdentifyOptions(intervals="bootstrap", n_bootstrap=2)
