@@ -22,14 +22,18 @@ def _fit(residual, start):
     return r, se
 
 
-def test_a_model_linear_in_its_parameters_gets_the_linearised_interval():
-    rng = np.random.default_rng(1)
-    y = 0.3 + 0.7 * T + rng.normal(0.0, 1.0, len(T))
+def _line(seed, a=0.3, b=0.7):
+    """A straight line with unit noise, fitted: ``(residual, fit, standard errors)``."""
+    y = a + b * T + np.random.default_rng(seed).normal(0.0, 1.0, len(T))
 
     def residual(th):
         return th[0] + th[1] * T - y
 
-    r, se = _fit(residual, [0.0, 0.0])
+    return (residual, *_fit(residual, [0.0, 0.0]))
+
+
+def test_a_model_linear_in_its_parameters_gets_the_linearised_interval():
+    residual, r, se = _line(1)
     for i in (0, 1):
         lo, hi, n = profile_interval(residual, r.x, BOUNDS, i, se[i], float(r.cost))
         assert lo == pytest.approx(r.x[i] - 1.959964 * se[i], rel=1e-6, abs=1e-9)
@@ -64,13 +68,7 @@ def test_a_nonlinear_model_gets_the_brute_force_profile_and_an_asymmetric_interv
 
 
 def test_an_end_beyond_the_bounds_is_the_bound():
-    rng = np.random.default_rng(3)
-    y = 0.05 * T + rng.normal(0.0, 1.0, len(T))
-
-    def residual(th):
-        return th[0] + th[1] * T - y
-
-    r, se = _fit(residual, [0.0, 0.0])
+    residual, r, se = _line(3, 0.0, 0.05)
     tight = (np.array([-5.0, r.x[1] - 0.5 * se[1]]), np.array([5.0, 5.0]))
     lo, hi, _ = profile_interval(residual, r.x, tight, 1, se[1], float(r.cost))
     assert lo == pytest.approx(tight[0][1])
@@ -78,13 +76,7 @@ def test_an_end_beyond_the_bounds_is_the_bound():
 
 
 def test_the_bootstrap_spread_of_a_linear_model_is_its_standard_error():
-    rng = np.random.default_rng(4)
-    y = 0.3 + 0.7 * T + rng.normal(0.0, 1.0, len(T))
-
-    def residual(th):
-        return th[0] + th[1] * T - y
-
-    r, se = _fit(residual, [0.0, 0.0])
+    _, r, se = _line(4)
     fitted = r.x[0] + r.x[1] * T
     draw = np.random.default_rng(5)
 
