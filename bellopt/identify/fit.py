@@ -119,9 +119,10 @@ class IdentifyOptions:
         95 % interval is where the parameter's profile likelihood (the cost with it held
         and every other unknown refitted) rises by ``chi2_1(0.95) / 2`` (see
         :mod:`bellopt.identify.lsq`): lopsided where the model is not linear in the
-        parameter, 2-4 refits per parameter. On the identification benchmark both hold
-        the truth in the same share of trials (93.1 % of 2700): the profile does better
-        for the restitution from video swing-downs, worse for the drive's gain from video.
+        parameter, 2-4 refits per parameter. On the identification benchmark the
+        profile and linearised intervals hold the truth in the same share of trials
+        (93.1 % of 2700); the bootstrap, measured on four of its twelve cases, raises the
+        video swing-downs from 86 % to 95 %.
     profile_nfev : int
         Residual evaluations per profile point.
     n_bootstrap : int
@@ -199,7 +200,8 @@ class IdentifyResult:
         ``{parameter: value}`` in the Bell's units (``lr`` m, ``torque_gain`` plain).
     intervals : dict
         ``{parameter: (low, high)}``: 95 % confidence intervals, linearised (estimate
-        +- 1.96 SE) or by the profile likelihood, as the options ask.
+        +- 1.96 SE), bootstrap or by the profile likelihood, as the options ask (a fit
+        that did not converge gets the linearised ones).
     correlations : dict
         ``{parameter: {parameter: correlation}}`` of the fitted parameters.
     kept : dict
@@ -894,18 +896,17 @@ def _result(prob, theta, r, kept, tried, experiment, t_wall, explicit) -> Identi
     values, prior_v, se = {}, {}, {}
     for i, p in enumerate(prob.params):
         if p == "torque_gain":
-            values[p], prior_v[p], se[p] = gain, prob.gain0, prob.gain0 * z_se[i]
+            values[p], prior_v[p] = gain, prob.gain0
         elif p == "lr":
-            values[p], prior_v[p], se[p] = lr, prob.lr0, _LR_SPREAD * z_se[i]
+            values[p], prior_v[p] = lr, prob.lr0
         else:
-            pv = getattr(prob.prior, p)
-            values[p], prior_v[p], se[p] = getattr(bell, p), pv, pv * z_se[i]
+            values[p], prior_v[p] = getattr(bell, p), getattr(prob.prior, p)
+        se[p] = _slope(prob, p) * z_se[i]
     for p in kept:
         prior_v[p] = prob.gain0 if p == "torque_gain" else (
             prob.lr0 if p == "lr" else getattr(prob.prior, p))
     linear = {p: (values[p] - 1.959964 * se[p], values[p] + 1.959964 * se[p])
               for p in prob.params}
-    intervals, n_profile = _intervals(prob, theta, r, z_se, values, linear)
     d = np.sqrt(np.maximum(np.diag(cov)[:n], 1e-300))
     corr = cov[:n, :n] / np.outer(d, d)
     correlations = {p: {q: float(corr[i, j]) for j, q in enumerate(prob.params)}
@@ -945,6 +946,9 @@ def _result(prob, theta, r, kept, tried, experiment, t_wall, explicit) -> Identi
                 + ", ".join(kept) + ")") if kept else " (a local minimum)"
         status, message = "not_converged", f"the fit did not converge: {why}; tried: " + \
             "; ".join(tried)
+    # a fit that did not converge keeps its linearised intervals: no refits around it
+    intervals, n_refits = ((linear, 0) if status != "ok" or prob.opts.intervals == "linear"
+                           else _intervals(prob, theta, r, z_se, values, ang, strikes_m))
     return IdentifyResult(
         status=status, message=message, bell=bell, lr=float(lr),
         torque_gain=float(gain) if prob.drive else None, experiment=experiment,
@@ -957,7 +961,7 @@ def _result(prob, theta, r, kept, tried, experiment, t_wall, explicit) -> Identi
         intervals_linear={k: (float(a), float(b)) for k, (a, b) in linear.items()},
         tried=tuple(tried), stats={"wall_time": time.perf_counter() - t_wall,
                                    "n_runs": prob.n_runs, "explicit_fit": explicit,
-                                   "interval_fits": n_profile})
+                                   "interval_fits": n_refits})
 
 
 def _slope(prob, p):
@@ -966,14 +970,13 @@ def _slope(prob, p):
             else getattr(prob.prior, p))
 
 
-def _intervals(prob, theta, r, z_se, values, linear):
-    """The 95 % intervals: linearised (default), profile likelihood or bootstrap."""
-    if prob.opts.intervals == "linear" or not np.all(np.isfinite(z_se)):
-        return linear, 0
+def _intervals(prob, theta, r, z_se, values, ang, heard):
+    """The profile-likelihood or bootstrap 95 % intervals of a converged fit ``r`` (at
+    ``theta``, with the model's angles ``ang`` and heard strikes ``heard``)."""
     if prob.opts.intervals == "bootstrap":
-        return _bootstrap_intervals(prob, theta, values)
+        return _bootstrap_intervals(prob, theta, values, ang, heard)
     out, n_fits = {}, 0
-    cost0 = 0.5 * float(np.sum(prob.residual(theta) ** 2))
+    cost0 = float(r.cost)  # r.x is theta, at the noise levels the residuals use now
     for i, p in enumerate(prob.params):
         slope = _slope(prob, p)
         lo, hi, n = profile_interval(prob.residual, theta, prob.bounds(), i, z_se[i], cost0,
@@ -983,12 +986,9 @@ def _intervals(prob, theta, r, z_se, values, linear):
     return out, n_fits
 
 
-def _bootstrap_intervals(prob, theta, values):
+def _bootstrap_intervals(prob, theta, values, ang, heard):
     """Estimate +- t quantile times the spread of refits on recordings simulated from the
     fit (its angles and heard strikes, plus Gaussian noise at the fit's own levels)."""
-    n = len(prob.params)
-    ang, res = prob.run(theta)
-    heard = _audible(res, prob, prob.start(theta))
     rec, rng = prob.rec, np.random.default_rng(prob.opts.seed)
 
     def synthetic():
@@ -1007,7 +1007,7 @@ def _bootstrap_intervals(prob, theta, values):
     # the spread is itself estimated from n_draws refits: Student's t, not the normal 1.96
     q = float(student_t.ppf(0.975, n_draws - 1))
     return {p: (values[p] - q * _slope(prob, p) * sd[i], values[p] + q * _slope(prob, p) * sd[i])
-            for i, p in enumerate(prob.params[:n])}, n_draws
+            for i, p in enumerate(prob.params)}, n_draws
 
 
 def _audible(res, prob, t0):
