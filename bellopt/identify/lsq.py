@@ -152,37 +152,35 @@ def profile_interval(residual, theta, bounds, i: int, se: float, cost0: float, *
         Profile points fitted.
     """
     lo, hi = (np.asarray(b, float) for b in bounds)
+    (low, n_low), (high, n_high) = (
+        _profile_end(residual, theta, bounds, i, side * _Z95 * se, cost0, lo[i] if side < 0
+                     else hi[i], nfev=nfev, steps=steps, tol=tol) for side in (-1.0, 1.0))
+    return low, high, n_low + n_high
+
+
+def _profile_end(residual, theta, bounds, i, d, cost0, limit, *, nfev, steps, tol):
+    """One end of :func:`profile_interval`, first tried at ``theta[i] + d``: ``(x, fits)``."""
+    lo, hi = bounds[0][i], bounds[1][i]
     x_hat = float(theta[i])
-    ends, n_fits = [], 0
-    for side in (-1.0, 1.0):
-        limit = lo[i] if side < 0 else hi[i]
-        d = side * _Z95 * se
-        warm = np.array(theta, float)
-        end = None
-        for _ in range(steps):
-            x = float(np.clip(x_hat + d, min(lo[i], hi[i]), max(lo[i], hi[i])))
-            r = least_squares_fit(residual, warm, bounds, nfev=nfev, fixed=(i, x))
-            n_fits += 1
-            rise = float(r.cost) - cost0
-            root = math.sqrt(2 * rise) if rise > 0 else 0.0
-            if abs(root - _Z95) <= tol:
-                end = x
-                break
-            if root <= 0.0:  # flat (or lower: the fit was not quite at its minimum)
-                if x == limit:
-                    end = x
-                    break
-                d *= 2.0
-                continue
-            warm = r.x
-            d_new = (x - x_hat) * _Z95 / root
-            if x == limit and abs(d_new) >= abs(x - x_hat):
-                end = x  # the profile has not risen to the level inside the bounds
-                break
-            d = d_new
-        ends.append(float(np.clip(x_hat + d, min(lo[i], hi[i]), max(lo[i], hi[i])))
-                    if end is None else end)
-    return ends[0], ends[1], n_fits
+    warm = np.array(theta, float)
+    for n in range(1, steps + 1):
+        x = float(np.clip(x_hat + d, lo, hi))
+        r = least_squares_fit(residual, warm, bounds, nfev=nfev, fixed=(i, x))
+        rise = float(r.cost) - cost0
+        root = math.sqrt(2 * rise) if rise > 0 else 0.0
+        if abs(root - _Z95) <= tol:
+            return x, n
+        if root <= 0.0:  # flat (or lower: the fit was not quite at its minimum)
+            if x == limit:
+                return x, n
+            d *= 2.0
+            continue
+        warm = r.x
+        d_new = (x - x_hat) * _Z95 / root
+        if x == limit and abs(d_new) >= abs(x - x_hat):
+            return x, n  # the profile has not risen to the level inside the bounds
+        d = d_new
+    return float(np.clip(x_hat + d, lo, hi)), steps
 
 
 def bootstrap_spread(residuals, theta, bounds, *, nfev: int = 60):
