@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
@@ -166,10 +166,8 @@ class BasinResult:
         -------
         BasinSummary
         """
-        return BasinSummary(status=self.status, message=self.message, scheme=self.scheme,
-                            lr=self.lr, torque=self.torque, n=self.n, seed=self.seed,
-                            share=self.share, per_kind=self.per_kind,
-                            options=dict(self.options.__dict__), wall_time=self.wall_time)
+        return BasinSummary(**{f.name: getattr(self, f.name) for f in fields(BasinSummary)
+                               if f.name != "options"}, options=dict(self.options.__dict__))
 
     def to_pandas(self):
         """One row per sampled disturbance."""
@@ -214,10 +212,8 @@ class BasinSummary:
     def to_dict(self) -> dict:
         """``status``, ``message``, ``scheme``, ``lr``, ``torque``, ``n``, ``seed``, ``share``,
         ``per_kind``, ``options``, ``wall_time``."""
-        return {"status": self.status, "message": self.message, "scheme": self.scheme,
-                "lr": self.lr, "torque": self.torque, "n": self.n, "seed": self.seed,
-                "share": self.share, "per_kind": self.per_kind, "options": dict(self.options),
-                "wall_time": self.wall_time}
+        return {f.name: dict(self.options) if f.name == "options" else getattr(self, f.name)
+                for f in fields(self)}
 
     @classmethod
     def from_dict(cls, d: dict) -> BasinSummary:
@@ -232,10 +228,8 @@ class BasinSummary:
         BasinSummary
             Its :meth:`to_dict` gives ``d`` again.
         """
-        return cls(status=d["status"], message=d["message"], scheme=d["scheme"], lr=d["lr"],
-                   torque=d["torque"], n=d["n"], seed=d["seed"], share=d["share"],
-                   per_kind=d["per_kind"], options=dict(d["options"]),
-                   wall_time=d["wall_time"])
+        return cls(**{f.name: dict(d["options"]) if f.name == "options" else d[f.name]
+                      for f in fields(cls)})
 
 
 def _pushes(orbit: StartOrbit, t_from: float, horizon: float) -> list:
