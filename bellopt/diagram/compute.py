@@ -430,9 +430,9 @@ def compute_diagram(grid: Grid | None = None, *, judge: str = "settled", at: flo
         Also give each cell's bearing loads over the judged window: columns
         ``peak_horizontal``, ``peak_vertical`` (N), ``horizontal_factor``,
         ``vertical_factor`` (over the weight), see docs/guide/loads.md.
-
     schedule : Schedule or str, optional
         Deprecated name of ``launch`` (a ``DeprecationWarning``).
+
     Returns
     -------
     Diagram
@@ -441,7 +441,7 @@ def compute_diagram(grid: Grid | None = None, *, judge: str = "settled", at: flo
     ------
     ParameterError
         Bad grid (empty, reversed, zero step, ``l_r >= L``, ...), judge, ``at``,
-        schedule or output directory -- all before any cell runs.
+        launch or output directory -- all before any cell runs.
     """
     schedule = _launch_keyword(launch, schedule, "compute_diagram")
     grid = Grid() if grid is None else grid
