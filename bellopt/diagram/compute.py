@@ -301,7 +301,7 @@ class DiagramDifference:
 
 
 def _launch_keyword(launch, schedule, where: str):
-    """``launch``, or the deprecated ``schedule`` keyword that used to name it."""
+    """``launch``, or what the deprecated ``schedule`` keyword gives in its place."""
     if schedule is None:
         return launch
     if launch is not None:
