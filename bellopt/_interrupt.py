@@ -326,7 +326,12 @@ def supervise(run, *, interrupted_line, grace: float = GRACE) -> int:
     if pid == 0:  # the child: in the parent's process group, so group signals reach it
         _die_with_parent(parent)
         _state.child_flag = flag
-        return run()
+        code = run()
+        # every file is closed and every pool stopped: skip the interpreter's shutdown,
+        # which (numba and llvmlite tearing down) takes half a second after the last line
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
 
     code = _parent(pid, interrupted_line, grace, flag)
     # the parent has nothing to clean up: skip the interpreter's slow shutdown
