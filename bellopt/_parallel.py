@@ -9,7 +9,7 @@ from __future__ import annotations
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 
-from ._interrupt import worker_init
+from ._interrupt import Interrupted, deferred, stop_pool, worker_init
 
 __all__ = ["local_executor"]
 
@@ -32,4 +32,15 @@ def local_executor(workers: int, warm_up=None) -> ProcessPoolExecutor:
     ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
     if warm_up is not None and ctx.get_start_method() == "fork":
         warm_up()
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_init)
+    ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_init)
+    # A signal that comes while the workers are forked is raised inside the at-fork hooks
+    # (logging's lock release), which swallow it and let the run go on as if nothing came:
+    # fork them all now (a fork pool starts every worker at its first submit), with the
+    # signal held until they are.
+    try:
+        with deferred():
+            ex.submit(int)
+    except Interrupted:
+        stop_pool(ex)
+        raise
+    return ex

@@ -249,7 +249,7 @@ class LaunchChoice:
 
 def _turns(bell, lr, torque, schedule, t_end):
     """Times (s) and amplitudes ``|phi1|`` (rad) of the bell's turning points outside the zone."""
-    sim = Simulator(bell, lr=lr, torque=torque, schedule=schedule, options=NO_PASSAGES)
+    sim = Simulator(bell, lr=lr, torque=torque, launch=schedule, options=NO_PASSAGES)
     sim.advance(t_end)
     ev = sim.events
     m = ev.kind == _TURN

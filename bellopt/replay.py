@@ -67,7 +67,7 @@ def replay(bell, *, lr, torque, schedule, t_settle: float = DEFAULT_AT["settled"
     -------
     Replay
     """
-    sim = Simulator(bell, lr=lr, torque=torque, schedule=schedule)
+    sim = Simulator(bell, lr=lr, torque=torque, launch=schedule)
     sim.advance(t_perceived)
     c2 = classify(sim.result(), judge="perceived")
     sim.advance(t_settle)

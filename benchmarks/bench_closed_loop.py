@@ -57,7 +57,7 @@ def _open_loop(plant, sched, torque, target):
     g = plant.torque_gain
     t0 = time.perf_counter()
     run = simulate(plant.bell, lr=plant.lr, torque=g * torque, t_end=2400.0,
-                   schedule=table(sched.rows, g))
+                   launch=table(sched.rows, g))
     wall = time.perf_counter() - t0
     c = classify(run)
     return (c.transient_time if c.scheme == target else math.nan), c.scheme, wall
@@ -90,7 +90,7 @@ def _one(args):
         found = []
         for s in ("constant", "quadratic"):
             r = simulate(plant.bell, lr=plant.lr, torque=plant.torque_gain * ctl.torque,
-                         t_end=2400.0, schedule=s)
+                         t_end=2400.0, launch=s)
             found.append(f"{s}: {classify(r).scheme}")
         out["other_launches"] = "; ".join(found)
     return out

@@ -50,7 +50,7 @@ def _scipy_ratio(res, bell):
     sched, T, lr = res.schedule, res.torque, res.lr
     t_end = min(2400.0, res.transient_time + 10.0)
     t0 = time.perf_counter()
-    fast = simulate(bell, lr=lr, torque=T, t_end=t_end, schedule=sched)
+    fast = simulate(bell, lr=lr, torque=T, t_end=t_end, launch=sched)
     t_fast = time.perf_counter() - t0
     t0 = time.perf_counter()
     ref = simulate_scipy(t_end, lr=lr, amplitude=lambda t: float(sched.amplitude(t, T, lr)))

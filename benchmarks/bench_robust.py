@@ -81,7 +81,7 @@ def _scipy_ratio(pb, launch, plant):
     T = plant.torque_gain * pb["torque"]
     sched = launch.realise(plant, pb["torque"])
     t0 = time.perf_counter()
-    fast = simulate(plant.bell, lr=plant.lr, torque=T, t_end=120.0, schedule=sched)
+    fast = simulate(plant.bell, lr=plant.lr, torque=T, t_end=120.0, launch=sched)
     t_fast = time.perf_counter() - t0
     params = {k: getattr(plant.bell, k) for k in ("M", "m", "B_b", "B_c", "L", "l", "l_c",
                                                   "alpha", "D_c", "D_b", "k", "g")}

@@ -51,7 +51,7 @@ if launch.ok:
 
 rows = {}
 for name, schedule in launches.items():
-    run = bellopt.simulate(bell, lr=lr, torque=torque, t_end=2400.0, schedule=schedule)
+    run = bellopt.simulate(bell, lr=lr, torque=torque, t_end=2400.0, launch=schedule)
     c = bellopt.classify(run, judge="settled")
     rows[name] = (run, c)
     print(f"{name:10s} scheme {c.scheme:10s} transient {c.transient_time:7.1f} s  "

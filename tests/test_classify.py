@@ -302,7 +302,7 @@ def test_map_regression(lr, torque, scheme):
 
 
 def test_transient_time_with_a_launch():
-    run = bellopt.simulate(lr=0.1, torque=412.5, t_end=T_SETTLED, schedule="quadratic")
+    run = bellopt.simulate(lr=0.1, torque=412.5, t_end=T_SETTLED, launch="quadratic")
     c = classify(run)
     assert c.scheme == "falling_2"
     assert 0 < transient_time(run) < 120.0

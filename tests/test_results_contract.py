@@ -34,7 +34,7 @@ def test_table_status_counts_the_unfinished_cells():
 
 def test_diagram_has_status_and_message():
     d = Diagram(table=_table(["ok", "error"]), grid=Grid(), judge="settled", at=2400.0,
-                window=120.0, schedule="Constant()", bell=heart_of_lodz(), early_stop=None)
+                window=120.0, launch="Constant()", bell=heart_of_lodz(), early_stop=None)
     assert d.status == "incomplete" and d.message.startswith("1 cell(s) did not finish")
 
 

@@ -44,13 +44,13 @@ def test_quadratic_launch_is_similar_on_a_scaled_bell():
     """The derived launch on the scaled bell makes the reference's launch, times x sqrt(s)."""
     ref, small = heart_of_lodz(), scale_bell(heart_of_lodz(), S)
     lr, T, t_end = -0.3, 229.6, 60.0
-    a = bellopt.simulate(ref, lr=lr, torque=T, t_end=t_end, schedule="quadratic")
+    a = bellopt.simulate(ref, lr=lr, torque=T, t_end=t_end, launch="quadratic")
     b = bellopt.simulate(small, lr=lr * S, torque=T * S ** 4, t_end=t_end * math.sqrt(S),
-                         schedule="quadratic")
+                         launch="quadratic")
     np.testing.assert_allclose(b.x[:2], a.x[:2], atol=1e-6)
     # with the reference's constants the small bell's launch is nearly constant drive
     c = bellopt.simulate(small, lr=lr * S, torque=T * S ** 4, t_end=t_end * math.sqrt(S),
-                         schedule=QuadraticLaunch())
+                         launch=QuadraticLaunch())
     assert np.max(np.abs(c.x[:2] - a.x[:2])) > 1e-2
 
 

@@ -319,7 +319,7 @@ def _quadratic_view(d):
     t = d.table.copy()
     t["scheme"] = t["scheme_quadratic"]
     return Diagram(table=t, grid=d.grid, judge=d.judge, at=d.at, window=d.window,
-                   schedule="QuadraticLaunch()", bell=d.bell, early_stop=None)
+                   launch="QuadraticLaunch()", bell=d.bell, early_stop=None)
 
 
 def cmd_diagram_best(args, grid) -> int:

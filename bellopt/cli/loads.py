@@ -94,7 +94,7 @@ def cmd_loads(args) -> int:
     bell, lr, schedule = _setup(args)
     tower = [parse_tower(t) for t in args.tower]
     out = _outdir(args.out)
-    a = analyse_loads(bell, lr=lr, torque=args.torque, schedule=schedule, at=args.at,
+    a = analyse_loads(bell, lr=lr, torque=args.torque, launch=schedule, at=args.at,
                       window=args.window, sample_rate=args.sample_rate, tower=tower)
     if tower and not a.settled:
         raise ParameterError(f"--tower: the steady sway needs the harmonics of a settled window, "

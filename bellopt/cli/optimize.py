@@ -237,7 +237,7 @@ def _launch_files(out: Path, res, bell, sensor: str = "none") -> dict:
     rep = None
     if res.schedule is not None:
         t_end = max(60.0, 1.5 * res.transient_time) if math.isfinite(res.transient_time) else 120.0
-        rep = simulate(bell, lr=res.lr, torque=res.torque, t_end=t_end, schedule=res.schedule)
+        rep = simulate(bell, lr=res.lr, torque=res.torque, t_end=t_end, launch=res.schedule)
     files["launch.png"] = _png(plot_launch(res, rep))
     rob = res.validation.robustness if res.validation is not None else None
     files["robustness.png"] = None

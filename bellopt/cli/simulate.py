@@ -87,7 +87,7 @@ def _run(bell, lr, args, schedule, t_end, sample_rate=None, sample_from=0.0):
     from ..sim.simulator import simulate
 
     start = time.perf_counter()
-    res = simulate(bell, lr=lr, torque=args.torque, t_end=t_end, schedule=schedule,
+    res = simulate(bell, lr=lr, torque=args.torque, t_end=t_end, launch=schedule,
                    sample_rate=sample_rate, sample_from=sample_from)
     return res, time.perf_counter() - start
 

@@ -68,7 +68,7 @@ def _from_rest(bell, lr, torque, t_settle):
     out = []
     for sched in ("constant", "quadratic"):
         # turning points recorded: the classifier needs them to tell no_impact motion
-        run = simulate(bell, lr=lr, torque=torque, t_end=t_settle, schedule=sched,
+        run = simulate(bell, lr=lr, torque=torque, t_end=t_settle, launch=sched,
                        options=NO_PASSAGES)
         out.append((sched, classify(run).scheme if run.status == "ok" else f"({run.status})", run))
     return out
@@ -269,7 +269,7 @@ def find_orbit(bell: Bell | None = None, *, lr: float, torque: float, target: st
     bell = heart_of_lodz() if bell is None else bell
     found = []
     for sched in ("constant", "quadratic"):
-        run = simulate(bell, lr=lr, torque=torque, t_end=t_settle, schedule=sched)
+        run = simulate(bell, lr=lr, torque=torque, t_end=t_settle, launch=sched)
         if run.status != "ok":
             found.append(f"{sched}: run stopped ({run.status})")
             continue

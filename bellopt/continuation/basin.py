@@ -300,7 +300,7 @@ def _returned(events, refs, side, tol, t_from):
 
 
 def _run_one(bell, lr, T, x0, schedule, refs, side, opts, t_after):
-    sim = Simulator(bell, lr=lr, torque=T, schedule=schedule, x0=x0, options=LEAN)
+    sim = Simulator(bell, lr=lr, torque=T, launch=schedule, x0=x0, options=LEAN)
     t = t_after
     while t <= opts.t_max + 1e-9:
         sim.advance(t)

@@ -364,7 +364,7 @@ def design_stability(bell: Bell, *, lr: float, torque: float, scheme: str,
 
 
 def _reaches(bell, lr, torque, schedule, scheme, t_end):
-    run = simulate(bell, lr=lr, torque=torque, t_end=t_end, schedule=schedule)
+    run = simulate(bell, lr=lr, torque=torque, t_end=t_end, launch=schedule)
     return run.ok and classify(run).scheme == scheme
 
 

@@ -184,7 +184,7 @@ def deviation_history(bell, lr, torque, x0, y_section, side, t_end, schedule=Non
         Max-norm distances, rad and rad/s.
     run : SimulationResult
     """
-    run = simulate(bell, lr=lr, torque=torque, t_end=t_end, x0=x0, schedule=schedule)
+    run = simulate(bell, lr=lr, torque=torque, t_end=t_end, x0=x0, launch=schedule)
     ex = run.events.select("zone_exit")
     keep = ex.side == side
     return ex.t[keep], np.max(np.abs(ex.x_after[keep] - y_section), axis=1), run

@@ -33,7 +33,7 @@ def push_plan(bell, *, lr: float, torque: float, schedule) -> tuple:
         The open-loop launch.
     """
     t_last = schedule.rows[-1][1] if schedule.rows else 0.0
-    run = simulate(bell, lr=lr, torque=torque, t_end=t_last + 10.0, schedule=schedule)
+    run = simulate(bell, lr=lr, torque=torque, t_end=t_last + 10.0, launch=schedule)
     ev = run.events
     starts = np.concatenate([[0.0], ev.select(*PUSH_STARTS).t])
     ends = ev.select("zone_exit", "motor_reverse").t
@@ -73,7 +73,7 @@ def controller_from_schedule(bell, *, lr: float, torque: float, target: str, sch
     ParameterError
         If the replay does not settle in ``target`` or its orbit is not found.
     """
-    run = simulate(bell, lr=lr, torque=torque, t_end=600.0, schedule=schedule)
+    run = simulate(bell, lr=lr, torque=torque, t_end=600.0, launch=schedule)
     c = classify(run)
     if c.scheme != target:
         raise ParameterError(f"the nominal launch settles in {c.scheme}, not {target}")

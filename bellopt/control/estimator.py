@@ -260,7 +260,7 @@ def model_run(est: Estimate, torque: float, rows, t_end: float, *, sample_rate=N
     kw = {} if sample_rate is None else {"sample_rate": sample_rate,
                                           "sample_from": max(sample_from - t0, 0.0)}
     return simulate(est.bell, lr=est.lr, torque=est.gain * torque, t_end=t_end - t0,
-                    schedule=table(shifted, est.gain), x0=est.x0, options=_OPTS, **kw)
+                    launch=table(shifted, est.gain), x0=est.x0, options=_OPTS, **kw)
 
 
 @dataclass(frozen=True)

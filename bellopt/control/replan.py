@@ -91,7 +91,7 @@ def _predict_table(est, torque, x0, amps, bounds, side):
     t_end = bounds[-1][1] + 0.5
     run = simulate(est.bell, lr=est.lr, torque=est.gain * torque,
                    x0=_start(x0, est.bell.motor_zone), t_end=t_end,
-                   schedule=table(rows, est.gain), options=_OPTS)
+                   launch=table(rows, est.gain), options=_OPTS)
     ex = run.events.select("zone_exit").window(bounds[-1][0], bounds[-1][1])
     ex = ex.x_before[ex.side == side]
     return ex[-1] if len(ex) else None

@@ -413,10 +413,10 @@ class ZoneSwitchLaunch:
         g = float(plant.torque_gain)
         sched = table(rows, g)
         res = simulate(plant.bell, lr=plant.lr, torque=g * self.torque, t_end=t_perceived,
-                       schedule=sched)
+                       launch=sched)
         c2 = classify(res, judge="perceived")
         res = simulate(plant.bell, lr=plant.lr, torque=g * self.torque, t_end=t_end,
-                       schedule=sched)
+                       launch=sched)
         c = classify(res)
         reached = (res.status == "ok" and c.scheme == self.target and c2.scheme == self.target
                    and math.isfinite(c.transient_time))
@@ -464,7 +464,7 @@ def zone_switch_from_schedule(bell, *, lr: float, torque: float, target: str, sc
     """
     t_last = schedule.rows[-1][1] if schedule.rows else 0.0
     run = simulate(bell, lr=lr, torque=torque, t_end=max(600.0, t_last + 300.0),
-                   schedule=schedule)
+                   launch=schedule)
     c = classify(run)
     if c.scheme != target:
         raise ParameterError(f"the nominal launch settles in {c.scheme}, not {target}")

@@ -172,7 +172,7 @@ def _quadratic_transient(problem: Problem, lr: float, T: float, scheme: str):
     from ..sim.simulator import simulate
 
     res = simulate(problem.bell, lr=lr, torque=T, t_end=problem.settled_at,
-                   schedule=problem.quadratic)
+                   launch=problem.quadratic)
     c = classify(res, judge="settled")
     reached = res.ok and c.scheme == scheme
     return (float(c.transient_time) if reached else math.nan,

@@ -9,7 +9,7 @@
 """
 from ..classify import DEFAULT_AT
 from ._cell import EarlyStop
-from .best import BestLaunchDiagram, compute_best_diagram  # enters schedule="best" in compute_diagram
+from .best import BestLaunchDiagram, compute_best_diagram  # enters launch="best" in compute_diagram
 from .compute import (
                       DIAGRAM_SIMULATION,
                       TABLE_SCHEMES,

@@ -254,7 +254,7 @@ def _run(spec: CellSpec, bell, lr, torque, keep=None):
     """
     opts = spec.simulation
     record = dict(turns=opts.record_turns, zero_passages=opts.record_zero_passages)
-    sim = Simulator(bell, lr=lr, torque=torque, schedule=spec.schedule, options=_quiet(opts))
+    sim = Simulator(bell, lr=lr, torque=torque, launch=spec.schedule, options=_quiet(opts))
     W, at = spec.window, spec.at
     rec_from = None  # time from which the run is being recorded
     es = spec.early_stop

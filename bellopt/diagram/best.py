@@ -218,7 +218,7 @@ class BestLaunchDiagram(Diagram):
     @property
     def meta(self) -> dict:
         """JSON-ready description, with the launch rule and the target source."""
-        return dict(super().meta, launch="best", amax_rule=self.amax_rule, targets=self.targets)
+        return dict(super().meta, amax_rule=self.amax_rule, targets=self.targets)
 
 
 def _targets_from(path, grid: Grid):
@@ -322,7 +322,7 @@ def compute_best_diagram(grid: Grid | None = None, *, at: float | None = None, b
     table, launches = _tables(rows, grid)
     stats = dict(stats, cpu_per_cell=float(np.nanmean(table["launch_cpu"].to_numpy(float))))
     d = BestLaunchDiagram(table=table, grid=grid, judge="perceived", at=judged.at,
-                          window=judged.window, schedule="best", bell=judged.bell,
+                          window=judged.window, launch="best", bell=judged.bell,
                           early_stop=None, stats=stats, launches=launches, amax_rule=str(rule),
                           targets=source)
     if out_dir is not None:

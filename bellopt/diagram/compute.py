@@ -17,7 +17,7 @@ Conventions
 ``[2280, 2400]``. ``judge="perceived"`` with ``at=120``: "the scheme perceived
 after 2 minutes", judged on the last 40 s (the perceived window). These are
 the defaults of ``at`` for each judge. Any launch schedule may be used
-(``schedule="quadratic"`` for the reference launch).
+(``launch="quadratic"`` for the reference launch).
 
 Cells stop early once their motion has settled (``bellopt.diagram._cell``);
 ``early_stop=None`` runs every cell to ``at``. Work is spread over local worker
@@ -39,7 +39,7 @@ import numpy as np
 from .._io import EXACT_KEYS, json_safe, write_csv, write_json
 from ..classify import DEFAULT_AT, DEFAULT_WINDOW, JUDGES, SCHEMES, ClassifierOptions
 from ..params import Bell, ParameterError, heart_of_lodz
-from ..sim.schedules import as_schedule
+from ..sim.schedules import as_schedule, launch_keyword
 from ..sim.simulator import SimulationOptions
 from ._cell import LOAD_COLUMNS, ROW_COLUMNS, CellSpec, EarlyStop, run_chunk
 from ._run import run_cells
@@ -129,8 +129,8 @@ class Diagram(CellStatus):
         Judging time, s.
     window : float
         Analysis window, s.
-    schedule : str
-        The launch schedule (its repr).
+    launch : str
+        The launch (its schedule's repr).
     bell : Bell
     early_stop : EarlyStop or None
     stats : dict
@@ -143,7 +143,7 @@ class Diagram(CellStatus):
     judge: str
     at: float
     window: float
-    schedule: str
+    launch: str
     bell: Bell
     early_stop: EarlyStop | None
     stats: dict = field(default_factory=dict)
@@ -185,10 +185,17 @@ class Diagram(CellStatus):
         return {s: int(vc.get(s, 0)) for s in TABLE_SCHEMES}
 
     @property
+    def schedule(self) -> str:
+        """Deprecated name of :attr:`launch`."""
+        warnings.warn("Diagram.schedule is deprecated; use Diagram.launch", DeprecationWarning,
+                      stacklevel=2)
+        return self.launch
+
+    @property
     def meta(self) -> dict:
         """JSON-ready description (what :meth:`save` writes to ``diagram.json``)."""
         return {"grid": self.grid.to_dict(), "judge": self.judge, "at": self.at,
-                "window": self.window, "schedule": self.schedule,
+                "window": self.window, "launch": self.launch,
                 "bell": json_safe(self.bell),
                 "early_stop": None if self.early_stop is None else json_safe(self.early_stop),
                 "counts": self.counts(), "stats": self.stats}
@@ -298,17 +305,6 @@ class DiagramDifference:
             The file to write (overwritten, atomically; units in ``NAME.units.json``).
         """
         write_csv(path, self.table)
-
-
-def _launch_keyword(launch, schedule, where: str):
-    """``launch``, or what the deprecated ``schedule`` keyword gives in its place."""
-    if schedule is None:
-        return launch
-    if launch is not None:
-        raise ParameterError(f"{where}: give launch= only (schedule= is its deprecated name)")
-    warnings.warn(f"{where}(schedule=...) is deprecated; use launch=", DeprecationWarning,
-                  stacklevel=3)
-    return schedule
 
 
 def _prepare(grid, judge, at, schedule, bell, early_stop, simulation, classifier, indicators,
@@ -443,7 +439,7 @@ def compute_diagram(grid: Grid | None = None, *, judge: str = "settled", at: flo
         Bad grid (empty, reversed, zero step, ``l_r >= L``, ...), judge, ``at``,
         launch or output directory -- all before any cell runs.
     """
-    schedule = _launch_keyword(launch, schedule, "compute_diagram")
+    schedule = launch_keyword(launch, schedule, "compute_diagram")
     grid = Grid() if grid is None else grid
     if isinstance(grid, Grid) and grid.y is None:
         raise ParameterError("compute_diagram needs two axes; use compute_diagram_1d for one")
@@ -458,7 +454,7 @@ def compute_diagram(grid: Grid | None = None, *, judge: str = "settled", at: flo
                              classifier, False, workers, client, scheduler, out_dir, chunk_size,
                              progress, overwrite, loads)
     d = Diagram(table=_table(rows, grid), grid=grid, judge=judge, at=spec.at, window=spec.window,
-                schedule=repr(spec.schedule), bell=spec.bell, early_stop=spec.early_stop,
+                launch=repr(spec.schedule), bell=spec.bell, early_stop=spec.early_stop,
                 stats=stats)
     if out_dir is not None:
         d.save(out_dir)
@@ -502,7 +498,7 @@ def compute_diagram_1d(axis: Axis = DEFAULT_LR, *, torque: float = 412.5, lr: fl
     """
     import pandas as pd
 
-    schedule = _launch_keyword(launch, schedule, "compute_diagram_1d")
+    schedule = launch_keyword(launch, schedule, "compute_diagram_1d")
     if not isinstance(axis, Axis):
         raise ParameterError(f"axis must be an Axis, got {type(axis).__name__}")
     grid = Grid(x=axis, y=None, lr=lr, torque=torque)
@@ -518,7 +514,7 @@ def compute_diagram_1d(axis: Axis = DEFAULT_LR, *, torque: float = 412.5, lr: fl
     ind = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(
         columns=["cell", axis.name, "indicator", "t", "value"])
     d = Diagram1D(table=_table(rows, grid), grid=grid, judge=judge, at=spec.at,
-                  window=spec.window, schedule=repr(spec.schedule), bell=spec.bell,
+                  window=spec.window, launch=repr(spec.schedule), bell=spec.bell,
                   early_stop=spec.early_stop, stats=stats, indicators=ind)
     if out_dir is not None:
         d.save(out_dir)
@@ -571,7 +567,8 @@ def read_diagram(path) -> Diagram:
         if grid.y is None and ind.is_file():
             kind, extra = Diagram1D, {"indicators": pd.read_csv(ind)}
         return kind(table=table, grid=grid, judge=meta["judge"], at=meta["at"],
-                       window=meta["window"], schedule=meta["schedule"], bell=Bell(**meta["bell"]),
+                       window=meta["window"], launch=meta.get("launch", meta.get("schedule")),
+                       bell=Bell(**meta["bell"]),
                        early_stop=None if es is None else EarlyStop(**es),
                        stats=meta.get("stats", {}), **extra)
     swept = [c for c in table.columns[1:table.columns.get_loc("scheme")]
@@ -588,7 +585,7 @@ def read_diagram(path) -> Diagram:
     if len(grid) != len(table):
         raise ParameterError(f"{csv}: {len(table)} rows do not fill a {grid.shape} grid")
     return Diagram(table=table, grid=grid, judge="?", at=math.nan, window=math.nan,
-                   schedule="?", bell=heart_of_lodz(), early_stop=None)
+                   launch="?", bell=heart_of_lodz(), early_stop=None)
 
 
 def compare_diagrams(a: Diagram, b: Diagram) -> DiagramDifference:

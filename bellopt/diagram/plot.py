@@ -87,7 +87,7 @@ def _mesh(ax, d, schemes, *, faded=None):
 
 
 def _describe(d) -> str:
-    sched = d.schedule.split("(")[0]
+    sched = d.launch.split("(")[0]
     sched = {"Constant": "constant drive", "QuadraticLaunch": "quadratic launch"}.get(sched, sched)
     if d.judge == "settled":
         when = f"settled after {(d.at - d.window) / 60:g} min (judged on the last {d.window:g} s)"

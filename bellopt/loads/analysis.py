@@ -16,6 +16,7 @@ from numba import njit
 
 from ..classify import DEFAULT_AT, DEFAULT_WINDOW, ClassifierOptions, classify
 from ..params import REFERENCE_TORQUE, ParameterError, heart_of_lodz
+from ..sim.schedules import launch_keyword
 from ..sim.simulator import Simulator
 from .core import Loads, loads, window_peaks
 
@@ -481,10 +482,10 @@ def _rms(v: np.ndarray) -> float:
 
 
 def analyse_loads(bell=None, *, lr: float = 0.0, torque: float = REFERENCE_TORQUE,
-                  schedule=None, x0=None, at: float | None = None, window: float | None = None,
+                  launch=None, x0=None, at: float | None = None, window: float | None = None,
                   sample_rate: float = 100.0, launch_end: float | None = None, tower=(),
-                  options=None, classifier_options: ClassifierOptions | None = None
-                  ) -> LoadAnalysis:
+                  options=None, classifier_options: ClassifierOptions | None = None,
+                  schedule=None) -> LoadAnalysis:
     """Loads of a run from rest: peaks over the launch and the judged window, the
     settled period's harmonics, motor sizing and the tower's response.
 
@@ -496,7 +497,7 @@ def analyse_loads(bell=None, *, lr: float = 0.0, torque: float = REFERENCE_TORQU
         Yoke offset, m.
     torque : float
         Nominal motor torque, N m.
-    schedule : Schedule or str, optional
+    launch : Schedule or str, optional
         The launch (default constant ``torque``).
     x0 : array_like, shape (4,), optional
         Initial state (default rest).
@@ -515,6 +516,8 @@ def analyse_loads(bell=None, *, lr: float = 0.0, torque: float = REFERENCE_TORQU
     options : SimulationOptions, optional
     classifier_options : ClassifierOptions, optional
         Its ``window`` is replaced by ``window``.
+    schedule : Schedule or str, optional
+        Deprecated name of ``launch``.
 
     Returns
     -------
@@ -527,6 +530,7 @@ def analyse_loads(bell=None, *, lr: float = 0.0, torque: float = REFERENCE_TORQU
     """
     bell = heart_of_lodz() if bell is None else bell
     at = DEFAULT_AT["settled"] if at is None else at
+    launch = launch_keyword(launch, schedule, "analyse_loads")
     window = DEFAULT_WINDOW["settled"] if window is None else window
     for name, v in (("at", at), ("window", window), ("sample_rate", sample_rate)):
         if not (_real(v) and math.isfinite(v) and v > 0):
@@ -535,7 +539,7 @@ def analyse_loads(bell=None, *, lr: float = 0.0, torque: float = REFERENCE_TORQU
     for m in tower:
         if not isinstance(m, TowerMode):
             raise ParameterError(f"tower modes must be TowerMode, got {type(m).__name__}")
-    run = _simulate(bell, lr, torque, schedule, x0, at, window, sample_rate, options,
+    run = _simulate(bell, lr, torque, launch, x0, at, window, sample_rate, options,
                     classifier_options)
     res, ld, t0, per = run.res, run.ld, run.t0, run.period
     harm = None if per is None else per.harmonics
@@ -584,7 +588,7 @@ def _simulate(bell, lr, torque, schedule, x0, at, window, sample_rate, options,
     """Run from rest (or ``x0``) to ``at``, sampled, and classify the window."""
     t0 = max(0.0, at - window)
     n = int(math.floor(at * sample_rate + 1e-9)) + 1
-    sim = Simulator(bell, lr=lr, torque=torque, schedule=schedule, x0=x0,
+    sim = Simulator(bell, lr=lr, torque=torque, launch=schedule, x0=x0,
                     sample_t=np.arange(n) / sample_rate, options=options)
     # Copies of the run to re-run the period with quadrature nodes: one near the end (cheap,
     # periods up to _LATE / 2 s), one at the window's start for longer ones.

@@ -184,7 +184,7 @@ def design_load_columns(bell, lr: float, T: float, *, schedule=None, at: float,
         The keys of :data:`LOAD_DESIGN_COLUMNS`.
     """
     modes = belfry.modes if belfry is not None else ()
-    a = analyse_loads(bell, lr=lr, torque=T, schedule=schedule, at=at, tower=())
+    a = analyse_loads(bell, lr=lr, torque=T, launch=schedule, at=at, tower=())
     tower = ()
     if modes and a.settled:
         tower = tuple(tower_response(m, a.harmonics, a.launch_loads, a.weight) for m in modes)

@@ -66,7 +66,7 @@ def motor_energy(bell, *, lr, torque, schedule, t_end: float) -> float:
     """
     if not (t_end > 0 and math.isfinite(t_end)):
         return math.nan
-    r = simulate(bell, lr=lr, torque=torque, t_end=t_end, schedule=schedule,
+    r = simulate(bell, lr=lr, torque=torque, t_end=t_end, launch=schedule,
                  sample_rate=SAMPLE_RATE)
     t, x = r.sample_t, r.sample_x
     A = schedule.amplitude(t, torque, lr)

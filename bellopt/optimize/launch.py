@@ -385,7 +385,7 @@ def _attempt(bell, lr, torque, phases, orbit, amp_guess, amin, amax, tr, free_lr
         t0 = np.concatenate([[0.0], np.cumsum(sol.durations)[:-1]])
         sched = schedule_from_pushes(phases, t0, sol.durations, sol.amplitudes)
         lr_s = sol.lr
-        rep = simulate(bell, lr=lr_s, torque=torque, t_end=sol.objective + 2.0, schedule=sched)
+        rep = simulate(bell, lr=lr_s, torque=torque, t_end=sol.objective + 2.0, launch=sched)
         rph = phases_from_events(rep.events, n_passes=n_pass)
         ok_seq = _signature(rph) == _signature(phases)
         x_end = np.asarray(rph[-1].x1) if rph else np.full(4, np.nan)
@@ -428,7 +428,7 @@ def launch_peak_loads(bell, *, lr: float, torque: float, schedule, t_end: float)
         bell's ``weight`` ``(M + m) g``, all N (:meth:`bellopt.loads.Loads.peaks`), and
         ``t_end`` (s).
     """
-    res = simulate(bell, lr=lr, torque=torque, t_end=t_end, schedule=schedule,
+    res = simulate(bell, lr=lr, torque=torque, t_end=t_end, launch=schedule,
                    sample_rate=200.0)
     ld = loads(res)
     return {**ld.peaks(0.0, t_end), "weight": ld.weight, "t_end": float(t_end)}
@@ -695,7 +695,7 @@ def _guess(pb: _Problem, orbit: PeriodicOrbit, target) -> _Guess | None:
     pump, t_sw = energy_pumping(bell, lr=lr, torque=torque, amax=pb.amax, orbit=orbit)
     if not math.isfinite(t_sw):
         return None
-    guess = simulate(bell, lr=lr, torque=torque, t_end=t_sw + 120.0, schedule=pump)
+    guess = simulate(bell, lr=lr, torque=torque, t_end=t_sw + 120.0, launch=pump)
     n_pump = int(np.count_nonzero(guess.events.select("zone_exit").t <= t_sw + 1e-9))
     coexist = None if target is None else coexisting_seed(bell, lr=lr, torque=torque,
                                                           orbit=orbit, amax=pb.amax, t_switch=t_sw)

@@ -127,7 +127,7 @@ def _scenario(plant, torque, target, nominal_sched, lr_nom):
     """The :class:`_Scenario` of ``plant``, or a reason string."""
     sched = OpenLoopLaunch("nominal", nominal_sched, lr=lr_nom).realise(plant, torque)
     T = plant.torque_gain * torque
-    run = simulate(plant.bell, lr=plant.lr, torque=T, t_end=2400.0, schedule=sched)
+    run = simulate(plant.bell, lr=plant.lr, torque=T, t_end=2400.0, launch=sched)
     try:
         if run.ok and classify(run).scheme == target:  # the target where the launch leads
             orbit = orbit_from_run(run, scheme=target)
@@ -140,7 +140,7 @@ def _scenario(plant, torque, target, nominal_sched, lr_nom):
 
 def _phases(plant, sched, torque, n_pass, t_end):
     run = simulate(plant.bell, lr=plant.lr, torque=plant.torque_gain * torque, t_end=t_end,
-                   schedule=sched)
+                   launch=sched)
     ph = phases_from_events(run.events, n_passes=n_pass)
     return ph if sum(p.end == "zone_exit" for p in ph) == n_pass else None
 
@@ -367,7 +367,7 @@ def _candidates(search: _Search, solve_limit: float) -> None:
     """The candidate tables: the nominal optimum, energy pumping, and the multi-scenario
     optimum of each pass count tried."""
     bell, lr, torque, nom = search.bell, search.lr, search.torque, search.nom
-    run = simulate(bell, lr=lr, torque=torque, t_end=nom.objective + 2.0, schedule=nom.schedule)
+    run = simulate(bell, lr=lr, torque=torque, t_end=nom.objective + 2.0, launch=nom.schedule)
     ph_nom = phases_from_events(run.events, n_passes=nom.passes)
     amp_guess = push_amplitudes(ph_nom, nom.schedule, torque, lr)
     half = nom.orbit.period / 2.0
@@ -428,7 +428,7 @@ def _result(search: _Search, robustness: bool, plants: int, start: float):
         solves=tuple(search.log), candidates=tuple(table), kept=best.launch,
         k_periods=K_PERIODS)})
     # zone exits while the kept time table runs (energy pumping has no pass count of its own)
-    kept_run = simulate(bell, lr=lr, torque=torque, t_end=sched.rows[-1][1], schedule=sched)
+    kept_run = simulate(bell, lr=lr, torque=torque, t_end=sched.rows[-1][1], launch=sched)
     kept_n = len(kept_run.events.select("zone_exit"))
     return type(nom)(status="ok" if val.passed else "failed_validation",
                      message=(f"robust open-loop launch ({best.launch}): simulated worst "

@@ -111,7 +111,7 @@ def coexisting_seed(bell, *, lr: float, torque: float, orbit, amax: float, t_swi
             continue
         sched = PiecewiseConstant(((0.0, t_switch + 0.1, float(amax)),
                                    (t_switch + 0.1, t_run + 10.0, float(hold))))
-        run = simulate(bell, lr=lr, torque=torque, t_end=t_run, schedule=sched)
+        run = simulate(bell, lr=lr, torque=torque, t_end=t_run, launch=sched)
         if run.status != "ok" or classify(run, judge="perceived").scheme != target:
             continue
         ex = run.events.select("zone_exit")

@@ -229,7 +229,7 @@ def target_orbit(bell, *, lr: float, torque: float, guess: dict, target: str,
     except OrbitNotFound:
         pass
     for sched in ("constant", "quadratic"):
-        run = simulate(bell, lr=lr, torque=torque, t_end=600.0, schedule=sched, options=_OPTS)
+        run = simulate(bell, lr=lr, torque=torque, t_end=600.0, launch=sched, options=_OPTS)
         if run.status != "ok" or classify(run).scheme != target:
             continue
         ex = run.events.select("zone_exit")

@@ -120,7 +120,7 @@ def _worst(rows, plants, torque, target, t_settle):
     for p in plants:
         s = PiecewiseConstant(tuple((a, b, p.torque_gain * amp) for a, b, amp in sched.rows))
         run = simulate(p.bell, lr=p.lr, torque=p.torque_gain * torque, t_end=t_settle,
-                       schedule=s)
+                       launch=s)
         out.append(smooth_transient(run, target))
     return np.array(out)
 
@@ -131,7 +131,7 @@ def _regrid(schedule, bell, lr, torque, periods):
     rows = list(schedule.rows)
     t_last = rows[-1][1]
     run = simulate(bell, lr=lr, torque=torque, t_end=t_last + 8.0 * periods + 30.0,
-                   schedule=schedule)
+                   launch=schedule)
     ex = run.events.select("zone_exit").t
     period = float(np.median(np.diff(ex[-8:]))) * 2.0 if len(ex) > 8 else 4.0
     lo, hi = t_last - periods * period, t_last + periods * period

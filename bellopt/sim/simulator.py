@@ -19,7 +19,7 @@ import numpy as np
 from ..params import REFERENCE_TORQUE, Bell, ParameterError, heart_of_lodz
 from . import _kernel as K
 from .events import CONTACT_KINDS, EVENT_KINDS, EventLog
-from .schedules import Schedule, as_schedule
+from .schedules import Schedule, as_schedule, launch_keyword
 
 __all__ = ["simulate", "Simulator", "SimulationResult", "SimulationOptions", "NO_PASSAGES", "LEAN"]
 
@@ -230,17 +230,21 @@ class Simulator:
         Yoke offset ``l_r``, m.
     torque : float
         Nominal motor torque ``T``, N m.
-    schedule : Schedule, str or None
-        Amplitude schedule (see :func:`~bellopt.sim.as_schedule`); default constant ``T``.
+    launch : Schedule, str or None
+        The launch: an amplitude schedule (see :func:`~bellopt.sim.as_schedule`);
+        default constant ``T``.
     x0 : array_like, shape (4,), optional
         Initial state ``(phi1, phi2, w1, w2)``, rad and rad/s; default rest.
     sample_t : array_like, optional
         Times of dense samples, s, sorted.
     options : SimulationOptions, optional
+    schedule : Schedule, str or None
+        Deprecated name of ``launch``.
     """
 
-    def __init__(self, bell=None, *, lr=0.0, torque=REFERENCE_TORQUE, schedule=None, x0=None,
-                 sample_t=None, options=None):
+    def __init__(self, bell=None, *, lr=0.0, torque=REFERENCE_TORQUE, launch=None, x0=None,
+                 sample_t=None, options=None, schedule=None):
+        launch = launch_keyword(launch, schedule, "Simulator")
         bell = heart_of_lodz() if bell is None else bell
         if not isinstance(bell, Bell):
             raise ParameterError(f"bell must be a Bell, got {type(bell).__name__}")
@@ -253,7 +257,7 @@ class Simulator:
             raise ParameterError(f"torque must be a number, got {torque!r}") from None
         if not np.isfinite(self.torque):
             raise ParameterError(f"torque must be finite, got {torque!r}")
-        self.schedule = as_schedule(schedule, bell=bell)
+        self.schedule = as_schedule(launch, bell=bell)
         breaks, coefs = self.schedule.pieces(self.torque, lr)
         self._breaks = np.ascontiguousarray(breaks, dtype=float)
         self._coefs = np.ascontiguousarray(coefs, dtype=float)
@@ -465,8 +469,9 @@ class Simulator:
 
 
 def simulate(bell: Bell | None = None, *, lr: float = 0.0, torque: float = REFERENCE_TORQUE,
-             t_end: float, schedule=None, x0=None, sample_rate: float | None = None,
-             sample_from: float = 0.0, options: SimulationOptions | None = None) -> SimulationResult:
+             t_end: float, launch=None, x0=None, sample_rate: float | None = None,
+             sample_from: float = 0.0, options: SimulationOptions | None = None,
+             schedule=None) -> SimulationResult:
     """Simulate the bell from ``x0`` (default: at rest) to ``t_end``.
 
     Parameters
@@ -479,8 +484,8 @@ def simulate(bell: Bell | None = None, *, lr: float = 0.0, torque: float = REFER
         Nominal motor torque ``T``, N m (the amplitude after any launch).
     t_end : float
         Model time to reach, s.
-    schedule : Schedule or str, optional
-        Torque amplitude schedule ``A(t)``: ``"constant"`` (default),
+    launch : Schedule or str, optional
+        The launch, a torque amplitude schedule ``A(t)``: ``"constant"`` (default),
         ``"quadratic"``, a CSV path or a :class:`~bellopt.sim.Schedule`.
     x0 : array_like, shape (4,), optional
         Initial state ``(phi1, phi2, w1, w2)``; default rest, ``x = 0``.
@@ -490,11 +495,14 @@ def simulate(bell: Bell | None = None, *, lr: float = 0.0, torque: float = REFER
     sample_from : float
         Time of the first sample, s (default 0): sample only the end of a long run.
     options : SimulationOptions, optional
+    schedule : Schedule or str, optional
+        Deprecated name of ``launch``.
 
     Returns
     -------
     SimulationResult
     """
+    launch = launch_keyword(launch, schedule, "simulate")
     try:
         t_end = float(t_end)
     except (TypeError, ValueError):
@@ -507,7 +515,7 @@ def simulate(bell: Bell | None = None, *, lr: float = 0.0, torque: float = REFER
             raise ParameterError(f"sample_from must be a time >= 0 s, got {sample_from!r}")
         n = int(np.floor((t_end - sample_from) * sample_rate + 1e-9)) + 1
         samp_t = sample_from + np.arange(max(n, 0)) / sample_rate
-    sim = Simulator(bell, lr=lr, torque=torque, schedule=schedule, x0=x0, sample_t=samp_t,
+    sim = Simulator(bell, lr=lr, torque=torque, launch=launch, x0=x0, sample_t=samp_t,
                     options=options)
     sim.advance(t_end)
     sim._compact()  # a result kept for long holds only its rows, not the log's free room

@@ -79,7 +79,7 @@ def test_simulate_events_csv_and_summary(run_cli, tmp_path):
     code, out, err = run_cli("simulate", "--lr", "-0.2", "--torque", "300",
                              "--duration", "90", "--launch", "quadratic", "--events", str(path))
     assert code == 0, err
-    ref = bellopt.simulate(lr=-0.2, torque=300, t_end=90.0, schedule="quadratic")
+    ref = bellopt.simulate(lr=-0.2, torque=300, t_end=90.0, launch="quadratic")
     with path.open(newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == len(ref.events) > 0  # one row per event
@@ -99,7 +99,7 @@ def test_simulate_launch_csv(run_cli, tmp_path):
     code, out, err = run_cli("simulate", "--duration", "40", "--launch", str(sched),
                              "--json")
     assert code == 0, err
-    ref = bellopt.simulate(t_end=40.0, schedule=str(sched))
+    ref = bellopt.simulate(t_end=40.0, launch=str(sched))
     assert json.loads(out)["final_state"] == pytest.approx(list(ref.x), abs=1e-12)
 
 

@@ -475,6 +475,34 @@ def test_a_signal_inside_the_compiler_is_recorded_not_raised():
         _interrupt._state.signum, _interrupt._state.stopping, _interrupt._state.quiet = before
 
 
+_SIGNAL_AT_FORK = []
+
+
+def _signal_after_fork():
+    if _SIGNAL_AT_FORK:
+        _SIGNAL_AT_FORK.clear()
+        os.kill(os.getpid(), signal.SIGINT)
+
+
+def test_a_signal_while_the_workers_are_forked_stops_the_run():
+    """A signal that comes during a fork is raised inside the at-fork hooks, which print
+    "Exception ignored" and let the run go on: the pool forks its workers with the signal
+    held, so it stops the run (here the signal is sent from an after-fork hook)."""
+    from bellopt import _interrupt
+    from bellopt._parallel import local_executor
+
+    if not hasattr(os, "register_at_fork"):
+        pytest.skip("no fork here")
+    os.register_at_fork(after_in_parent=_signal_after_fork)  # idle unless the flag is set
+    with _interrupt.handling():
+        _SIGNAL_AT_FORK.append(True)
+        with pytest.raises(_interrupt.Interrupted):
+            ex = local_executor(2)
+            ex.submit(int).result()  # without the held signal, the fork would be here
+            ex.shutdown()
+    assert not _SIGNAL_AT_FORK
+
+
 @pytest.mark.parametrize("wrapper", [RuntimeError, SystemError])
 def test_an_interrupt_wrapped_by_python_is_reported_as_one(monkeypatch, capsys, wrapper):
     """A signal raised where Python wraps the exception (a class built during an import:

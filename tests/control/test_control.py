@@ -58,7 +58,7 @@ def test_estimator_recovers_known_offsets():
     true = nom.replace(D_b=nom.D_b * 1.2, D_c=nom.D_c * 0.8, k=nom.k * 0.8, B_b=nom.B_b * 0.97)
     gain, lr = 0.95, -0.01
     run = simulate(true, lr=lr, torque=gain * rep["torque"], t_end=30.0,
-                   schedule=table(sched.rows, gain), sample_rate=10.0)
+                   launch=table(sched.rows, gain), sample_rate=10.0)
     st = EstimatorSettings()
     e = estimate(nom, lr=0.0, torque=rep["torque"], settings=st, rows=list(sched.rows),
                  sample_t=run.sample_t, sample_phi1=run.sample_x[:, 0],
@@ -80,7 +80,7 @@ def test_moving_horizon_fit_finds_the_clapper_where_the_run_from_rest_fails():
     true = nom.replace(D_b=nom.D_b * 0.91, k=nom.k * 1.04, B_b=nom.B_b * 1.017)
     gain, lr = 1.03, rep["lr"] + 0.006
     run = simulate(true, lr=lr, torque=gain * rep["torque"], t_end=40.0,
-                   schedule=table(sched.rows, gain), sample_rate=10.0)
+                   launch=table(sched.rows, gain), sample_rate=10.0)
     st, sx = run.sample_t, run.sample_x
     kw = dict(lr=rep["lr"], torque=rep["torque"], rows=list(sched.rows))
     early = st <= 20.0
@@ -94,7 +94,7 @@ def test_moving_horizon_fit_finds_the_clapper_where_the_run_from_rest_fails():
     assert e.t0 == pytest.approx(40.0 - EstimatorSettings().window)
     assert e.cost < EstimatorSettings().restart_cost < from_rest.cost
     x = simulate(true, lr=lr, torque=gain * rep["torque"], t_end=e.t0,
-                 schedule=table(sched.rows, gain)).x
+                 launch=table(sched.rows, gain)).x
     assert e.x0[0] == x[0] and e.x0[2] == x[2]  # the bell as the encoder measured it
     assert e.x0[1] - e.x0[0] == pytest.approx(x[1] - x[0], abs=5e-3)
     assert e.x0[3] - e.x0[2] == pytest.approx(x[3] - x[2], abs=5e-3)
@@ -128,7 +128,7 @@ def test_closed_loop_equals_open_loop_replay_of_the_realised_schedule(double_kis
     for (a, b, got), (a2, b2, cmd) in zip(res.schedule.rows, res.commanded):
         assert (a, b) == (a2, b2) and got == pytest.approx(0.96 * cmd, rel=1e-15)
     rep = simulate(plant.bell, lr=plant.lr, torque=0.96 * ctl.torque, t_end=150.0,
-                   schedule=res.schedule)
+                   launch=res.schedule)
     a, b = res.run.impacts, rep.impacts
     assert len(a) == len(b) > 50
     np.testing.assert_allclose(a.t, b.t, rtol=0, atol=1e-9)
@@ -148,7 +148,7 @@ def test_end_to_end_closed_loop_beats_the_open_loop_optimum_worst_case(double_ki
         assert all(ctl.amin <= a <= ctl.amax for _, _, a in r.commanded)
         closed.append(r.transient_time)
         o = simulate(p.bell, lr=p.lr, torque=p.torque_gain * ctl.torque, t_end=2400.0,
-                     schedule=table(sched.rows, p.torque_gain))
+                     launch=table(sched.rows, p.torque_gain))
         c = classify(o)
         opened.append(c.transient_time if c.scheme == ctl.target else np.inf)
     assert max(closed) < max(opened), (closed, opened)
@@ -197,14 +197,14 @@ def test_a_controller_with_a_microphone_hears_the_strikes_and_replays_identicall
 
     run_staged(sim, decide, gain=1.03, audible_speed=ctl.estimator.audible_speed)
     full = simulate(plant.bell, lr=plant.lr, torque=1.03 * ctl.torque, t_end=seen[-1].t,
-                    schedule=sim.schedule)
+                    launch=sim.schedule)
     heard = audible(full.impacts, ctl.estimator.audible_speed)
     assert len(heard) > 3 and len(heard) < len(full.impacts) + 1
     np.testing.assert_allclose(seen[-1].impact_t, heard[heard <= seen[-1].t], atol=1e-9)
     res = ctl.run(plant, t_end=150.0)
     assert res.status == "ok", res.message
     rep = simulate(plant.bell, lr=plant.lr, torque=1.03 * ctl.torque, t_end=150.0,
-                   schedule=res.schedule)
+                   launch=res.schedule)
     np.testing.assert_allclose(res.run.impacts.t, rep.impacts.t, rtol=0, atol=1e-9)
 
 

@@ -77,7 +77,7 @@ def test_the_law_removes_the_open_loop_floor_on_a_detuned_plant(falling_1):
     # it pushes harder than the plan on a bell that is slower at the bottom
     assert closed.hold > zs.torque
     op = simulate(plant.bell, lr=plant.lr, torque=0.95 * zs.torque, t_end=900.0,
-                  schedule=PiecewiseConstant(tuple((a, b, 0.95 * v) for a, b, v in sched.rows)))
+                  launch=PiecewiseConstant(tuple((a, b, 0.95 * v) for a, b, v in sched.rows)))
     c = classify(op)
     assert c.scheme == zs.target
     assert closed.transient_time < 0.9 * c.transient_time, (closed.transient_time,

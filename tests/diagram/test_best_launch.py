@@ -28,7 +28,7 @@ def best(tmp_path_factory):
 
 
 def _replay(lr, torque, schedule):
-    res = bellopt.simulate(lr=lr, torque=torque, t_end=120.0, schedule=schedule)
+    res = bellopt.simulate(lr=lr, torque=torque, t_end=120.0, launch=schedule)
     return bellopt.classify(res, judge="perceived").scheme
 
 
@@ -53,7 +53,7 @@ def test_landing_hits_the_wanted_amplitude():
                                      t_switch=float(t[j - 2]), pushes=2, amplitude=0.8)
     assert 0 < a <= 1200.0 and shots == 11
     res = bellopt.simulate(bell, lr=-1.0, torque=600.0, t_end=sched.rows[-1][1] + 0.01,
-                           schedule=sched)
+                           launch=sched)
     turns = res.events.select("bell_turn")
     # the last turning point of the launch has the wanted amplitude (bisection to 1200/2**10 N m)
     assert abs(turns.x_before[-1, 0]) == pytest.approx(0.8, abs=5e-3)

@@ -346,7 +346,9 @@ def test_the_launch_keyword_and_its_deprecated_name():
     """``schedule=`` still works, with a DeprecationWarning; both names are an error."""
     with pytest.warns(DeprecationWarning, match="use launch="):
         d = compute_diagram(SMALL, judge="perceived", schedule="quadratic", workers=1)
-    assert "Quadratic" in d.schedule
+    assert "Quadratic" in d.launch
+    with pytest.warns(DeprecationWarning, match="Diagram.launch"):
+        assert d.schedule == d.launch
     with pytest.raises(ParameterError, match="give launch= only"):
         compute_diagram(SMALL, judge="perceived", launch="quadratic", schedule="quadratic")
     with pytest.raises(ParameterError, match="give launch= only"):

@@ -22,7 +22,7 @@ SPREAD = Grid(x=Axis("lr", -1.3, 0.2, 0.1), y=Axis("torque", 100, 625, 43.75))
 
 def _plain(args):
     lr, torque, at, judge, schedule = args
-    res = bellopt.simulate(lr=lr, torque=torque, t_end=at, schedule=schedule)
+    res = bellopt.simulate(lr=lr, torque=torque, t_end=at, launch=schedule)
     return bellopt.classify(res, judge=judge).scheme
 
 

@@ -48,6 +48,15 @@ def test_unsettled_run_has_no_harmonics_but_peaks():
     assert d["peak_horizontal"] > 0 and d["launch_peak_horizontal"] > 0
 
 
+def test_the_launch_keyword_and_its_deprecated_name():
+    want = analyse_loads(lr=0.0, torque=229.6, launch="quadratic", at=60.0, window=20.0)
+    with pytest.warns(DeprecationWarning, match="use launch="):
+        old = analyse_loads(lr=0.0, torque=229.6, schedule="quadratic", at=60.0, window=20.0)
+    assert old.to_dict() == want.to_dict()
+    assert want.to_dict() != analyse_loads(lr=0.0, torque=229.6, at=60.0, window=20.0).to_dict()
+    with pytest.raises(ParameterError, match="give launch= only"):
+        analyse_loads(launch="quadratic", schedule="quadratic")
+
 def test_sampling_leaves_the_motion_unchanged():
     """The period's quadrature nodes come from a forked copy: same events, bit for bit."""
     a = simulate(lr=-1.0, torque=600.0, t_end=100.0)

@@ -144,7 +144,7 @@ def test_optimised_launch_is_validated_by_simulation(dk_launch):
     v = r.validation
     assert v.passed and v.scheme_2min == "double_kiss" and v.scheme_settled == "double_kiss"
     # replay of the schedule from rest: the bell is on the target orbit at the launch's end
-    run = simulate(BELL, **DK, t_end=r.objective + 1.0, schedule=r.schedule)
+    run = simulate(BELL, **DK, t_end=r.objective + 1.0, launch=r.schedule)
     orbit = find_orbit(BELL, **DK)
     ex = run.events.select("zone_exit")
     k = int(np.argmin(np.abs(ex.t - r.objective)))
@@ -153,7 +153,7 @@ def test_optimised_launch_is_validated_by_simulation(dk_launch):
     dist = min(np.max(np.abs(end - x)) for o in (orbit, orbit.mirrored()) for x in o.zone_exits.values())
     assert dist < 1e-3
     # the simulated transient is the classifier's, and it beats the quadratic launch by 2x
-    q = simulate(BELL, **DK, t_end=2400.0, schedule=QuadraticLaunch())
+    q = simulate(BELL, **DK, t_end=2400.0, launch=QuadraticLaunch())
     assert r.transient_time <= 0.5 * classify(q).transient_time
     assert r.transient_time <= r.objective + 1e-6
     # amplitudes within the bounds, physical lower bound respected
@@ -172,7 +172,7 @@ def test_transcription_can_be_swapped_without_touching_the_problem():
     orbit = find_orbit(BELL, **DK)
     amax = default_amax(275.0, 0.15)
     pump, _ = energy_pumping(BELL, **DK, amax=amax, orbit=orbit)
-    g = simulate(BELL, **DK, t_end=60.0, schedule=pump)
+    g = simulate(BELL, **DK, t_end=60.0, launch=pump)
     phases = append_orbit(phases_from_events(g.events, n_passes=5), orbit.phases, 1)
     guess = push_amplitudes(phases, pump, 275.0, 0.15)
     out = []
@@ -233,7 +233,7 @@ def test_phases_from_a_simulation_end_on_their_guards():
 
     from bellopt.orbit.phases import phase_guard
 
-    run = simulate(BELL, **DK, t_end=40.0, schedule=QuadraticLaunch())
+    run = simulate(BELL, **DK, t_end=40.0, launch=QuadraticLaunch())
     phases = phases_from_events(run.events, n_passes=9)
     assert sum(ph.end == "zone_exit" for ph in phases) == 9
     ex = run.events.select("zone_exit")

@@ -48,7 +48,7 @@ def test_optimize_writes_schedule_report_and_figure(tmp_path, capsys):
     # the report's loads are those of the written schedule, simulated again from rest
     bell = heart_of_lodz()
     t1 = rep["objective"]
-    run = simulate(bell, lr=0.15, torque=275.0, t_end=t1, schedule=sched, sample_rate=200.0)
+    run = simulate(bell, lr=0.15, torque=275.0, t_end=t1, launch=sched, sample_rate=200.0)
     pk = loads(run).peaks(0.0, t1)
     assert rep["launch_peak_horizontal_kN"] == pytest.approx(pk["peak_horizontal"] / 1e3, rel=1e-6)
     assert rep["launch_peak_vertical_kN"] == pytest.approx(pk["peak_vertical"] / 1e3, rel=1e-6)
@@ -59,7 +59,7 @@ def test_optimize_writes_schedule_report_and_figure(tmp_path, capsys):
     # V stays near the weight on a launch this small, and the sampling does not hide a peak:
     # five times denser samples move the peaks by less than 0.5 %
     assert pk["min_vertical"] < weight < pk["peak_vertical"]
-    fine = loads(simulate(bell, lr=0.15, torque=275.0, t_end=t1, schedule=sched,
+    fine = loads(simulate(bell, lr=0.15, torque=275.0, t_end=t1, launch=sched,
                           sample_rate=1000.0)).peaks(0.0, t1)
     for k in ("peak_horizontal", "peak_vertical", "min_vertical"):
         assert fine[k] == pytest.approx(pk[k], rel=5e-3), k

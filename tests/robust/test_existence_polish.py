@@ -72,7 +72,7 @@ def test_missed_plant_without_target_orbit_is_reported_not_dropped():
 
 
 def test_smooth_transient_lies_between_the_events_around_the_classifiers_time():
-    run = simulate(BELL, lr=0.0, torque=229.6, t_end=900.0, schedule="quadratic")
+    run = simulate(BELL, lr=0.0, torque=229.6, t_end=900.0, launch="quadratic")
     c = classify(run)
     t = smooth_transient(run, c.scheme)
     imp = run.events.select("impact", "stick").t

@@ -134,7 +134,7 @@ def test_a_plant_row_equals_a_replay_with_the_gain_applied(small_eval):
     ev, plants, _ = small_eval
     p = plants[1]
     res = simulate(p.bell, lr=p.lr, torque=p.torque_gain * 229.6, t_end=2400.0,
-                   schedule=PiecewiseConstant(((0.0, 20.0, p.torque_gain * 459.2),)))
+                   launch=PiecewiseConstant(((0.0, 20.0, p.torque_gain * 459.2),)))
     c = classify(res)
     row = next(x for x in ev.rows if x["launch"] == "pump" and x["plant"] == p.label)
     want = c.transient_time if c.scheme == "falling_2" else math.nan

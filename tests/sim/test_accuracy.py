@@ -33,7 +33,7 @@ def test_impact_times_agree_with_scipy(lr, torque):
 def test_quadratic_launch_agrees_with_scipy():
     # Strong launches (e.g. lr=-1.2, T=600: A(0) = 8376 N m) have chaotic transients.
     lr, torque = 0.1, 300.0
-    ours = simulate(lr=lr, torque=torque, t_end=150.0, schedule=QuadraticLaunch())
+    ours = simulate(lr=lr, torque=torque, t_end=150.0, launch=QuadraticLaunch())
     ref = simulate_scipy(150.0, lr=lr, amplitude=quadratic_launch(torque, lr))
     t_ref = np.array([d["t"] for d in ref["impacts"]])
     assert len(ours.impacts) == len(t_ref) > 5
@@ -46,7 +46,7 @@ def test_amplitude_table_with_a_jump_agrees_with_scipy():
 
     lr, torque = 0.0, 229.6
     table = PiecewiseConstant(((0.0, 120.0, 400.0),))
-    ours = simulate(lr=lr, torque=torque, t_end=200.0, schedule=table)
+    ours = simulate(lr=lr, torque=torque, t_end=200.0, launch=table)
     ref = simulate_scipy(200.0, lr=lr, amplitude=lambda t: 400.0 if t < 120.0 else torque)
     t_ref = np.array([d["t"] for d in ref["impacts"]])
     assert len(ours.impacts) == len(t_ref) > 20

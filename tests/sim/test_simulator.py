@@ -140,7 +140,7 @@ def test_bad_input_is_refused_with_names():
     with pytest.raises(ParameterError, match="SimulationOptions.rtol"):
         SimulationOptions(rtol=0)
     with pytest.raises(ParameterError, match="launch"):
-        simulate(t_end=1.0, schedule=3)
+        simulate(t_end=1.0, launch=3)
 
 
 def test_schedules_pieces_and_amplitudes(tmp_path):
@@ -173,11 +173,28 @@ def test_schedules_pieces_and_amplitudes(tmp_path):
 def test_table_schedule_drives_the_simulator():
     # A table equal to the constant drive gives the constant run; a stronger
     # first minute pumps the bell up sooner.
-    same = simulate(t_end=100.0, schedule=PiecewiseConstant(((0.0, 60.0, 229.6),)))
+    same = simulate(t_end=100.0, launch=PiecewiseConstant(((0.0, 60.0, 229.6),)))
     base = simulate(t_end=100.0)
     np.testing.assert_allclose(same.impacts.t, base.impacts.t, atol=1e-9)
-    strong = simulate(t_end=100.0, schedule=PiecewiseConstant(((0.0, 60.0, 459.2),)))
+    strong = simulate(t_end=100.0, launch=PiecewiseConstant(((0.0, 60.0, 459.2),)))
     assert strong.impacts.t[0] < base.impacts.t[0]
+
+
+
+def test_the_launch_keyword_and_its_deprecated_name():
+    """``schedule=`` still gives the launch, with a DeprecationWarning; both names are an
+    error naming them."""
+    want = simulate(t_end=60.0, launch="quadratic")
+    with pytest.warns(DeprecationWarning, match=r"simulate\(schedule=...\) is deprecated"):
+        old = simulate(t_end=60.0, schedule="quadratic")
+    np.testing.assert_array_equal(old.events.t, want.events.t)
+    assert isinstance(want.schedule, QuadraticLaunch)
+    with pytest.warns(DeprecationWarning, match="Simulator"):
+        Simulator(schedule="quadratic")
+    for make in (simulate, Simulator):
+        with pytest.raises(ParameterError, match="give launch= only"):
+            make(**({"t_end": 1.0} if make is simulate else {}), launch="quadratic",
+                 schedule="quadratic")
 
 
 def test_to_pandas_and_dict():
@@ -204,10 +221,10 @@ def test_staged_run_through_an_event_just_before_a_stage_end():
 
     sch = PiecewiseConstant([(0, 1.672134, 550.0), (1.672134, 21.6, 549.4466)])
     opts = SimulationOptions(record_zero_passages=False)
-    s = Simulator(lr=0.15, torque=275, schedule=sch, options=opts)
+    s = Simulator(lr=0.15, torque=275, launch=sch, options=opts)
     status = [s.advance(t) for t in (1.61, *np.arange(3.5467, 22.0, 1.0), 30.0)]
     assert set(status) == {"ok"} and s.t == 30.0
-    one = simulate(lr=0.15, torque=275, schedule=sch, t_end=30.0, options=opts)
+    one = simulate(lr=0.15, torque=275, launch=sch, t_end=30.0, options=opts)
     staged = s.result()
     assert len(staged.impacts) == len(one.impacts) > 10
     np.testing.assert_allclose(staged.impacts.t, one.impacts.t, rtol=0, atol=1e-8)
