@@ -10,6 +10,7 @@ import dataclasses
 import json
 import math
 import tomllib
+import warnings
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -39,6 +40,33 @@ MOTOR_ZONE = math.pi / 15
 MOTOR_WAVENUMBER = 7.5
 #: The motor's torque profiles over its zone, by name (:func:`motor_wavenumber`).
 MOTOR_PROFILES = ("cos", "flat")
+
+
+def renamed_keyword(value, old_value, *, where: str, name: str, old: str, stacklevel: int = 3):
+    """``value``, or what a keyword's deprecated name gave in its place.
+
+    A keyword renamed for the package's one vocabulary (``launch`` for the launch a
+    user chooses, ``torque`` for ``T``) still works under its old name, with a
+    :class:`DeprecationWarning`; giving both names is an error.
+
+    Parameters
+    ----------
+    value, old_value : object or None
+        What the caller received under the new and the old name (None: not given).
+    where : str
+        The function's name, for the messages.
+    name, old : str
+        The new and the old keyword.
+    stacklevel : int
+        Passed to :func:`warnings.warn` (3: the caller of the function that calls this).
+    """
+    if old_value is None:
+        return value
+    if value is not None:
+        raise ParameterError(f"{where}: give {name}= only ({old}= is its deprecated name)")
+    warnings.warn(f"{where}({old}=...) is deprecated; use {name}=", DeprecationWarning,
+                  stacklevel=stacklevel)
+    return old_value
 
 
 def motor_zone_from_degrees(zone_deg: float) -> float:

@@ -67,3 +67,20 @@ def test_toml_errors_name_file_and_key(tmp_path):
 def test_replace_rejects_unknown():
     with pytest.raises(ParameterError, match="unknown bell parameter"):
         heart_of_lodz().replace(mass=1.0)
+
+
+def test_a_renamed_keyword_takes_its_old_name_with_a_warning():
+    from bellopt.continuation.design import design_stability
+    from bellopt.params import renamed_keyword
+
+    kw = dict(where="f", name="torque", old="T")
+    assert renamed_keyword(3.0, None, **kw) == 3.0
+    assert renamed_keyword(None, None, **kw) is None
+    with pytest.warns(DeprecationWarning, match=r"f\(T=\.\.\.\) is deprecated; use torque="):
+        assert renamed_keyword(None, 2.0, **kw) == 2.0
+    with pytest.raises(ParameterError, match="give torque= only"):
+        renamed_keyword(1.0, 2.0, **kw)
+    # design_stability's reach_T: both names refused before any continuation runs
+    with pytest.raises(ParameterError, match="give reach_torque= only"):
+        design_stability(heart_of_lodz(), lr=0.0, torque=229.6, scheme="falling_2",
+                         reach_torque=100.0, reach_T=100.0)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 from ..classify import classify
 from ..orbit.periodic import OrbitNotFound
-from ..params import Bell
+from ..params import Bell, renamed_keyword
 from ..sim.schedules import PiecewiseConstant
 from ..sim.simulator import simulate
 from .api import StartOrbit, continue_orbit, start_orbit
@@ -318,8 +318,8 @@ def stability_margin(bell: Bell, *, lr: float, torque: float, scheme: str, param
 
 
 def design_stability(bell: Bell, *, lr: float, torque: float, scheme: str,
-                     reach_torque: float = 150.0, reach_lr: float = 0.3, n_basin: int = 200,
-                     seed: int = 0) -> DesignStability:
+                     reach_torque: float | None = None, reach_lr: float = 0.3,
+                     n_basin: int = 200, seed: int = 0, reach_T=None) -> DesignStability:
     """Stability margins in ``torque`` and ``lr`` and the basin stability of one design.
 
     Parameters
@@ -329,10 +329,12 @@ def design_stability(bell: Bell, *, lr: float, torque: float, scheme: str,
         The design, m and N m.
     scheme : str
     reach_torque, reach_lr : float
-        Continuation range each way, N m and m.
+        Continuation range each way, N m (default 150) and m.
     n_basin : int
         Sampled disturbances.
     seed : int
+    reach_T : float, optional
+        Deprecated name of ``reach_torque``.
 
     Returns
     -------
@@ -343,6 +345,9 @@ def design_stability(bell: Bell, *, lr: float, torque: float, scheme: str,
         With no orbit of ``scheme`` at the design: status ``no_orbit``, NaNs, and the
         reason as the message (``error`` in ``to_dict()``).
     """
+    reach_torque = renamed_keyword(reach_torque, reach_T, where="design_stability",
+                                   name="reach_torque", old="reach_T")
+    reach_torque = 150.0 if reach_torque is None else reach_torque
     try:
         st = start_orbit(bell, lr=lr, torque=torque, scheme=scheme)
     except OrbitNotFound as exc:

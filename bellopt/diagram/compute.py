@@ -38,8 +38,8 @@ import numpy as np
 
 from .._io import EXACT_KEYS, json_safe, write_csv, write_json
 from ..classify import DEFAULT_AT, DEFAULT_WINDOW, JUDGES, SCHEMES, ClassifierOptions
-from ..params import Bell, ParameterError, heart_of_lodz
-from ..sim.schedules import as_schedule, launch_keyword
+from ..params import Bell, ParameterError, heart_of_lodz, renamed_keyword
+from ..sim.schedules import as_schedule
 from ..sim.simulator import SimulationOptions
 from ._cell import LOAD_COLUMNS, ROW_COLUMNS, CellSpec, EarlyStop, run_chunk
 from ._run import run_cells
@@ -439,7 +439,8 @@ def compute_diagram(grid: Grid | None = None, *, judge: str = "settled", at: flo
         Bad grid (empty, reversed, zero step, ``l_r >= L``, ...), judge, ``at``,
         launch or output directory -- all before any cell runs.
     """
-    schedule = launch_keyword(launch, schedule, "compute_diagram")
+    schedule = renamed_keyword(launch, schedule, where="compute_diagram", name="launch",
+                               old="schedule")
     grid = Grid() if grid is None else grid
     if isinstance(grid, Grid) and grid.y is None:
         raise ParameterError("compute_diagram needs two axes; use compute_diagram_1d for one")
@@ -498,7 +499,8 @@ def compute_diagram_1d(axis: Axis = DEFAULT_LR, *, torque: float = 412.5, lr: fl
     """
     import pandas as pd
 
-    schedule = launch_keyword(launch, schedule, "compute_diagram_1d")
+    schedule = renamed_keyword(launch, schedule, where="compute_diagram_1d", name="launch",
+                               old="schedule")
     if not isinstance(axis, Axis):
         raise ParameterError(f"axis must be an Axis, got {type(axis).__name__}")
     grid = Grid(x=axis, y=None, lr=lr, torque=torque)

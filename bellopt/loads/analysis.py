@@ -15,8 +15,7 @@ import numpy as np
 from numba import njit
 
 from ..classify import DEFAULT_AT, DEFAULT_WINDOW, ClassifierOptions, classify
-from ..params import REFERENCE_TORQUE, ParameterError, heart_of_lodz
-from ..sim.schedules import launch_keyword
+from ..params import REFERENCE_TORQUE, ParameterError, heart_of_lodz, renamed_keyword
 from ..sim.simulator import Simulator
 from .core import Loads, loads, window_peaks
 
@@ -530,7 +529,7 @@ def analyse_loads(bell=None, *, lr: float = 0.0, torque: float = REFERENCE_TORQU
     """
     bell = heart_of_lodz() if bell is None else bell
     at = DEFAULT_AT["settled"] if at is None else at
-    launch = launch_keyword(launch, schedule, "analyse_loads")
+    launch = renamed_keyword(launch, schedule, where="analyse_loads", name="launch", old="schedule")
     window = DEFAULT_WINDOW["settled"] if window is None else window
     for name, v in (("at", at), ("window", window), ("sample_rate", sample_rate)):
         if not (_real(v) and math.isfinite(v) and v > 0):

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import csv
 import math
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,8 +17,7 @@ import numpy as np
 from .._io import write_atomic, write_units_sidecar
 from ..params import ParameterError, bell_scale
 
-__all__ = ["Schedule", "Constant", "QuadraticLaunch", "PiecewiseConstant", "as_schedule",
-           "launch_keyword"]
+__all__ = ["Schedule", "Constant", "QuadraticLaunch", "PiecewiseConstant", "as_schedule"]
 
 
 class Schedule:
@@ -315,27 +313,3 @@ def as_schedule(spec, *, bell=None) -> Schedule:
         return PiecewiseConstant.from_csv(spec)
     raise ParameterError(f"launch must be 'constant', 'quadratic' or a CSV file, got {spec!r}")
 
-
-def launch_keyword(launch, schedule, where: str, *, stacklevel: int = 3):
-    """``launch``, or what the deprecated keyword ``schedule`` gives in its place.
-
-    Entry functions take the launch a user chooses as ``launch=`` (as the command
-    line's ``--launch``); ``schedule=`` was its earlier name and still works, with a
-    :class:`DeprecationWarning`. Giving both is an error.
-
-    Parameters
-    ----------
-    launch, schedule : Schedule, str or None
-        The two keywords as the caller received them.
-    where : str
-        The entry function's name, for the messages.
-    stacklevel : int
-        Passed to :func:`warnings.warn` (3: the entry function's caller).
-    """
-    if schedule is None:
-        return launch
-    if launch is not None:
-        raise ParameterError(f"{where}: give launch= only (schedule= is its deprecated name)")
-    warnings.warn(f"{where}(schedule=...) is deprecated; use launch=", DeprecationWarning,
-                  stacklevel=stacklevel)
-    return schedule

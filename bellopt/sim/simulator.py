@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..params import REFERENCE_TORQUE, Bell, ParameterError, heart_of_lodz
+from ..params import REFERENCE_TORQUE, Bell, ParameterError, heart_of_lodz, renamed_keyword
 from . import _kernel as K
 from .events import CONTACT_KINDS, EVENT_KINDS, EventLog
-from .schedules import Schedule, as_schedule, launch_keyword
+from .schedules import Schedule, as_schedule
 
 __all__ = ["simulate", "Simulator", "SimulationResult", "SimulationOptions", "NO_PASSAGES", "LEAN"]
 
@@ -244,7 +244,7 @@ class Simulator:
 
     def __init__(self, bell=None, *, lr=0.0, torque=REFERENCE_TORQUE, launch=None, x0=None,
                  sample_t=None, options=None, schedule=None):
-        launch = launch_keyword(launch, schedule, "Simulator")
+        launch = renamed_keyword(launch, schedule, where="Simulator", name="launch", old="schedule")
         bell = heart_of_lodz() if bell is None else bell
         if not isinstance(bell, Bell):
             raise ParameterError(f"bell must be a Bell, got {type(bell).__name__}")
@@ -502,7 +502,7 @@ def simulate(bell: Bell | None = None, *, lr: float = 0.0, torque: float = REFER
     -------
     SimulationResult
     """
-    launch = launch_keyword(launch, schedule, "simulate")
+    launch = renamed_keyword(launch, schedule, where="simulate", name="launch", old="schedule")
     try:
         t_end = float(t_end)
     except (TypeError, ValueError):
