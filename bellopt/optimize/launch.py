@@ -358,8 +358,9 @@ def solve_launch_nlp(bell: Bell, *, lr: float, torque: float, phases, orbit: Per
 
 
 def _attempt(bell, lr, torque, phases, orbit, amp_guess, amin, amax, tr, free_lr, deadline,
-             print_level, log, max_horizontal=None, max_iter=MAX_ITER):
-    """Solve, replay, re-solve on the replay's sequence until they agree (at most 3 rounds)."""
+             print_level, log, max_horizontal=None, max_iter=MAX_ITER, *, passes: int):
+    """Solve, replay, re-solve on the replay's sequence until they agree (at most 3 rounds);
+    the :class:`_Found` with ``passes`` passes, or None."""
     for _ in range(3):
         remaining = deadline - time.process_time()
         if remaining < 1.0:
@@ -396,7 +397,7 @@ def _attempt(bell, lr, torque, phases, orbit, amp_guess, amin, amax, tr, free_lr
         entry["replay_matches"] = bool(ok_seq)
         entry["replay_end_error"] = err
         if ok_seq and err < REPLAY_TOL:
-            return sol, sched, phases
+            return _Found(sol, sched, passes, phases)
         if sum(ph.end == "zone_exit" for ph in rph) < n_pass:
             return None
         phases = rph
@@ -474,9 +475,10 @@ class _PassSearch:
         """The solution with ``n`` passes, the guess ending with ``periods`` orbit periods,
         at most ``max_iter`` IPOPT iterations; None if none."""
         key = (n, periods)
-        done = self.tried.get(key)
-        if done is not None and (done[0] is not None or done[1] >= max_iter):
-            return done[0]
+        if key in self.tried:
+            found, iterations = self.tried[key]
+            if found is not None or iterations >= max_iter:
+                return found
         self.tried[key] = (None, max_iter)
         head = n - 2 * periods
         if head < 1 or not self.time_left():
@@ -490,13 +492,13 @@ class _PassSearch:
         n_log = len(self.log)
         got = _attempt(self.bell, self.lr, self.torque, phases, self.orbit, amp_guess,
                        self.amin, self.amax, self.transcription, None, self.deadline,
-                       self.print_level, self.log, self.max_horizontal, max_iter=max_iter)
+                       self.print_level, self.log, self.max_horizontal, max_iter=max_iter,
+                       passes=n)
         for e in self.log[n_log:]:
             e["guess"] = f"{self.guess_name}, {head} passes" + (
                 f" + {periods} orbit period(s)" if periods else "")
-        found = None if got is None else _Found(got[0], got[1], n, got[2])
-        self.tried[key] = (found, max_iter)
-        return found
+        self.tried[key] = (got, max_iter)
+        return got
 
     def first_of(self, n: int, tails, max_iter: int) -> _Found | None:
         """The first solution with ``n`` passes over the guess variants ``tails``."""
@@ -534,11 +536,11 @@ def _free_lr(search: _PassSearch, best: _Found, free_lr) -> _Found:
     got = _attempt(search.bell, search.lr, search.torque, best.phases, search.orbit,
                    push_amplitudes(best.phases, best.schedule, search.torque, search.lr),
                    search.amin, search.amax, search.transcription, free_lr, search.deadline,
-                   search.print_level, search.log, search.max_horizontal)
+                   search.print_level, search.log, search.max_horizontal, passes=best.passes)
     for e in search.log[n_log:]:
         e["guess"] = "best fixed-l_r launch, l_r free"
-    if got is not None and got[0].objective <= best.solution.objective:
-        return _Found(got[0], got[1], best.passes, got[2])
+    if got is not None and got.solution.objective <= best.solution.objective:
+        return got
     search.log.append({"passes": best.passes, "status": "kept the fixed-l_r launch",
                        "note": "the free-l_r solve failed or was not shorter"})
     return best
