@@ -358,8 +358,9 @@ def solve_launch_nlp(bell: Bell, *, lr: float, torque: float, phases, orbit: Per
 
 
 def _attempt(bell, lr, torque, phases, orbit, amp_guess, amin, amax, tr, free_lr, deadline,
-             print_level, log, max_horizontal=None, max_iter=MAX_ITER):
-    """Solve, replay, re-solve on the replay's sequence until they agree (at most 3 rounds)."""
+             print_level, log, max_horizontal=None, max_iter=MAX_ITER, *, passes: int):
+    """Solve, replay, re-solve on the replay's sequence until they agree (at most 3 rounds);
+    the :class:`_Found` with ``passes`` passes, or None."""
     for _ in range(3):
         remaining = deadline - time.process_time()
         if remaining < 1.0:
@@ -385,7 +386,7 @@ def _attempt(bell, lr, torque, phases, orbit, amp_guess, amin, amax, tr, free_lr
         t0 = np.concatenate([[0.0], np.cumsum(sol.durations)[:-1]])
         sched = schedule_from_pushes(phases, t0, sol.durations, sol.amplitudes)
         lr_s = sol.lr
-        rep = simulate(bell, lr=lr_s, torque=torque, t_end=sol.objective + 2.0, schedule=sched)
+        rep = simulate(bell, lr=lr_s, torque=torque, t_end=sol.objective + 2.0, launch=sched)
         rph = phases_from_events(rep.events, n_passes=n_pass)
         ok_seq = _signature(rph) == _signature(phases)
         x_end = np.asarray(rph[-1].x1) if rph else np.full(4, np.nan)
@@ -396,7 +397,7 @@ def _attempt(bell, lr, torque, phases, orbit, amp_guess, amin, amax, tr, free_lr
         entry["replay_matches"] = bool(ok_seq)
         entry["replay_end_error"] = err
         if ok_seq and err < REPLAY_TOL:
-            return sol, sched, phases
+            return _Found(sol, sched, passes, phases)
         if sum(ph.end == "zone_exit" for ph in rph) < n_pass:
             return None
         phases = rph
@@ -428,7 +429,7 @@ def launch_peak_loads(bell, *, lr: float, torque: float, schedule, t_end: float)
         bell's ``weight`` ``(M + m) g``, all N (:meth:`bellopt.loads.Loads.peaks`), and
         ``t_end`` (s).
     """
-    res = simulate(bell, lr=lr, torque=torque, t_end=t_end, schedule=schedule,
+    res = simulate(bell, lr=lr, torque=torque, t_end=t_end, launch=schedule,
                    sample_rate=200.0)
     ld = loads(res)
     return {**ld.peaks(0.0, t_end), "weight": ld.weight, "t_end": float(t_end)}
@@ -474,9 +475,10 @@ class _PassSearch:
         """The solution with ``n`` passes, the guess ending with ``periods`` orbit periods,
         at most ``max_iter`` IPOPT iterations; None if none."""
         key = (n, periods)
-        done = self.tried.get(key)
-        if done is not None and (done[0] is not None or done[1] >= max_iter):
-            return done[0]
+        if key in self.tried:
+            found, iterations = self.tried[key]
+            if found is not None or iterations >= max_iter:
+                return found
         self.tried[key] = (None, max_iter)
         head = n - 2 * periods
         if head < 1 or not self.time_left():
@@ -490,13 +492,13 @@ class _PassSearch:
         n_log = len(self.log)
         got = _attempt(self.bell, self.lr, self.torque, phases, self.orbit, amp_guess,
                        self.amin, self.amax, self.transcription, None, self.deadline,
-                       self.print_level, self.log, self.max_horizontal, max_iter=max_iter)
+                       self.print_level, self.log, self.max_horizontal, max_iter=max_iter,
+                       passes=n)
         for e in self.log[n_log:]:
             e["guess"] = f"{self.guess_name}, {head} passes" + (
                 f" + {periods} orbit period(s)" if periods else "")
-        found = None if got is None else _Found(got[0], got[1], n, got[2])
-        self.tried[key] = (found, max_iter)
-        return found
+        self.tried[key] = (got, max_iter)
+        return got
 
     def first_of(self, n: int, tails, max_iter: int) -> _Found | None:
         """The first solution with ``n`` passes over the guess variants ``tails``."""
@@ -534,11 +536,11 @@ def _free_lr(search: _PassSearch, best: _Found, free_lr) -> _Found:
     got = _attempt(search.bell, search.lr, search.torque, best.phases, search.orbit,
                    push_amplitudes(best.phases, best.schedule, search.torque, search.lr),
                    search.amin, search.amax, search.transcription, free_lr, search.deadline,
-                   search.print_level, search.log, search.max_horizontal)
+                   search.print_level, search.log, search.max_horizontal, passes=best.passes)
     for e in search.log[n_log:]:
         e["guess"] = "best fixed-l_r launch, l_r free"
-    if got is not None and got[0].objective <= best.solution.objective:
-        return _Found(got[0], got[1], best.passes, got[2])
+    if got is not None and got.solution.objective <= best.solution.objective:
+        return got
     search.log.append({"passes": best.passes, "status": "kept the fixed-l_r launch",
                        "note": "the free-l_r solve failed or was not shorter"})
     return best
@@ -695,7 +697,7 @@ def _guess(pb: _Problem, orbit: PeriodicOrbit, target) -> _Guess | None:
     pump, t_sw = energy_pumping(bell, lr=lr, torque=torque, amax=pb.amax, orbit=orbit)
     if not math.isfinite(t_sw):
         return None
-    guess = simulate(bell, lr=lr, torque=torque, t_end=t_sw + 120.0, schedule=pump)
+    guess = simulate(bell, lr=lr, torque=torque, t_end=t_sw + 120.0, launch=pump)
     n_pump = int(np.count_nonzero(guess.events.select("zone_exit").t <= t_sw + 1e-9))
     coexist = None if target is None else coexisting_seed(bell, lr=lr, torque=torque,
                                                           orbit=orbit, amax=pb.amax, t_switch=t_sw)

@@ -312,3 +312,4 @@ def as_schedule(spec, *, bell=None) -> Schedule:
     if isinstance(spec, (str, Path)):
         return PiecewiseConstant.from_csv(spec)
     raise ParameterError(f"launch must be 'constant', 'quadratic' or a CSV file, got {spec!r}")
+
