@@ -1,11 +1,19 @@
-"""Ctrl-C while the ``bellopt`` program is still importing its libraries.
+"""What the ``bellopt`` program sets before it imports its libraries.
 
 Imported first by the package. Only when the process is the ``bellopt``
-program (``bellopt ...`` or ``python -m bellopt``), and SIGINT / SIGTERM still
-have their default handlers, a signal received before the command starts
-ends the process at once with the one line every interrupted command prints
-(nothing has been written yet). :func:`bellopt._interrupt.handling` replaces
-these handlers when the command starts. Library imports are not affected.
+program (``bellopt ...`` or ``python -m bellopt``):
+
+* Ctrl-C while it is still importing: where SIGINT / SIGTERM still have their
+  default handlers, a signal received before the command starts ends the process
+  at once with the one line every interrupted command prints (nothing has been
+  written yet). :func:`bellopt._interrupt.handling` replaces these handlers when
+  the command starts.
+* One BLAS thread (:data:`BLAS_THREADS`), unless the environment says otherwise:
+  bellopt's dense algebra is small (an identification's Jacobian is 9000 x 9), where
+  more threads only wait on each other. With three identifications side by side on
+  two cores, OpenBLAS's default threads made each take 6 s instead of 2 s.
+
+Library imports are not affected.
 """
 from __future__ import annotations
 
@@ -14,6 +22,10 @@ import signal
 import sys
 
 __all__ = []
+
+#: Environment variables the program sets to 1 where they are unset (the BLAS libraries
+#: numpy and scipy may be built with read them when they load).
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def _is_program() -> bool:
@@ -45,6 +57,8 @@ def _stop(signum, frame):
 
 
 if _is_program():
+    for _var in BLAS_THREADS:
+        os.environ.setdefault(_var, "1")
     try:
         if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
             signal.signal(signal.SIGINT, _stop)

@@ -41,11 +41,17 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
+# one BLAS thread, as the bellopt program runs (bellopt._startup), set before numpy loads:
+# several benchmark processes side by side with OpenBLAS's own threads each ran 3x slower
+for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 

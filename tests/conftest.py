@@ -16,7 +16,13 @@ from pathlib import Path
 
 import pytest
 
-from bellopt.cli import main
+# As in the bellopt program (bellopt._startup): one BLAS thread per process, set before
+# the xdist workers start (they inherit it before their numpy loads); two workers on two
+# cores with OpenBLAS's own threads each would only contend.
+for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from bellopt.cli import main  # noqa: E402
 
 #: Two chaotic-enough cells run for 1200 s; their events, saved to ``argv[1]`` (npz), are
 #: compared bit for bit between a process that compiled the kernel and one that loaded it.

@@ -316,3 +316,22 @@ def test_compile_covers_what_commands_run():
                        timeout=600, cwd=Path(__file__).resolve().parents[2])
     assert p.returncode == 0, p.stderr
     assert json.loads(p.stdout) == {}
+
+
+@pytest.mark.parametrize("preset", [None, "3"])
+def test_the_program_runs_one_blas_thread_unless_told(preset):
+    """The bellopt program sets OPENBLAS_NUM_THREADS (and MKL's) to 1 before numpy loads,
+    where the environment leaves them unset; a library import leaves them alone."""
+    script = ("import sys, os; sys.argv[0] = sys.argv[1]; import bellopt, numpy; "
+              "print(os.environ.get('OPENBLAS_NUM_THREADS'), os.environ.get('MKL_NUM_THREADS'))")
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS",
+                                                          "MKL_NUM_THREADS")}
+    if preset is not None:
+        env["OPENBLAS_NUM_THREADS"] = preset
+    got = {}
+    for argv0 in ("bellopt", "a_script.py"):
+        out = subprocess.run([sys.executable, "-c", script, argv0], capture_output=True,
+                             text=True, env=env, check=True).stdout.split()
+        got[argv0] = out
+    assert got["bellopt"] == [preset or "1", "1"]
+    assert got["a_script.py"] == [preset or "None", "None"]
