@@ -61,7 +61,7 @@ from independent_scipy import simulate_scipy  # noqa: E402
 from bellopt import classify, simulate  # noqa: E402
 from bellopt.control.staged import audible  # noqa: E402
 from bellopt.identify import Recording, identify, model_angles  # noqa: E402
-from bellopt.identify.fit import IdentifyOptions, _physics_start, _Problem  # noqa: E402
+from bellopt.identify.fit import INTERVAL_KINDS, IdentifyOptions, _physics_start, _Problem  # noqa: E402
 from bellopt.optimize import optimize_launch  # noqa: E402
 from bellopt.optimize.launch import default_amax  # noqa: E402
 from bellopt.params import Bell  # noqa: E402
@@ -207,7 +207,7 @@ def main(argv=None):
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--scipy", action="store_true", help="run the plain scipy reference")
     ap.add_argument("--json", type=Path, default=None)
-    ap.add_argument("--intervals", default="linear", choices=("linear", "bootstrap", "profile"),
+    ap.add_argument("--intervals", default="linear", choices=INTERVAL_KINDS,
                     help="the intervals identify reports (their coverage is the table's)")
     ap.add_argument("--launch", action="store_true",
                     help="also optimise a launch for each case's first identified bell and run "

@@ -69,6 +69,10 @@ _LR_SPREAD = 0.01   # m per unit of lr's offset
 _BAD = 1e3          # residual of a parameter set the model cannot run
 
 
+#: The kinds of 95 % interval :func:`identify` reports (``IdentifyOptions.intervals``).
+INTERVAL_KINDS = ("linear", "bootstrap", "wider", "profile")
+
+
 @dataclass(frozen=True)
 class IdentifyOptions:
     """Numerical options of :func:`identify` (all have defaults).
@@ -115,6 +119,7 @@ class IdentifyOptions:
     intervals : str
         ``"linear"`` (default): estimate +- 1.96 standard errors; ``"bootstrap"``: from
         the spread of refits on recordings simulated from the fit (``n_bootstrap``);
+        ``"wider"``: on each side the wider of those two (the bootstrap's cost);
         ``"profile"``: each
         95 % interval is where the parameter's profile likelihood (the cost with it held
         and every other unknown refitted) rises by ``chi2_1(0.95) / 2`` (see
@@ -155,9 +160,9 @@ class IdentifyOptions:
     def __post_init__(self):
         if self.clapper not in ("free", "tied"):
             raise ParameterError(f"identify: clapper must be 'free' or 'tied', got {self.clapper!r}")
-        if self.intervals not in ("linear", "profile", "bootstrap"):
-            raise ParameterError("identify: intervals must be 'linear', 'profile' or "
-                                 f"'bootstrap', got {self.intervals!r}")
+        if self.intervals not in INTERVAL_KINDS:
+            raise ParameterError("identify: intervals must be one of "
+                                 f"{', '.join(map(repr, INTERVAL_KINDS))}, got {self.intervals!r}")
         if not (isinstance(self.n_bootstrap, int) and self.n_bootstrap >= 5):
             raise ParameterError(f"identify: n_bootstrap must be an integer >= 5, got "
                                  f"{self.n_bootstrap!r}")
@@ -949,6 +954,9 @@ def _result(prob, theta, r, kept, tried, experiment, t_wall, explicit) -> Identi
     # a fit that did not converge keeps its linearised intervals: no refits around it
     intervals, n_refits = ((linear, 0) if status != "ok" or prob.opts.intervals == "linear"
                            else _intervals(prob, theta, r, z_se, values, ang, strikes_m))
+    if prob.opts.intervals == "wider" and n_refits:
+        intervals = {p: (min(lo, linear[p][0]), max(hi, linear[p][1]))
+                     for p, (lo, hi) in intervals.items()}
     return IdentifyResult(
         status=status, message=message, bell=bell, lr=float(lr),
         torque_gain=float(gain) if prob.drive else None, experiment=experiment,
@@ -973,7 +981,7 @@ def _slope(prob, p):
 def _intervals(prob, theta, r, z_se, values, ang, heard):
     """The profile-likelihood or bootstrap 95 % intervals of a converged fit ``r`` (at
     ``theta``, with the model's angles ``ang`` and heard strikes ``heard``)."""
-    if prob.opts.intervals == "bootstrap":
+    if prob.opts.intervals in ("bootstrap", "wider"):
         return _bootstrap_intervals(prob, theta, values, ang, heard)
     out, n_fits = {}, 0
     cost0 = float(r.cost)  # r.x is theta, at the noise levels the residuals use now

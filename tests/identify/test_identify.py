@@ -92,6 +92,31 @@ def test_bootstrap_and_profile_intervals_hold_the_estimate_and_match_the_lineari
         assert 0.5 < (hi - lo) / (lhi - llo) < 2.0, (p, (lo, hi), (llo, lhi))
 
 
+def test_wider_intervals_hold_both_the_linearised_and_the_bootstrap_interval():
+    """``"wider"`` is, on each side, the wider end of the linearised and the bootstrap
+    interval of the same fit (the bootstrap's seed fixed, so the same refits)."""
+    from bellopt.cli.identify import register
+    from bellopt.identify.fit import INTERVAL_KINDS, IdentifyOptions
+
+    t, ang, _ = _swing_down()
+    rec = Recording.from_degrees(t, _encoder(ang))
+    kw = dict(prior=_wrong(TRUTH, ("D_b", "B_b")), motor_off=True, fit=("D_b", "B_b"))
+    boot = identify(rec, **kw, options=IdentifyOptions(intervals="bootstrap"))
+    wide = identify(rec, **kw, options=IdentifyOptions(intervals="wider"))
+    assert wide.ok and wide.stats["interval_fits"] == boot.stats["interval_fits"] >= 20
+    for p in ("D_b", "B_b"):
+        (lo, hi), (blo, bhi) = wide.intervals[p], boot.intervals[p]
+        llo, lhi = wide.intervals_linear[p]
+        assert (lo, hi) == (min(blo, llo), max(bhi, lhi))
+    # the command line offers the same kinds
+    import argparse
+
+    sub = argparse.ArgumentParser().add_subparsers()
+    register(sub)
+    action = next(a for a in sub.choices["identify"]._actions if a.dest == "intervals")
+    assert tuple(action.choices) == INTERVAL_KINDS
+
+
 def test_drive_identifies_gain_and_damping():
     t = np.arange(0.0, 60.0, 0.02)
     ang, res = model_angles(TRUTH, lr=0.0, t=t, amplitude=0.85 * T)
