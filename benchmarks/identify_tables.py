@@ -88,6 +88,14 @@ def main(argv=None):
         cells = [f"{pool[(rec, p)][0]}/{pool[(rec, p)][1]}" if (rec, p) in pool else "n/a"
                  for p in PARAMS]
         print(f"| {rec} | " + " | ".join(cells) + " |")
+    if any(a[2] for a in pool.values()):
+        print("\nThe linearised intervals (estimate +- 1.96 standard errors) of the same fits:\n")
+        print("| recording | " + " | ".join(PARAMS) + " |")
+        print("|---|" + "---|" * len(PARAMS))
+        for rec in ORDER:
+            cells = [f"{pool[(rec, p)][2]}/{pool[(rec, p)][1]}" if (rec, p) in pool else "n/a"
+                     for p in PARAMS]
+            print(f"| {rec} | " + " | ".join(cells) + " |")
     if any(r.get("launch") for r in summary):
         print()
         print_launch_table(summary)
@@ -100,12 +108,15 @@ def main(argv=None):
     trials = max((r["n_fitted"] for d in by.values() for r in d.values()), default=0)
     # how many cells calibrated 95 % intervals would leave below 90 % by chance alone
     chance = n_cells * binom.cdf(math.ceil(0.9 * trials) - 1, trials, 0.95) if trials else 0
+    low_lin = [(rec, bell, p) for (rec, bell) in by for p in PARAMS
+               if p in by[(rec, bell)] and (by[(rec, bell)][p].get("coverage_95_linear") or 1) < 0.9]
     print()
     print(f"{hits} of {total} intervals ({100 * hits / max(total, 1):.1f} %) hold the truth "
           f"(linearised intervals: {lin}, {100 * lin / max(total, 1):.1f} %); below 90 % of "
           f"its trials: {len(low)} of {n_cells} cells (exact 95 % intervals: {chance:.1f} "
           "expected by chance): " + (", ".join(f"{rec} {bell} {p} {100 * c:.0f} %"
-                                              for rec, bell, p, c in low) or "none"))
+                                              for rec, bell, p, c in low) or "none")
+          + (f"; linearised: {len(low_lin)} cells below 90 %" if lin else ""))
 
 
 if __name__ == "__main__":
