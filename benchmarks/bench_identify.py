@@ -19,11 +19,10 @@ The prior is wrong by 30 % on every fitted parameter (alternately +30 % and
 -30 %). For every case ``--trials`` noisy recordings are identified; per
 parameter the table gives the median and worst relative error against the
 truth and the share of trials whose 95 % interval holds the truth (the
-interval identify reports, ``--intervals linear|bootstrap|profile``; the JSON
-also has the share for the linearised interval, estimate +- 1.96 standard
-errors). The first
-trial's identified bell is checked against the true bell's settled scheme at
-the delivered torque. The plain scipy reference (``scipy.optimize.least_squares``
+interval identify reports, ``--intervals wider|linear|bootstrap|profile``, by
+default identify's own; the JSON also has the share for the linearised
+interval, estimate +- 1.96 standard errors). The first trial's identified bell
+is checked against the true bell's settled scheme at the delivered torque. The plain scipy reference (``scipy.optimize.least_squares``
 on the residuals of the independent ``solve_ivp`` model of ``tests/``, started
 from the same point as bellopt's least squares after its physics start, same
 parameters) runs once per recording type on the 0.68 bell in the same process.
@@ -207,7 +206,7 @@ def main(argv=None):
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--scipy", action="store_true", help="run the plain scipy reference")
     ap.add_argument("--json", type=Path, default=None)
-    ap.add_argument("--intervals", default="linear", choices=INTERVAL_KINDS,
+    ap.add_argument("--intervals", default=IdentifyOptions().intervals, choices=INTERVAL_KINDS,
                     help="the intervals identify reports (their coverage is the table's)")
     ap.add_argument("--launch", action="store_true",
                     help="also optimise a launch for each case's first identified bell and run "

@@ -62,14 +62,14 @@ def register(sub) -> None:
                         "as one body; D_c and k are not fitted)")
     p.add_argument("--torque-gain", type=_positive, default=1.0, metavar="G",
                    help="prior delivered over commanded torque (default 1)")
-    # the kinds of bellopt.identify.fit.INTERVAL_KINDS (a test keeps them equal), written out
-    # so that building the parser does not import the fit
+    # the kinds of bellopt.identify.fit.INTERVAL_KINDS and IdentifyOptions' default (a test
+    # keeps them equal), written out so that building the parser does not import the fit
     p.add_argument("--intervals", choices=("linear", "bootstrap", "wider", "profile"),
-                   default="linear",
-                   help="95 %% intervals: estimate +- 1.96 standard errors (default); from "
+                   default="wider",
+                   help="95 %% intervals: estimate +- 1.96 standard errors (linear); from "
                         "20 refits on recordings simulated from the fit (bootstrap); on each "
-                        "side the wider of those two (wider); or where the profile likelihood "
-                        "rises by chi2_1(0.95)/2 (profile)")
+                        "side the wider of those two (wider, the default); or where the profile "
+                        "likelihood rises by chi2_1(0.95)/2 (profile)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output directory")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     p.set_defaults(func=cmd_identify)

@@ -117,21 +117,21 @@ class IdentifyOptions:
         So is a fit whose strike times are further than this RMS from the model's, s
         (a microphone's timing noise is a few ms).
     intervals : str
-        ``"linear"`` (default): estimate +- 1.96 standard errors; ``"bootstrap"``: from
-        the spread of refits on recordings simulated from the fit (``n_bootstrap``);
-        ``"wider"``: on each side the wider of those two (the bootstrap's cost);
-        ``"profile"``: each
-        95 % interval is where the parameter's profile likelihood (the cost with it held
-        and every other unknown refitted) rises by ``chi2_1(0.95) / 2`` (see
-        :mod:`bellopt.identify.lsq`): lopsided where the model is not linear in the
-        parameter, 2-4 refits per parameter. On the identification benchmark the
-        profile and linearised intervals hold the truth in the same share of trials
-        (93.1 % of 2700); the bootstrap, measured on four of its twelve cases, raises the
-        video swing-downs from 86 % to 95 %.
+        ``"wider"`` (default): on each side the wider end of the linearised and the
+        bootstrap interval of the same fit (the bootstrap's cost: ``n_bootstrap``
+        refits); ``"linear"``: estimate +- 1.96 standard errors, no refits;
+        ``"bootstrap"``: estimate +- Student's t quantile times the spread of refits on
+        recordings simulated from the fit; ``"profile"``: each 95 % interval is where
+        the parameter's profile likelihood (the cost with it held and every other
+        unknown refitted) rises by ``chi2_1(0.95) / 2`` (see :mod:`bellopt.identify.lsq`):
+        lopsided where the model is not linear in the parameter, 2-4 refits per
+        parameter. On the identification benchmark (600 identifications, 2700
+        intervals) they hold the truth in 95.7 % (``wider``), 94.5 % (bootstrap) and
+        93.1 % (linearised and profile) of the trials.
     profile_nfev : int
         Residual evaluations per profile point.
     n_bootstrap : int
-        With ``intervals="bootstrap"``: recordings simulated from the fit (its angles
+        With ``intervals="bootstrap"`` or ``"wider"``: recordings simulated from the fit (its angles
         and heard strikes plus Gaussian noise at the fit's estimated levels) and
         refitted from it; the interval is the estimate +- Student's t quantile
         (``n_bootstrap - 1`` degrees of freedom) times the refits' standard deviation.
@@ -152,7 +152,7 @@ class IdentifyOptions:
     horizons: tuple = (0.25, 0.5, 1.0)
     poor_fit: float = 1.5
     max_strike_rms: float = 0.05
-    intervals: str = "linear"
+    intervals: str = "wider"
     profile_nfev: int = 30
     n_bootstrap: int = 20
     seed: int = 0
@@ -204,9 +204,9 @@ class IdentifyResult:
     estimates, prior, std_errors : dict
         ``{parameter: value}`` in the Bell's units (``lr`` m, ``torque_gain`` plain).
     intervals : dict
-        ``{parameter: (low, high)}``: 95 % confidence intervals, linearised (estimate
-        +- 1.96 SE), bootstrap or by the profile likelihood, as the options ask (a fit
-        that did not converge gets the linearised ones).
+        ``{parameter: (low, high)}``: 95 % confidence intervals of the kind the options
+        ask (by default ``"wider"``: the wider side of the linearised and the bootstrap
+        interval); a fit that did not converge gets the linearised ones.
     correlations : dict
         ``{parameter: {parameter: correlation}}`` of the fitted parameters.
     kept : dict
@@ -225,7 +225,7 @@ class IdentifyResult:
         What the fit did, in order (for the message of a fit that fails).
     stats : dict
         ``wall_time`` (s), ``n_runs`` (model runs), ``interval_fits`` (refits made for
-        the profile or bootstrap intervals).
+        the profile, bootstrap or wider intervals).
     intervals_linear : dict
         ``{parameter: (low, high)}``: estimate +- 1.96 standard errors.
     """

@@ -108,13 +108,14 @@ def test_wider_intervals_hold_both_the_linearised_and_the_bootstrap_interval():
         (lo, hi), (blo, bhi) = wide.intervals[p], boot.intervals[p]
         llo, lhi = wide.intervals_linear[p]
         assert (lo, hi) == (min(blo, llo), max(bhi, lhi))
-    # the command line offers the same kinds
+    # the command line offers the same kinds, with the same default
     import argparse
 
     sub = argparse.ArgumentParser().add_subparsers()
     register(sub)
     action = next(a for a in sub.choices["identify"]._actions if a.dest == "intervals")
     assert tuple(action.choices) == INTERVAL_KINDS
+    assert action.default == IdentifyOptions().intervals
 
 
 def test_drive_identifies_gain_and_damping():
