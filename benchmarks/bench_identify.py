@@ -22,10 +22,11 @@ truth and the share of trials whose 95 % interval holds the truth (the
 interval identify reports, ``--intervals wider|linear|bootstrap|profile``, by
 default identify's own; the JSON also has the share for the linearised
 interval, estimate +- 1.96 standard errors). The first trial's identified bell
-is checked against the true bell's settled scheme at the delivered torque. The plain scipy reference (``scipy.optimize.least_squares``
-on the residuals of the independent ``solve_ivp`` model of ``tests/``, started
-from the same point as bellopt's least squares after its physics start, same
-parameters) runs once per recording type on the 0.68 bell in the same process.
+is checked against the true bell's settled scheme at the delivered torque. The
+plain scipy reference (``scipy.optimize.least_squares`` on the residuals of the
+independent ``solve_ivp`` model of ``tests/``, started from the same point as
+bellopt's least squares after its physics start, same parameters) runs once per
+recording type on the 0.68 bell in the same process.
 
 With ``--launch``, each case's first identified bell gets its optimised launch
 (``optimize_launch``, at its identified delivered torque, the drive's amplitude limit

@@ -22,7 +22,9 @@ and ``I_k`` an optional integral term (``gain_i``). During the plan the gain
 is ``gain_plan``. A bell slower at the bottom than the nominal one at the
 same pass gets a harder push. ``n_feedback`` pushes after the plan the drive
 holds the mean of the last ``n_hold`` commanded amplitudes for good (a
-constant amplitude, so the bell settles strictly periodic despite the noise).
+constant amplitude, so the bell settles strictly periodic despite the noise),
+or earlier with ``hold_sigmas``, once neither the amplitudes nor the crossing
+times show a trend beyond their scatter (for a noisy switch).
 
 Why a feedback on the crossing time: the motor's work per pass (torque times
 zone angle) does not depend on the swing's speed, so under a fixed time table
@@ -219,7 +221,8 @@ class _Law:
             self._finish(self.amp)
             self._record(k, meas, None, tau, tau_nom, "hold")
             return None
-        if not in_plan and k >= len(zs.plan) + zs.n_feedback:
+        if not in_plan and (k >= len(zs.plan) + zs.n_feedback
+                            or (entry and self._settled(k, rows))):
             # the mean of the last commanded amplitudes averages out the timing noise
             self._finish(float(np.mean([r[2] for r in rows[-zs.n_hold:]])))
             self._record(k, meas, self.hold, tau, tau_nom, "hold")
@@ -243,6 +246,20 @@ class _Law:
         self._record(k, meas, self.amp, tau, tau_nom, phase)
         return self.amp
 
+    def _settled(self, k, rows):
+        """Whether the feedback has done its work: over the last two windows of ``n_hold``
+        pushes after the plan, neither the commanded amplitude nor the period-mean
+        crossing time moved by more than ``hold_sigmas`` standard errors (their own
+        scatter, the timing noise's); ``hold_sigmas = 0``: never (hold by count)."""
+        zs, n = self.zs, self.zs.n_hold
+        if zs.hold_sigmas <= 0 or k - len(zs.plan) < 2 * n or len(self.cross) < 2 * n:
+            return False
+        amps = np.array([r[2] for r in rows[-2 * n:]], float)
+        # whole periods (pairs of crossings): the two directions of an asymmetric orbit differ
+        periods = np.array(self.cross[-2 * n:], float).reshape(-1, 2).mean(axis=1)
+        return (_no_trend(amps, zs.hold_sigmas, 1e-9 * zs.torque)
+                and _no_trend(periods, zs.hold_sigmas, 1e-12))
+
     def _finish(self, amp):
         self.done = True
         self.hold = float(np.clip(amp, self.zs.amin, self.zs.amax))
@@ -250,6 +267,14 @@ class _Law:
     def _record(self, k, meas, amp, tau, tau_nom, phase):
         self.log.append({"k": k, "t": meas.t, "commanded": amp, "tau": tau,
                          "tau_nom": tau_nom, "phase": phase})
+
+
+def _no_trend(x, sigmas, floor):
+    """Whether the means of the two halves of ``x`` differ by at most ``sigmas`` standard
+    errors of that difference (or ``floor``, for a series without scatter)."""
+    a, b = np.array_split(np.asarray(x, float), 2)
+    se = math.sqrt(np.var(a, ddof=1) / len(a) + np.var(b, ddof=1) / len(b))
+    return abs(float(np.mean(b) - np.mean(a))) <= max(sigmas * se, floor)
 
 
 @dataclass(frozen=True)
@@ -293,6 +318,11 @@ class ZoneSwitchLaunch:
         Pushes under feedback after the plan; then the amplitude is held.
     n_hold : int
         The held amplitude is the mean of the last ``n_hold`` commanded ones.
+    hold_sigmas : float
+        Hold earlier, once the feedback has settled: when, over the last ``2 n_hold``
+        pushes after the plan, neither the commanded amplitude nor the period-mean
+        crossing time has moved between the two halves by more than ``hold_sigmas``
+        standard errors of their own scatter (0: hold after ``n_feedback`` pushes only).
     max_pushes : int
         Pushes at most before the amplitude is held anyway.
     timing_noise : float
@@ -317,6 +347,7 @@ class ZoneSwitchLaunch:
     n_average: int = 4
     n_feedback: int = 200
     n_hold: int = 30
+    hold_sigmas: float = 0.0
     max_pushes: int = 400
     timing_noise: float = 1e-4
     seed: int = 0
@@ -492,7 +523,7 @@ def _nominal_taus(events, tau, t_last, tail=60.0):
 
 _KIND = "bellopt zone-switch launch"
 _SETTINGS = ("gain_plan", "gain", "gain_i", "deadband", "n_average", "n_feedback", "n_hold",
-             "max_pushes", "timing_noise", "seed")
+             "hold_sigmas", "max_pushes", "timing_noise", "seed")
 
 
 def zone_switch_to_dict(zs: ZoneSwitchLaunch) -> dict:

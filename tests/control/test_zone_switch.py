@@ -86,6 +86,37 @@ def test_the_law_removes_the_open_loop_floor_on_a_detuned_plant(falling_1):
     assert closed.transient_time < 0.9 * no_feedback.transient_time
 
 
+def test_the_trend_test_of_the_settled_hold():
+    from bellopt.control.zone_switch import _no_trend
+
+    rng = np.random.default_rng(0)
+    noise = rng.normal(0.0, 1.0, 60)
+    assert _no_trend(noise, 2.0, 0.0)                       # scatter alone: settled
+    assert not _no_trend(noise + np.linspace(0, 3, 60), 2.0, 0.0)  # a drift of 3 sd: not
+    assert _no_trend(np.full(20, 5.0), 2.0, 1e-9)           # constant: settled
+    assert not _no_trend(np.r_[np.full(10, 5.0), np.full(10, 5.1)], 2.0, 1e-9)
+
+
+def test_a_noisy_switch_holds_once_the_feedback_has_settled(falling_1):
+    zs, _, _ = falling_1
+    # a 1 ms switch: the law's pushes scatter by a few per cent of T, so a plant is not
+    # periodic until the hold; holding once settled comes long before n_feedback pushes
+    zs = zs.with_gains(gain=12.0, timing_noise=1e-3, deadband=3e-3, n_hold=10)
+    plant = _plant(zs, gain=0.95, D_b=1.2, label="weak motor, heavy damping")
+    by_count = zs.run(plant, t_end=900.0)
+    settled = zs.with_gains(hold_sigmas=2.0).run(plant, t_end=900.0)
+    assert by_count.status == settled.status == "ok", (by_count.message, settled.message)
+    k_count = next(p["k"] for p in by_count.pushes if p["phase"] == "hold")
+    k_settled = next(p["k"] for p in settled.pushes if p["phase"] == "hold")
+    assert k_count == len(zs.plan) + zs.n_feedback
+    assert 2 * zs.n_hold + len(zs.plan) <= k_settled < k_count
+    assert settled.transient_time < 0.5 * by_count.transient_time, (
+        settled.transient_time, by_count.transient_time)
+    # the file keeps the setting
+    assert zone_switch_from_dict(zone_switch_to_dict(zs.with_gains(hold_sigmas=2.0))) \
+        .hold_sigmas == 2.0
+
+
 def test_realised_schedule_replays_to_the_same_run(falling_1):
     zs, _, _ = falling_1
     plant = _plant(zs, gain=1.03, D_b=0.9, label="sobol:7")
