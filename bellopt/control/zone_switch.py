@@ -631,8 +631,11 @@ def load_zone_switch(path) -> ZoneSwitchLaunch:
     return zone_switch_from_dict(d, where=str(path))
 
 
-#: Gains tried by :func:`fit_zone_switch`: ``(gain_plan, gain)`` in units of ``T``.
-GAIN_GRID = ((0.0, 12.0), (0.0, 24.0), (0.0, 48.0), (12.0, 24.0))
+#: Gains tried by :func:`fit_zone_switch`: ``(gain_plan, gain)`` in units of ``T``. The
+#: last, feedback during the plan only and then ``T``, lets each plant settle on its own
+#: orbit at ``T``: where schemes coexist (the double kiss) the feedback after the plan,
+#: which brings every plant to the nominal bell's crossing time, sends some into another.
+GAIN_GRID = ((0.0, 12.0), (0.0, 24.0), (0.0, 48.0), (12.0, 24.0), (12.0, 0.0))
 
 
 @dataclass(frozen=True)
