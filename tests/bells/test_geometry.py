@@ -240,7 +240,9 @@ def test_catalogue_bells_are_rebuilt_from_their_specs(name):
     src = read_bell(root / f"{name}.toml")
     assert src.borrowed == ()
     for k in ("M", "m", "B_b", "B_c", "L", "l", "l_c", "D_b", "D_c", "k"):
-        assert getattr(src.bell, k) == getattr(built.bell, k), k
+        # to 1e-12: the profile's integrals are numpy sums, whose last digit depends on
+        # the CPU's vector width (B_b one ulp apart on two machines)
+        assert getattr(src.bell, k) == pytest.approx(getattr(built.bell, k), rel=1e-12), k
     assert src.bell.alpha == pytest.approx(built.bell.alpha, abs=1e-15)
     assert built.parts["bell"].mass == pytest.approx(float(name[5:].replace("kg", "")
                                                            .replace("5t", "5000")))
