@@ -40,6 +40,17 @@ def print_launch_table(summary) -> None:
                   f"({la['settled_on_true_bell']}) | {la['ratio']:.4f} |")
 
 
+def _print_pooled(pool, which) -> None:
+    """Trials whose interval holds the truth, pooled over the bells: ``pool[(recording,
+    parameter)]`` is ``[hits, fitted, linearised hits]``; ``which`` picks the hits."""
+    print("| recording | " + " | ".join(PARAMS) + " |")
+    print("|---|" + "---|" * len(PARAMS))
+    for rec in ORDER:
+        cells = [f"{pool[(rec, p)][which]}/{pool[(rec, p)][1]}" if (rec, p) in pool else "n/a"
+                 for p in PARAMS]
+        print(f"| {rec} | " + " | ".join(cells) + " |")
+
+
 def main(argv=None):
     files = sys.argv[1:] if argv is None else argv
     rows, summary = [], []
@@ -82,20 +93,10 @@ def main(argv=None):
               f"{r['wall_median']:.1f} / {r['wall_max']:.1f} s | {r['true_scheme']} / "
               f"{r['identified_scheme']} |")
     print()
-    print("| recording | " + " | ".join(PARAMS) + " |")
-    print("|---|" + "---|" * len(PARAMS))
-    for rec in ORDER:
-        cells = [f"{pool[(rec, p)][0]}/{pool[(rec, p)][1]}" if (rec, p) in pool else "n/a"
-                 for p in PARAMS]
-        print(f"| {rec} | " + " | ".join(cells) + " |")
+    _print_pooled(pool, 0)
     if any(a[2] for a in pool.values()):
         print("\nThe linearised intervals (estimate +- 1.96 standard errors) of the same fits:\n")
-        print("| recording | " + " | ".join(PARAMS) + " |")
-        print("|---|" + "---|" * len(PARAMS))
-        for rec in ORDER:
-            cells = [f"{pool[(rec, p)][2]}/{pool[(rec, p)][1]}" if (rec, p) in pool else "n/a"
-                     for p in PARAMS]
-            print(f"| {rec} | " + " | ".join(cells) + " |")
+        _print_pooled(pool, 2)
     if any(r.get("launch") for r in summary):
         print()
         print_launch_table(summary)
