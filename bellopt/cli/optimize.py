@@ -37,6 +37,7 @@ from ._common import (
     EXIT_INCOMPLETE,
     EXIT_OK,
     UsageError,
+    _nonnegative,
     _number,
     _outdir,
     _positive,
@@ -128,6 +129,12 @@ def register(sub) -> None:
                    help="also write DIR/zone_switch.json: a launch for a drive whose only "
                         "sensor is its zone switch, fitted on the uncertainty set's corners "
                         "(run it with 'bellopt launch')")
+    p.add_argument("--switch-noise", type=_nonnegative, default=None, metavar="SIGMA",
+                   help="with --zone-switch: the switch's timing noise on every opening and "
+                        "closing, s (default 1e-4); the dead band is three times it")
+    p.add_argument("--hold-settled", action="store_true",
+                   help="with --zone-switch: hold the amplitude as soon as the feedback has "
+                        "settled, not after a fixed count of pushes (for a noisy switch)")
     p.set_defaults(func=cmd_optimize)
 
     p = sub.add_parser("compare-launch", help="compare constant, quadratic, energy-pumping and "
@@ -304,6 +311,8 @@ def cmd_optimize(args) -> int:
     if args.microphone is not None and not (args.closed_loop and args.microphone > 0):
         raise UsageError("--microphone needs --closed-loop and a timing noise > 0 s, got "
                          f"{args.microphone:g}")
+    if (args.switch_noise is not None or args.hold_settled) and not args.zone_switch:
+        raise UsageError("--switch-noise and --hold-settled need --zone-switch")
     cap = _horizontal_cap(args, bell)
     if args.robust and cap is not None:
         raise UsageError("--robust cannot be combined with --max-horizontal or "
@@ -376,6 +385,18 @@ def _replay(schedule_csv: Path, res, bell_path) -> str:
             f"{shlex.quote(str(schedule_csv))} --at 2400")
 
 
+def _zone_switch_settings(args) -> dict:
+    """The :class:`~bellopt.control.zone_switch.ZoneSwitchLaunch` settings the command line
+    sets: ``--switch-noise`` (and a dead band of three times it) and ``--hold-settled``
+    (``hold_sigmas = 2``, ``n_hold = 10``: the settings measured on a 1 ms switch)."""
+    out = {}
+    if args.switch_noise is not None:
+        out.update(timing_noise=args.switch_noise, deadband=3.0 * args.switch_noise)
+    if args.hold_settled:
+        out.update(hold_sigmas=2.0, n_hold=10)
+    return out
+
+
 def _write_zone_switch(args, out, res, bell):
     """Fit and write ``zone_switch.json`` from the validated launch; the fit's message."""
     (out / "zone_switch.json").unlink(missing_ok=True)
@@ -387,7 +408,7 @@ def _write_zone_switch(args, out, res, bell):
 
     zs = zone_switch_from_schedule(bell, lr=res.lr, torque=res.torque, target=res.target,
                                    schedule=res.schedule, amin=res.settings.amin,
-                                   amax=res.settings.amax)
+                                   amax=res.settings.amax, **_zone_switch_settings(args))
     corners = sample_plants(args.uset, bell, res.lr, n=2 ** len(args.uset.corners()),
                             seed=args.seed)
     fit = fit_zone_switch(zs, corners, workers=2)

@@ -183,6 +183,26 @@ def test_public_api_is_documented():
         assert getattr(mod, name).__doc__ or not callable(getattr(mod, name)), name
 
 
+def test_optimize_writes_the_zone_switch_launch_for_a_noisy_switch(falling_1, tmp_path, capsys):
+    from types import SimpleNamespace
+
+    from bellopt.cli.optimize import _write_zone_switch
+    from bellopt.robust import UncertaintySet
+
+    zs, sched, rep = falling_1
+    res = SimpleNamespace(schedule=sched, lr=zs.lr, torque=zs.torque, target=zs.target,
+                          settings=SimpleNamespace(amin=zs.amin, amax=zs.amax))
+    args = SimpleNamespace(uset=UncertaintySet(), seed=0, switch_noise=1e-3, hold_settled=True)
+    msg = _write_zone_switch(args, tmp_path, res, zs.bell)
+    got = load_zone_switch(tmp_path / "zone_switch.json")
+    assert (got.timing_noise, got.deadband, got.hold_sigmas, got.n_hold) == (1e-3, 3e-3, 2.0, 10)
+    assert "worst" in msg
+    # the options need --zone-switch
+    assert main(["optimize", "--lr", "-0.05", "--torque", "200", "--switch-noise", "1e-3",
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "need --zone-switch" in capsys.readouterr().err
+
+
 @pytest.mark.slow
 def test_optimize_zone_switch_writes_a_runnable_file(tmp_path):
     code = main(["optimize", "--lr", "-0.05", "--torque", "200", "--target", "falling_1",
