@@ -252,7 +252,8 @@ class _Law:
         crossing time moved by more than ``hold_sigmas`` standard errors (their own
         scatter, the timing noise's); ``hold_sigmas = 0``: never (hold by count)."""
         zs, n = self.zs, self.zs.n_hold
-        if zs.hold_sigmas <= 0 or k - len(zs.plan) < 2 * n or len(self.cross) < 2 * n:
+        if (zs.hold_sigmas <= 0 or n < 2 or k - len(zs.plan) < 2 * n
+                or len(self.cross) < 2 * n):
             return False
         amps = np.array([r[2] for r in rows[-2 * n:]], float)
         # whole periods (pairs of crossings): the two directions of an asymmetric orbit differ
