@@ -315,8 +315,10 @@ def main(argv=None):
             t, ang, heard, _ = _truth_run(truth, T, case)
             rec = _noisy(t, ang, heard, case, np.random.default_rng(7))
             t0 = time.perf_counter()
+            # fit against fit: the scipy reference computes no intervals, so neither do we
             res = identify(rec, prior=prior, torque=T if case["drive"] else None,
-                           motor_off=not case["drive"], prior_gain=prior_gain)
+                           motor_off=not case["drive"], prior_gain=prior_gain,
+                           options=IdentifyOptions(intervals="linear"))
             ours = time.perf_counter() - t0
             wall, nfev, errs = _scipy_fit(rec, truth, prior, prior_gain, T, case, params)
             ref.append({"recording": name, "bellopt_s": ours, "bellopt_runs": res.stats["n_runs"],
