@@ -385,30 +385,25 @@ def _replay(schedule_csv: Path, res, bell_path) -> str:
             f"{shlex.quote(str(schedule_csv))} --at 2400")
 
 
-def _zone_switch_settings(args) -> dict:
-    """The :class:`~bellopt.control.zone_switch.ZoneSwitchLaunch` settings the command line
-    sets: ``--switch-noise`` (and a dead band of three times it) and ``--hold-settled``
-    (``hold_sigmas = 2``, ``n_hold = 10``: the settings measured on a 1 ms switch)."""
-    out = {}
-    if args.switch_noise is not None:
-        out.update(timing_noise=args.switch_noise, deadband=3.0 * args.switch_noise)
-    if args.hold_settled:
-        out.update(hold_sigmas=2.0, n_hold=10)
-    return out
-
-
 def _write_zone_switch(args, out, res, bell):
     """Fit and write ``zone_switch.json`` from the validated launch; the fit's message."""
     (out / "zone_switch.json").unlink(missing_ok=True)
     if res.schedule is None:
         return None
     # lazy: import time (a command loads only what it runs)
-    from ..control.zone_switch import fit_zone_switch, save_zone_switch, zone_switch_from_schedule
-    from ..robust import sample_plants
+    from ..control.zone_switch import (
+        fit_zone_switch,
+        noisy_switch,
+        save_zone_switch,
+        zone_switch_from_schedule,
+    )
+    from ..robust import sample_plants  # lazy: as above
 
     zs = zone_switch_from_schedule(bell, lr=res.lr, torque=res.torque, target=res.target,
                                    schedule=res.schedule, amin=res.settings.amin,
-                                   amax=res.settings.amax, **_zone_switch_settings(args))
+                                   amax=res.settings.amax,
+                                   **noisy_switch(args.switch_noise,
+                                                  hold_settled=args.hold_settled))
     corners = sample_plants(args.uset, bell, res.lr, n=2 ** len(args.uset.corners()),
                             seed=args.seed)
     fit = fit_zone_switch(zs, corners, workers=2)

@@ -67,6 +67,7 @@ __all__ = [
     "crossings",
     "fit_zone_switch",
     "load_zone_switch",
+    "noisy_switch",
     "save_zone_switch",
     "zone_switch_from_dict",
     "zone_switch_from_schedule",
@@ -463,6 +464,31 @@ class ZoneSwitchLaunch:
                                 transient_time=float(c.transient_time), scheme_2min=c2.scheme,
                                 scheme_settled=c.scheme, pushes=law.log,
                                 wall_time=time.perf_counter() - start)
+
+
+def noisy_switch(noise: float | None = None, *, hold_settled: bool = False) -> dict:
+    """:class:`ZoneSwitchLaunch` settings for a drive's switch.
+
+    Parameters
+    ----------
+    noise : float or None
+        Timing noise on every opening and closing, s; the dead band is three times it
+        (None: the launch's defaults).
+    hold_settled : bool
+        Hold once the feedback has settled (``hold_sigmas = 2``, ``n_hold = 10``: the
+        settings measured on a 1 ms switch) instead of after ``n_feedback`` pushes.
+
+    Returns
+    -------
+    dict
+        Keyword arguments of :func:`zone_switch_from_schedule`.
+    """
+    out = {}
+    if noise is not None:
+        out.update(timing_noise=float(noise), deadband=3.0 * float(noise))
+    if hold_settled:
+        out.update(hold_sigmas=2.0, n_hold=10)
+    return out
 
 
 def zone_switch_from_schedule(bell, *, lr: float, torque: float, target: str, schedule,

@@ -80,13 +80,19 @@ class MotorLimits:
 
     ``amax = None`` means the default ``max(2 T, peak of the quadratic launch)``.
     ``sensor`` is what the drive senses (one of :data:`bellopt.design.recommend.SENSORS`):
-    it decides which launch kinds it can run.
+    it decides which launch kinds it can run. ``switch_noise`` (s; None: the zone-switch
+    launch's default) and ``hold_settled`` describe the zone switch of a drive that has
+    one (see :func:`bellopt.control.zone_switch.noisy_switch`).
     """
 
     amax: float | None = None
     amin: float = 0.0
     braking: bool = False
     sensor: str = "none"
+    # out of the repr, which the launch cache keys hash: the keys of files without them
+    # stay as they were (the solver adds them to the key when they are set)
+    switch_noise: float | None = field(default=None, repr=False)
+    hold_settled: bool = field(default=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -191,7 +197,7 @@ _SCHEMA = {
     "design": {"lr": (_NUM, list), "lr_step": _NUM, "torque": (_NUM, list), "torque_step": _NUM},
     "motor": {"amax": _NUM, "amin": _NUM, "braking": bool, "quadratic_D1": _NUM,
               "quadratic_D2": _NUM, "sensor": str, "zone_deg": _NUM, "zone": _NUM,
-              "profile": str},
+              "profile": str, "switch_noise": _NUM, "hold_settled": bool},
     "target": {"schemes": list, "min_margin_lr": _NUM, "min_margin_torque": _NUM},
     "objective": {"minimise": str, "maximise": str, "candidates": int, "weights": dict,
                   **{k: _NUM for k in LIMIT_KEYS}},
@@ -418,8 +424,18 @@ def _motor_limits(motor: dict, where: str) -> MotorLimits:
     if sensor not in SENSORS:
         raise ProblemError(f"{where}: motor.sensor = {sensor!r} is not known; allowed: "
                            f"{', '.join(repr(x) for x in SENSORS)}")
+    noise = motor.get("switch_noise")
+    if noise is not None and not (math.isfinite(noise) and noise >= 0):
+        raise ProblemError(f"{where}: motor.switch_noise must be a number of s >= 0, got "
+                           f"{noise!r}")
+    hold = motor.get("hold_settled", False)
+    if (noise is not None or hold) and sensor == "none":
+        raise ProblemError(f"{where}: motor.switch_noise and motor.hold_settled describe the "
+                           "drive's zone switch: they need motor.sensor = 'zone-switch' (or an "
+                           "encoder)")
     return MotorLimits(amax=None if amax is None else float(amax), amin=amin, braking=braking,
-                       sensor=sensor)
+                       sensor=sensor, switch_noise=None if noise is None else float(noise),
+                       hold_settled=hold)
 
 
 def _quadratic(motor: dict, bell: Bell, where: str) -> QuadraticLaunch:

@@ -179,6 +179,26 @@ def _quadratic_transient(problem: Problem, lr: float, T: float, scheme: str):
             float(problem.quadratic.peak(T, lr)))
 
 
+def _zone_switch_launch(problem: Problem, lr, T, scheme, schedule, amin, amax):
+    """The zone-switch launch around ``schedule`` for the problem's drive (its switch's
+    timing noise and hold, ``[motor]``)."""
+    # lazy: import time (a problem loads only the tasks it runs)
+    from ..control.zone_switch import noisy_switch, zone_switch_from_schedule
+
+    m = problem.motor
+    return zone_switch_from_schedule(problem.bell, lr=lr, torque=T, target=scheme,
+                                     schedule=schedule, amin=amin, amax=amax,
+                                     **noisy_switch(m.switch_noise, hold_settled=m.hold_settled))
+
+
+def _switch_key(problem: Problem):
+    """The drive's zone switch in the cache keys (nothing for the default switch, as before)."""
+    m = problem.motor
+    if m.switch_noise is None and not m.hold_settled:
+        return ()
+    return (("zone_switch", m.switch_noise, m.hold_settled),)
+
+
 def _quad_key(problem: Problem):
     """The quadratic launch in the cache keys (nothing for the reference's, as before)."""
     return () if problem.quadratic == QuadraticLaunch() else (repr(problem.quadratic),)
@@ -719,17 +739,10 @@ def _extra_launches(problem, lr, T, scheme, nominal, out, say, time_limit):
     sensor = problem.motor.sensor
     if sensor != "none":
         try:
-            # lazy: import time (a problem loads only the tasks it runs)
-            from ..control.zone_switch import zone_switch_from_schedule
-        except ImportError:
-            notes["zone_switch"] = "not available in this version of bellopt"
-        else:
-            try:
-                extra.append(zone_switch_from_schedule(problem.bell, lr=lr, torque=T,
-                                                       target=scheme, schedule=nominal.schedule,
-                                                       amin=amin, amax=amax))
-            except Exception as exc:  # noqa: BLE001 - a launch that cannot be built is a note
-                notes["zone_switch"] = f"{type(exc).__name__}: {exc}"
+            extra.append(_zone_switch_launch(problem, lr, T, scheme, nominal.schedule,
+                                             amin, amax))
+        except Exception as exc:  # noqa: BLE001 - a launch that cannot be built is a note
+            notes["zone_switch"] = f"{type(exc).__name__}: {exc}"
     if sensor.startswith("encoder"):
         # lazy: import time (a problem loads only the tasks it runs)
         from ..control import EstimatorSettings, controller_from_schedule, save_controller
@@ -755,7 +768,8 @@ def _launch(problem, lr, T, scheme, cache, time_limit, out, say=lambda m: None):
     kinds of :func:`_extra_launches`) over the plants, cached."""
     kinds = _extra_kinds(problem)
     key = _key("launch", problem.bell, lr, T, scheme, problem.motor, time_limit,
-               problem.uncertainty.to_dict(), problem.plants, problem.seed, *_quad_key(problem), kinds)
+               problem.uncertainty.to_dict(), problem.plants, problem.seed, *_quad_key(problem), kinds,
+               *_switch_key(problem))
     hit = cache.get(key)
     if hit is not None:
         return hit

@@ -123,6 +123,10 @@ BASE = {"design": {"lr": 0.0, "torque": 229.6}, "target": {"schemes": ["falling_
     ({"objective": {"max_launch_wurst": 60}}, r"unknown key 'max_launch_wurst' in \[objective\]"),
     ({"objective": {"weights": {"speed": 1}}}, r"unknown key 'speed' in \[objective.weights\]"),
     ({"objective": {"weights": {"launch_worst": -1}}}, r"objective.weights.launch_worst must"),
+    ({"motor": {"sensor": "zone-switch", "switch_noise": -1e-3}},
+     r"motor.switch_noise must be a number of s >= 0, got -0.001"),
+    ({"motor": {"switch_noise": 1e-3}}, r"they need motor.sensor = 'zone-switch'"),
+    ({"motor": {"hold_settled": True}}, r"they need motor.sensor = 'zone-switch'"),
 ])
 def test_problem_file_errors(patch, match):
     with pytest.raises(ProblemError, match=match):
@@ -139,6 +143,40 @@ def test_problem_file_keys():
     assert p.weights == {"launch_worst": 2.0}
     q = problem_from_dict(BASE)
     assert q.motor.sensor == "none" and not q.robust_open_loop
+    assert (q.motor.switch_noise, q.motor.hold_settled) == (None, False)
+
+
+def test_the_drive_s_switch_reaches_its_launch_and_the_cache_key():
+    from bellopt.control.zone_switch import ZoneSwitchLaunch, noisy_switch
+    from bellopt.design.solver import _switch_key
+
+    p = problem_from_dict({**BASE, "motor": {"sensor": "zone-switch", "switch_noise": 1e-3,
+                                             "hold_settled": True}})
+    assert (p.motor.switch_noise, p.motor.hold_settled) == (1e-3, True)
+    kw = noisy_switch(p.motor.switch_noise, hold_settled=p.motor.hold_settled)
+    assert kw == {"timing_noise": 1e-3, "deadband": 3e-3, "hold_sigmas": 2.0, "n_hold": 10}
+    assert set(kw) <= {f.name for f in __import__("dataclasses").fields(ZoneSwitchLaunch)}
+    assert noisy_switch() == {}
+    # a problem without them keeps the cache keys it had; one with them gets its own
+    plain = problem_from_dict({**BASE, "motor": {"sensor": "zone-switch"}})
+    assert _switch_key(plain) == () and repr(plain.motor) == repr(p.motor)
+    assert _switch_key(p) == (("zone_switch", 1e-3, True),)
+    # and the solver builds the drive's launch with them
+    import json
+
+    from bellopt.design.solver import _zone_switch_launch
+    from bellopt.sim.schedules import PiecewiseConstant
+
+    d = ROOT / "results/launch/falling_1"
+    rep = json.loads((d / "report.json").read_text())
+    zs = _zone_switch_launch(p, rep["lr"], rep["torque"], rep["target"],
+                             PiecewiseConstant.from_csv(d / "schedule.csv"),
+                             rep["settings"]["amin"], rep["settings"]["amax"])
+    assert (zs.timing_noise, zs.deadband, zs.hold_sigmas, zs.n_hold) == (1e-3, 3e-3, 2.0, 10)
+    assert _zone_switch_launch(plain, rep["lr"], rep["torque"], rep["target"],
+                               PiecewiseConstant.from_csv(d / "schedule.csv"),
+                               rep["settings"]["amin"], rep["settings"]["amax"]) \
+        .timing_noise == ZoneSwitchLaunch.timing_noise
 
 
 def _shipped():
