@@ -181,22 +181,29 @@ def _quadratic_transient(problem: Problem, lr: float, T: float, scheme: str):
 
 def _zone_switch_launch(problem: Problem, lr, T, scheme, schedule, amin, amax):
     """The zone-switch launch around ``schedule`` for the problem's drive (its switch's
-    timing noise and hold, ``[motor]``)."""
+    timing noise and hold, ``[motor]``), its gains fitted on the uncertainty set's
+    corners as ``optimize --zone-switch`` does. Returns ``(launch, fit message)``."""
     # lazy: import time (a problem loads only the tasks it runs)
-    from ..control.zone_switch import noisy_switch, zone_switch_from_schedule
+    from ..control.zone_switch import fit_zone_switch, noisy_switch, zone_switch_from_schedule
+    from ..robust import sample_plants
 
     m = problem.motor
-    return zone_switch_from_schedule(problem.bell, lr=lr, torque=T, target=scheme,
-                                     schedule=schedule, amin=amin, amax=amax,
-                                     **noisy_switch(m.switch_noise, hold_settled=m.hold_settled))
+    zs = zone_switch_from_schedule(problem.bell, lr=lr, torque=T, target=scheme,
+                                   schedule=schedule, amin=amin, amax=amax,
+                                   **noisy_switch(m.switch_noise, hold_settled=m.hold_settled))
+    corners = sample_plants(problem.uncertainty, problem.bell, lr,
+                            n=2 ** len(problem.uncertainty.corners()), seed=problem.seed)
+    fit = fit_zone_switch(zs, corners, workers=2)
+    return fit.launch, fit.message
 
 
 def _switch_key(problem: Problem):
-    """The drive's zone switch in the cache keys (nothing for the default switch, as before)."""
+    """The drive's zone switch in the cache keys: nothing for a drive without a sensor (as
+    before), else its switch and that the launch's gains are fitted."""
     m = problem.motor
-    if m.switch_noise is None and not m.hold_settled:
+    if m.sensor == "none":
         return ()
-    return (("zone_switch", m.switch_noise, m.hold_settled),)
+    return (("zone_switch", m.switch_noise, m.hold_settled, "gains fitted on the corners"),)
 
 
 def _quad_key(problem: Problem):
@@ -738,11 +745,20 @@ def _extra_launches(problem, lr, T, scheme, nominal, out, say, time_limit):
             notes["robust_open_loop"] = f"{rob.status}: {rob.message}"
     sensor = problem.motor.sensor
     if sensor != "none":
+        say(f"zone-switch launch at l_r = {lr:g} m, T = {T:g} N m: fitting its gains")
         try:
-            extra.append(_zone_switch_launch(problem, lr, T, scheme, nominal.schedule,
-                                             amin, amax))
+            zs, fitted = _zone_switch_launch(problem, lr, T, scheme, nominal.schedule,
+                                             amin, amax)
         except Exception as exc:  # noqa: BLE001 - a launch that cannot be built is a note
             notes["zone_switch"] = f"{type(exc).__name__}: {exc}"
+        else:
+            # lazy: import time (a problem loads only the tasks it runs)
+            from ..control.zone_switch import save_zone_switch
+
+            extra.append(zs)
+            path = stem.with_name(stem.name + "_zone_switch.json")
+            save_zone_switch(zs, path)
+            notes["zone_switch"] = f"{path.relative_to(out)} ({fitted})"
     if sensor.startswith("encoder"):
         # lazy: import time (a problem loads only the tasks it runs)
         from ..control import EstimatorSettings, controller_from_schedule, save_controller

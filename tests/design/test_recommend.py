@@ -157,10 +157,11 @@ def test_the_drive_s_switch_reaches_its_launch_and_the_cache_key():
     assert kw == {"timing_noise": 1e-3, "deadband": 3e-3, "hold_sigmas": 2.0, "n_hold": 10}
     assert set(kw) <= {f.name for f in __import__("dataclasses").fields(ZoneSwitchLaunch)}
     assert noisy_switch() == {}
-    # a problem without them keeps the cache keys it had; one with them gets its own
+    # a drive without a sensor keeps the cache keys it had; a switch gets its own
+    assert _switch_key(problem_from_dict(BASE)) == ()
     plain = problem_from_dict({**BASE, "motor": {"sensor": "zone-switch"}})
-    assert _switch_key(plain) == () and repr(plain.motor) == repr(p.motor)
-    assert _switch_key(p) == (("zone_switch", 1e-3, True),)
+    assert repr(plain.motor) == repr(p.motor)
+    assert _switch_key(plain) != _switch_key(p) and _switch_key(plain)[0][1:3] == (None, False)
     # and the solver builds the drive's launch with them
     import json
 
@@ -169,14 +170,15 @@ def test_the_drive_s_switch_reaches_its_launch_and_the_cache_key():
 
     d = ROOT / "results/launch/falling_1"
     rep = json.loads((d / "report.json").read_text())
-    zs = _zone_switch_launch(p, rep["lr"], rep["torque"], rep["target"],
-                             PiecewiseConstant.from_csv(d / "schedule.csv"),
-                             rep["settings"]["amin"], rep["settings"]["amax"])
+    sched = PiecewiseConstant.from_csv(d / "schedule.csv")
+    zs, msg = _zone_switch_launch(p, rep["lr"], rep["torque"], rep["target"], sched,
+                                  rep["settings"]["amin"], rep["settings"]["amax"])
     assert (zs.timing_noise, zs.deadband, zs.hold_sigmas, zs.n_hold) == (1e-3, 3e-3, 2.0, 10)
-    assert _zone_switch_launch(plain, rep["lr"], rep["torque"], rep["target"],
-                               PiecewiseConstant.from_csv(d / "schedule.csv"),
-                               rep["settings"]["amin"], rep["settings"]["amax"]) \
-        .timing_noise == ZoneSwitchLaunch.timing_noise
+    # its gains fitted on the set's corners, as optimize --zone-switch does
+    assert msg.startswith("gains ") and zs.gain == 12.0, msg
+    zs, _ = _zone_switch_launch(plain, rep["lr"], rep["torque"], rep["target"], sched,
+                                rep["settings"]["amin"], rep["settings"]["amax"])
+    assert zs.timing_noise == ZoneSwitchLaunch.timing_noise and zs.gain == 12.0
 
 
 def _shipped():
