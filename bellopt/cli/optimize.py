@@ -391,22 +391,12 @@ def _write_zone_switch(args, out, res, bell):
     if res.schedule is None:
         return None
     # lazy: import time (a command loads only what it runs)
-    from ..control.zone_switch import (
-        fit_zone_switch,
-        noisy_switch,
-        save_zone_switch,
-        zone_switch_from_schedule,
-    )
-    from ..robust import sample_plants  # lazy: as above
+    from ..control.zone_switch import fitted_zone_switch, save_zone_switch
 
-    zs = zone_switch_from_schedule(bell, lr=res.lr, torque=res.torque, target=res.target,
-                                   schedule=res.schedule, amin=res.settings.amin,
-                                   amax=res.settings.amax,
-                                   **noisy_switch(args.switch_noise,
-                                                  hold_settled=args.hold_settled))
-    corners = sample_plants(args.uset, bell, res.lr, n=2 ** len(args.uset.corners()),
-                            seed=args.seed)
-    fit = fit_zone_switch(zs, corners, workers=2)
+    fit = fitted_zone_switch(bell, lr=res.lr, torque=res.torque, target=res.target,
+                             schedule=res.schedule, amin=res.settings.amin,
+                             amax=res.settings.amax, uncertainty=args.uset, seed=args.seed,
+                             noise=args.switch_noise, hold_settled=args.hold_settled)
     save_zone_switch(fit.launch, out / "zone_switch.json")
     return fit.message
 

@@ -52,7 +52,7 @@ from .._io import write_json
 from ..classify import classify
 from ..params import Bell, ParameterError
 from ..robust.evaluate import _local_pool_map
-from ..robust.uncertainty import nominal_plant
+from ..robust.uncertainty import nominal_plant, sample_plants
 from ..sim.events import EVENT_KINDS
 from ..sim.simulator import SimulationOptions, Simulator, simulate
 from .build import push_plan
@@ -66,6 +66,7 @@ __all__ = [
     "ZoneSwitchResult",
     "crossings",
     "fit_zone_switch",
+    "fitted_zone_switch",
     "load_zone_switch",
     "noisy_switch",
     "save_zone_switch",
@@ -773,3 +774,34 @@ def fit_zone_switch(zs: ZoneSwitchLaunch, plants, *, grid=GAIN_GRID, t_end: floa
            f"every gain pair misses a plant (best misses {row['missed']})")
     return ZoneSwitchFit(status="ok" if ok else "missed", message=msg, launch=kept,
                          trials=tuple(trials), wall_time=time.perf_counter() - start)
+
+
+def fitted_zone_switch(bell, *, lr: float, torque: float, target: str, schedule, amin: float,
+                       amax: float, uncertainty, seed: int = 0, noise: float | None = None,
+                       hold_settled: bool = False, workers: int = 2) -> ZoneSwitchFit:
+    """The zone-switch launch around ``schedule`` for a drive's switch, its gains fitted on
+    the uncertainty set's corners: what ``optimize --zone-switch`` and ``solve`` write.
+
+    Parameters
+    ----------
+    bell, lr, torque, target, schedule, amin, amax
+        As for :func:`zone_switch_from_schedule` (m, N m).
+    uncertainty : UncertaintySet
+        Its corners are the selection plants.
+    seed : int
+        Seed of the plant sample.
+    noise, hold_settled
+        The switch (:func:`noisy_switch`).
+    workers : int
+        Worker processes of the fit.
+
+    Returns
+    -------
+    ZoneSwitchFit
+        ``.launch`` is the fitted launch.
+    """
+    zs = zone_switch_from_schedule(bell, lr=lr, torque=torque, target=target, schedule=schedule,
+                                   amin=amin, amax=amax,
+                                   **noisy_switch(noise, hold_settled=hold_settled))
+    corners = sample_plants(uncertainty, bell, lr, n=2 ** len(uncertainty.corners()), seed=seed)
+    return fit_zone_switch(zs, corners, workers=workers)

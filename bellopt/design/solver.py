@@ -184,16 +184,12 @@ def _zone_switch_launch(problem: Problem, lr, T, scheme, schedule, amin, amax):
     timing noise and hold, ``[motor]``), its gains fitted on the uncertainty set's
     corners as ``optimize --zone-switch`` does. Returns ``(launch, fit message)``."""
     # lazy: import time (a problem loads only the tasks it runs)
-    from ..control.zone_switch import fit_zone_switch, noisy_switch, zone_switch_from_schedule
-    from ..robust import sample_plants
+    from ..control.zone_switch import fitted_zone_switch
 
     m = problem.motor
-    zs = zone_switch_from_schedule(problem.bell, lr=lr, torque=T, target=scheme,
-                                   schedule=schedule, amin=amin, amax=amax,
-                                   **noisy_switch(m.switch_noise, hold_settled=m.hold_settled))
-    corners = sample_plants(problem.uncertainty, problem.bell, lr,
-                            n=2 ** len(problem.uncertainty.corners()), seed=problem.seed)
-    fit = fit_zone_switch(zs, corners, workers=2)
+    fit = fitted_zone_switch(problem.bell, lr=lr, torque=T, target=scheme, schedule=schedule,
+                             amin=amin, amax=amax, uncertainty=problem.uncertainty,
+                             seed=problem.seed, noise=m.switch_noise, hold_settled=m.hold_settled)
     return fit.launch, fit.message
 
 

@@ -147,6 +147,8 @@ def test_problem_file_keys():
 
 
 def test_the_drive_s_switch_reaches_its_launch_and_the_cache_key():
+    import dataclasses
+
     from bellopt.control.zone_switch import ZoneSwitchLaunch, noisy_switch
     from bellopt.design.solver import _switch_key
 
@@ -155,7 +157,7 @@ def test_the_drive_s_switch_reaches_its_launch_and_the_cache_key():
     assert (p.motor.switch_noise, p.motor.hold_settled) == (1e-3, True)
     kw = noisy_switch(p.motor.switch_noise, hold_settled=p.motor.hold_settled)
     assert kw == {"timing_noise": 1e-3, "deadband": 3e-3, "hold_sigmas": 2.0, "n_hold": 10}
-    assert set(kw) <= {f.name for f in __import__("dataclasses").fields(ZoneSwitchLaunch)}
+    assert set(kw) <= {f.name for f in dataclasses.fields(ZoneSwitchLaunch)}
     assert noisy_switch() == {}
     # a drive without a sensor keeps the cache keys it had; a switch gets its own
     assert _switch_key(problem_from_dict(BASE)) == ()
