@@ -1,10 +1,12 @@
 """Benchmark of the zone-switch launch on a bell that is not known exactly.
 
 For each launch problem (problems/launch_*.toml) the zone-switch launch
-(bellopt.control.zone_switch) is built around the shipped open-loop optimum
-(results/launch/<problem>/schedule.csv), its gains are chosen by
+(bellopt.control.zone_switch) and the closed loop that learns the bell from
+the same switch's times (bellopt.control.switch_fit, ``switch_closed_loop``)
+are built around the shipped open-loop optimum
+(results/launch/<problem>/schedule.csv), the zone-switch launch's gains chosen by
 fit_zone_switch on the uncertainty set's 8 corners (the first 8 of the
-evaluation plants), and it is replayed with the quadratic launch on the
+evaluation plants), and both are replayed with the quadratic launch on the
 default set's plants (64, seed 0, plus the nominal plant; 2400 s runs, judged
 as every launch is). The switch's timing noise (standard deviation on every
 opening and closing) is the launch's default unless --noise is given.
@@ -34,6 +36,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_optimize import launch_problems  # noqa: E402
 from bench_robust import _clean, _common_worst, _f, _scipy_ratio  # noqa: E402
 
+from bellopt.control import EstimatorSettings, controller_from_schedule  # noqa: E402
 from bellopt.control.zone_switch import (  # noqa: E402
     ZoneSwitchLaunch,
     fit_zone_switch,
@@ -80,13 +83,20 @@ def main(argv=None) -> int:
         zs = fit.launch
         plants = sample_plants(uset, pb["bell"], pb["lr"], n=args.plants, seed=args.seed)
         quad = OpenLoopLaunch("quadratic", QuadraticLaunch(), lr=pb["lr"])
+        ctl = controller_from_schedule(
+            pb["bell"], lr=pb["lr"], torque=pb["torque"], target=rep["target"],
+            schedule=PiecewiseConstant.from_csv(d / "schedule.csv"), amin=rep["settings"]["amin"],
+            amax=rep["settings"]["amax"], estimator=EstimatorSettings(
+                sensor="zone-switch", switch_noise=zs.timing_noise))
         t1 = time.perf_counter()
-        ev = evaluate_launches([quad, zs], plants, torque=pb["torque"], target=rep["target"],
+        ev = evaluate_launches([quad, zs, ctl], plants, torque=pb["torque"], target=rep["target"],
                                bell=pb["bell"], lr=pb["lr"], workers=args.workers,
                                uncertainty=uset, seed=args.seed)
         t_eval = time.perf_counter() - t1
         s, q = ev.summary("zone_switch"), ev.summary("quadratic")
         qc, zc, n_common = _common_worst(ev, "quadratic", "zone_switch")
+        c = ev.summary("switch_closed_loop")
+        qc2, cc, n_common2 = _common_worst(ev, "quadratic", "switch_closed_loop")
         optimum = float(rep["transient_time"])
         row = {"problem": pb["name"], "lr": pb["lr"], "torque": pb["torque"],
                "target": rep["target"], "plants": args.plants, "seed": args.seed,
@@ -99,6 +109,16 @@ def main(argv=None) -> int:
                    if q.worst_target_exists > 0 else math.nan,
                "common_plants": {"n": n_common, "quadratic_worst": qc, "zone_switch_worst": zc,
                                  "ratio": zc / qc if qc > 0 else math.nan},
+               "switch_closed_loop": {
+                   "nominal_over_optimum": c.nominal / optimum,
+                   # a quadratic launch that misses a plant has no finite worst to compare
+                   "worst_over_quadratic_worst_target_exists":
+                       c.worst_target_exists / q.worst_target_exists
+                       if 0 < q.worst_target_exists < math.inf else math.nan,
+                   "common_plants": {"n": n_common2, "quadratic_worst": qc2,
+                                     "switch_closed_loop_worst": cc,
+                                     "ratio": cc / qc2 if qc2 > 0 else math.nan},
+                   "rows": [r for r in ev.rows if r["launch"] == "switch_closed_loop"]},
                "no_target_orbit": sorted({r["plant"] for r in ev.rows
                                           if r["status"] == "no_target_orbit"}),
                "evaluation_wall_time": t_eval, "settings": extra,
@@ -127,6 +147,12 @@ def main(argv=None) -> int:
               f"{_f(row['common_plants']['ratio'], 3)} (target <= 0.5, and <= 120 s)")
         print(f"  nominal / open-loop optimum = {_f(s.nominal)} / {_f(optimum)} s = "
               f"{_f(row['nominal_over_optimum'], 3)} (target <= 1.3)")
+        cl = row["switch_closed_loop"]
+        print(f"  switch closed loop: worst / quadratic worst where the target exists "
+              f"{_f(cl['worst_over_quadratic_worst_target_exists'], 3)}; over the "
+              f"{n_common2} plants both reach {_f(cc)} / {_f(qc2)} s = "
+              f"{_f(cl['common_plants']['ratio'], 3)}; nominal / optimum "
+              f"{_f(cl['nominal_over_optimum'], 3)}")
         if row["no_target_orbit"]:
             print(f"  target has no stable orbit on {len(row['no_target_orbit'])} plant(s): "
                   f"{', '.join(row['no_target_orbit'])}")

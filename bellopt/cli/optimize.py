@@ -122,6 +122,10 @@ def register(sub) -> None:
     p.add_argument("--closed-loop", action="store_true",
                    help="also write DIR/controller.json: a closed-loop controller that starts "
                         "from this launch and learns the bell (run it with 'bellopt launch')")
+    p.add_argument("--closed-loop-sensor", choices=("encoder", "zone-switch"), default="encoder",
+                   help="with --closed-loop: what the controller learns the bell from: the "
+                        "encoder (default) or only the times its zone switch opens and closes "
+                        "(a drive without an encoder; --switch-noise sets their timing noise)")
     p.add_argument("--microphone", type=_number, default=None, metavar="SIGMA",
                    help="with --closed-loop: the controller also hears the clapper's strikes, "
                         "with timing noise SIGMA s (e.g. 0.003); default: angle encoder only")
@@ -130,8 +134,9 @@ def register(sub) -> None:
                         "sensor is its zone switch, fitted on the uncertainty set's corners "
                         "(run it with 'bellopt launch')")
     p.add_argument("--switch-noise", type=_nonnegative, default=None, metavar="SIGMA",
-                   help="with --zone-switch: the switch's timing noise on every opening and "
-                        "closing, s (default 1e-4); the dead band is three times it")
+                   help="with --zone-switch or --closed-loop-sensor zone-switch: the switch's "
+                        "timing noise on every opening and closing, s (default 1e-4); the "
+                        "zone-switch launch's dead band is three times it")
     p.add_argument("--hold-settled", action="store_true",
                    help="with --zone-switch: hold the amplitude as soon as the feedback has "
                         "settled, not after a fixed count of pushes (for a noisy switch)")
@@ -311,8 +316,16 @@ def cmd_optimize(args) -> int:
     if args.microphone is not None and not (args.closed_loop and args.microphone > 0):
         raise UsageError("--microphone needs --closed-loop and a timing noise > 0 s, got "
                          f"{args.microphone:g}")
-    if (args.switch_noise is not None or args.hold_settled) and not args.zone_switch:
-        raise UsageError("--switch-noise and --hold-settled need --zone-switch")
+    switch_loop = args.closed_loop and args.closed_loop_sensor == "zone-switch"
+    if args.hold_settled and not args.zone_switch:
+        raise UsageError("--hold-settled needs --zone-switch")
+    if args.switch_noise is not None and not (args.zone_switch or switch_loop):
+        raise UsageError("--switch-noise needs --zone-switch or --closed-loop-sensor zone-switch")
+    if args.closed_loop_sensor != "encoder" and not args.closed_loop:
+        raise UsageError("--closed-loop-sensor needs --closed-loop")
+    if switch_loop and args.microphone is not None:
+        raise UsageError("--microphone is for an encoder controller, not --closed-loop-sensor "
+                         "zone-switch")
     cap = _horizontal_cap(args, bell)
     if args.robust and cap is not None:
         raise UsageError("--robust cannot be combined with --max-horizontal or "
@@ -348,7 +361,10 @@ def cmd_optimize(args) -> int:
             base = EstimatorSettings()
             ranges = args.uset.mapping
             prior = tuple(max(ranges.get(p, 0.0), s) for p, s in zip(base.parameters, base.prior))
-            est = EstimatorSettings(sigma_impact=args.microphone or 0.0, prior=prior)
+            switch = {} if not switch_loop else {
+                "sensor": "zone-switch", "switch_noise": base.switch_noise
+                if args.switch_noise is None else args.switch_noise}
+            est = EstimatorSettings(sigma_impact=args.microphone or 0.0, prior=prior, **switch)
             ctl = controller_from_schedule(
                 bell, lr=res.lr, torque=res.torque, target=res.target, schedule=res.schedule,
                 amin=res.settings.amin, amax=res.settings.amax, estimator=est)

@@ -10,12 +10,17 @@ estimated bell lands on that orbit (:mod:`~bellopt.control.replan`),
 lengthening it when the bounds do not allow a landing, and commands the
 plan's first amplitude. Once the plan is used up it keeps trimming (pushes
 near ``T``) until the predicted miss with ``T`` is within tolerance, then
-hands over to ``T``. It sees only encoder data (angle, rate, their times).
+hands over to ``T``. It sees only encoder data (angle, rate, their times), or,
+for a drive without an encoder (``EstimatorSettings.sensor = "zone-switch"``),
+only the times its zone switch opens and closes
+(:mod:`~bellopt.control.switch_fit`); then the whole state of step (3) comes
+from the fitted model run.
 """
 from __future__ import annotations
 
 import math
 import time
+import zlib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,6 +34,7 @@ from ..sim.simulator import LEAN, Simulator
 from .estimator import EstimatorSettings, estimate, model_run
 from .replan import improve_plan
 from .staged import nudge_into_zone, run_staged, table
+from .switch_fit import estimate_from_switch, switch_times
 
 __all__ = [
     "VERSION",
@@ -170,11 +176,14 @@ class ClosedLoopResult:
         return pd.DataFrame(self.pushes)
 
 
-def _observe(est, torque, rows, meas, alpha):
-    """State now: the bell as measured, the clapper from the fitted model run."""
+def _observe(est, torque, rows, meas, alpha, measured: bool = True):
+    """State now: the bell as measured (or, not ``measured``, as the fitted model run
+    has it), the clapper from the fitted model run."""
     if meas.t <= 0.0:
         return np.zeros(4)
     xm = model_run(est, torque, rows, meas.t).x
+    if not measured:
+        return nudge_into_zone(xm, est.bell.motor_zone)
     rel = float(np.clip(xm[1] - xm[0], -alpha + 1e-9, alpha - 1e-9))
     x = np.array([meas.phi1, meas.phi1 + rel, meas.w1, meas.w1 + (xm[3] - xm[2])])
     return nudge_into_zone(x, est.bell.motor_zone) if meas.w1 != 0.0 else x
@@ -183,8 +192,10 @@ def _observe(est, torque, rows, meas, alpha):
 class _Policy:
     """The controller's memory during one launch (estimate, orbit, plan)."""
 
-    def __init__(self, ctl: ClosedLoopLaunch):
+    def __init__(self, ctl: ClosedLoopLaunch, rng=None):
         self.ctl = ctl
+        self.rng = rng
+        self.jitter = np.zeros(0)
         self.z = np.zeros(len(ctl.estimator.parameters))
         self.plan = list(ctl.plan)
         self.orbit = ctl.nominal_orbit()
@@ -202,7 +213,11 @@ class _Policy:
         if k >= min(s.max_pushes, 2 * len(c.plan) + s.max_trim):
             self._record(k, meas, None, np.nan, 0, self.last_est, start)
             return None
-        if k >= s.fit_from:
+        if c.estimator.sensor == "zone-switch":
+            est = self._switch_estimate(k, meas, rows, start)
+            if est.info is not None and est.cost <= s.trust_cost:
+                self.last_fit = est
+        elif k >= s.fit_from:
             est = estimate(c.bell, lr=c.lr, torque=c.torque, settings=c.estimator, rows=rows,
                            sample_t=meas.sample_t, sample_phi1=meas.sample_phi1,
                            sample_w1=meas.sample_w1, z0=self.z, prev=self.last_fit,
@@ -228,11 +243,29 @@ class _Policy:
             self.z, self.orbit = est.z, orbit
         except (OrbitNotFound, ParameterError):
             orbit = self.orbit  # keep the last estimate whose orbit was found
-        x0 = _observe(est, c.torque, rows, meas, c.bell.alpha)
+        x0 = _observe(est, c.torque, rows, meas, c.bell.alpha,
+                      measured=c.estimator.sensor == "encoder")
         amp, miss, n_plan = self._plan(k, est, x0, orbit)
         self.last_est = est
         self._record(k, meas, amp, miss, n_plan, est, start)
         return amp
+
+    def _switch_estimate(self, k, meas, rows, start):
+        """The fit to the switch times so far, each with its own timing noise drawn once."""
+        c, s = self.ctl, self.ctl.settings
+        t, kind = switch_times(meas.events)
+        if len(t) > len(self.jitter):
+            sig = c.estimator.switch_noise
+            more = self.rng.normal(0.0, sig, len(t) - len(self.jitter)) if sig > 0 and \
+                self.rng is not None else np.zeros(len(t) - len(self.jitter))
+            self.jitter = np.r_[self.jitter, more]
+        order = np.argsort(t + self.jitter[:len(t)], kind="stable")
+        n = len(t) if k >= s.fit_from else 0
+        return estimate_from_switch(c.bell, lr=c.lr, torque=c.torque, settings=c.estimator,
+                                    rows=rows, switch_t=(t + self.jitter[:len(t)])[order][:n],
+                                    switch_kind=kind[order][:n], z0=self.z,
+                                    restart=time.perf_counter() < start + 0.4 * s.budget,
+                                    deadline=start + 0.6 * s.budget)
 
     def _record(self, k, meas, amp, miss, n_plan, est, start, held=False):
         now = time.perf_counter()
@@ -316,7 +349,11 @@ class ClosedLoopLaunch:
     symmetric: bool
     estimator: EstimatorSettings = field(default_factory=EstimatorSettings)
     settings: ControllerSettings = field(default_factory=ControllerSettings)
-    name = "closed_loop"
+
+    @property
+    def name(self) -> str:
+        """The launch kind: ``"closed_loop"`` (encoder) or ``"switch_closed_loop"``."""
+        return "switch_closed_loop" if self.estimator.sensor == "zone-switch" else "closed_loop"
 
     def nominal_orbit(self) -> TargetOrbit:
         """The nominal target orbit (Newton-refined from the stored exits)."""
@@ -372,7 +409,9 @@ class ClosedLoopLaunch:
         rate = self.estimator.sample_rate
         sim = Simulator(plant.bell, lr=plant.lr, torque=g * self.torque,
                         sample_t=np.arange(int(t_sample_end * rate) + 1) / rate)
-        policy = _Policy(self)
+        # the switch's timing noise is drawn per plant, the same on every replay of it
+        rng = np.random.default_rng(zlib.crc32(str(getattr(plant, "label", "")).encode()))
+        policy = _Policy(self, rng)
         hear = self.estimator.audible_speed if self.estimator.sigma_impact > 0 else None
         run = run_staged(sim, policy, gain=g, max_pushes=self.settings.max_pushes,
                          audible_speed=hear)

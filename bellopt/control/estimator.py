@@ -29,6 +29,10 @@ __all__ = ["PARAMETERS", "Estimate", "EstimatorSettings", "apply_estimate", "est
 
 #: Parameters the estimator may learn; ``lr`` is absolute (m), the others relative.
 PARAMETERS = ("torque_gain", "D_b", "D_c", "k", "B_b", "lr")
+#: What the estimator can fit to (``EstimatorSettings.sensor``).
+SENSORS = ("encoder", "zone-switch")
+#: Smallest noise level of a switch time in the fit, s (a noiseless simulated switch).
+MIN_SIGMA_SWITCH = 1e-5
 _OPTS = LEAN
 #: Finite-difference step of the fit's Jacobian, in the unknowns' units (prior spreads; rad, rad/s).
 _FD_STEP = 1e-6
@@ -88,6 +92,21 @@ class EstimatorSettings:
     sigma_clapper : tuple of float
         Spread of the clapper's relative angle (rad) and rate (rad/s) at the
         window start around the previous fit's prediction.
+    sensor : str
+        What the drive measures: ``"encoder"`` (default; the samples above) or
+        ``"zone-switch"``: only the times at which the motor zone's switch opens
+        and closes (:mod:`~bellopt.control.switch_fit`). Then the bell's whole
+        state comes from the fitted model run, and the sample settings are unused.
+    sigma_switch : float
+        With ``sensor = "zone-switch"``: the switch times' noise level in the fit, s
+        (each residual is a time difference over it); ``0`` (default): the drive's
+        ``switch_noise``, at least :data:`MIN_SIGMA_SWITCH`.
+    switch_noise : float
+        With ``sensor = "zone-switch"``: the timing noise of the simulated drive's
+        switch in replays, s (standard deviation on every opening and closing,
+        drawn per plant from its label).
+    min_switch_events : int
+        With ``sensor = "zone-switch"``: switch events seen before the first fit.
     """
 
     parameters: tuple = PARAMETERS
@@ -106,6 +125,10 @@ class EstimatorSettings:
     sigma_impact: float = 0.0
     audible_speed: float = 0.05
     max_impact_shift: float = 0.3
+    sensor: str = "encoder"
+    sigma_switch: float = 0.0
+    switch_noise: float = 1e-4
+    min_switch_events: int = 6
 
     def __post_init__(self):
         known = set(PARAMETERS) | {f for f in Bell.__dataclass_fields__ if f != "name"}
@@ -120,8 +143,17 @@ class EstimatorSettings:
         if not (math.isfinite(self.sigma_impact) and self.sigma_impact >= 0):
             raise ParameterError("estimator: sigma_impact must be a time >= 0 s (0: no "
                                  f"microphone), got {self.sigma_impact!r}")
+        if self.sensor not in SENSORS:
+            raise ParameterError(f"estimator: sensor must be one of {', '.join(map(repr, SENSORS))}, "
+                                 f"got {self.sensor!r}")
+        if not (math.isfinite(self.switch_noise) and self.switch_noise >= 0):
+            raise ParameterError(f"estimator: switch_noise must be a time >= 0 s, got "
+                                 f"{self.switch_noise!r}")
         if not 0 < self.forget <= 1:
             raise ParameterError(f"estimator: forget must be in (0, 1], got {self.forget!r}")
+        if not (math.isfinite(self.sigma_switch) and self.sigma_switch >= 0):
+            raise ParameterError(f"estimator: sigma_switch must be a time >= 0 s, got "
+                                 f"{self.sigma_switch!r}")
         for name in ("bound", "sigma_phi", "sigma_w", "sample_rate"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
@@ -136,7 +168,9 @@ class EstimatorSettings:
                 "restart_cost": self.restart_cost, "window": self.window,
                 "forget": self.forget, "sigma_clapper": list(self.sigma_clapper),
                 "sigma_impact": self.sigma_impact, "audible_speed": self.audible_speed,
-                "max_impact_shift": self.max_impact_shift}
+                "max_impact_shift": self.max_impact_shift, "sensor": self.sensor,
+                "sigma_switch": self.sigma_switch, "switch_noise": self.switch_noise,
+                "min_switch_events": self.min_switch_events}
 
     @classmethod
     def from_dict(cls, d: dict) -> EstimatorSettings:

@@ -22,11 +22,11 @@ SENSORS = ("none", "zone-switch", "encoder", "encoder+microphone")
 DEFAULT_SENSOR = "none"
 #: Every launch kind, in the order tables list them.
 LAUNCH_KINDS = ("constant", "quadratic", "energy_pumping", "optimised", "robust_open_loop",
-                "zone_switch", "closed_loop")
+                "zone_switch", "switch_closed_loop", "closed_loop")
 _OPEN_LOOP = LAUNCH_KINDS[:5]
 #: The launch kinds a drive with each sensor can run (an encoder also sees the zone
-#: crossings, so it can run a zone-switch launch).
-ELIGIBLE = {"none": _OPEN_LOOP, "zone-switch": _OPEN_LOOP + ("zone_switch",),
+#: crossings, so it can run the zone-switch launches).
+ELIGIBLE = {"none": _OPEN_LOOP, "zone-switch": _OPEN_LOOP + ("zone_switch", "switch_closed_loop"),
             "encoder": LAUNCH_KINDS, "encoder+microphone": LAUNCH_KINDS}
 
 #: The launch rule, as written in the docs and in ``summary.json``.

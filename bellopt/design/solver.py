@@ -755,24 +755,42 @@ def _extra_launches(problem, lr, T, scheme, nominal, out, say, time_limit):
             path = stem.with_name(stem.name + "_zone_switch.json")
             save_zone_switch(zs, path)
             notes["zone_switch"] = f"{path.relative_to(out)} ({fitted})"
-    if sensor.startswith("encoder"):
-        # lazy: import time (a problem loads only the tasks it runs)
-        from ..control import EstimatorSettings, controller_from_schedule, save_controller
+    # lazy: import time (a problem loads only the tasks it runs)
+    from ..control import EstimatorSettings
 
+    if sensor == "zone-switch":
+        # a drive with only the switch: the closed loop that learns the bell from its times
+        est = EstimatorSettings(sensor="zone-switch", switch_noise=(
+            problem.motor.switch_noise if problem.motor.switch_noise is not None
+            else EstimatorSettings().switch_noise))
+        _add_controller(problem, lr, T, scheme, nominal, amin, amax, est, stem, out, extra,
+                        notes, "switch_closed_loop", "_switch_controller.json")
+    if sensor.startswith("encoder"):
         est = EstimatorSettings(sigma_impact=MICROPHONE_SIGMA if sensor.endswith("microphone")
                                 else 0.0)
-        try:
-            ctl = controller_from_schedule(problem.bell, lr=lr, torque=T, target=scheme,
-                                           schedule=nominal.schedule, amin=amin, amax=amax,
-                                           estimator=est)
-        except ParameterError as exc:
-            notes["closed_loop"] = str(exc)
-        else:
-            path = stem.with_name(stem.name + "_controller.json")
-            save_controller(ctl, path)
-            extra.append(ctl)
-            notes["closed_loop"] = str(path.relative_to(out))
+        _add_controller(problem, lr, T, scheme, nominal, amin, amax, est, stem, out, extra,
+                        notes, "closed_loop", "_controller.json")
     return extra, notes
+
+
+def _add_controller(problem, lr, T, scheme, nominal, amin, amax, est, stem, out, extra, notes,
+                    kind, suffix):
+    """A closed-loop controller with estimator ``est`` around the nominal optimum: written
+    next to the launches and added to ``extra``, or why not in ``notes[kind]``."""
+    # lazy: import time (a problem loads only the tasks it runs)
+    from ..control import controller_from_schedule, save_controller
+
+    try:
+        ctl = controller_from_schedule(problem.bell, lr=lr, torque=T, target=scheme,
+                                       schedule=nominal.schedule, amin=amin, amax=amax,
+                                       estimator=est)
+    except ParameterError as exc:
+        notes[kind] = str(exc)
+        return
+    path = stem.with_name(stem.name + suffix)
+    save_controller(ctl, path)
+    extra.append(ctl)
+    notes[kind] = str(path.relative_to(out))
 
 
 def _launch(problem, lr, T, scheme, cache, time_limit, out, say=lambda m: None):
@@ -891,6 +909,8 @@ def _extra_kinds(problem) -> tuple:
         kinds.append("robust_open_loop")
     if problem.motor.sensor != "none":
         kinds.append("zone_switch")
+    if problem.motor.sensor == "zone-switch":
+        kinds.append("switch_closed_loop")
     if problem.motor.sensor.startswith("encoder"):
         kinds.append("closed_loop" + ("+microphone" if problem.motor.sensor.endswith(
             "microphone") else ""))

@@ -27,9 +27,10 @@ DESIGN_COLUMNS = ("lr", "torque", "scheme", "scheme_2min", "scheme_settled",
 #: orbit, the scheme each launch lands on (nominal bell), why the launch is recommended,
 #: and the design ranking.
 LAUNCH_COLUMNS = ("transient_energy_pumping", "transient_robust_open_loop",
-                  "transient_zone_switch", "transient_closed_loop", "worst_constant",
-                  "worst_quadratic", "worst_energy_pumping", "worst_optimised",
-                  "worst_robust_open_loop", "worst_zone_switch", "worst_closed_loop",
+                  "transient_zone_switch", "transient_switch_closed_loop", "transient_closed_loop",
+                  "worst_constant", "worst_quadratic", "worst_energy_pumping", "worst_optimised",
+                  "worst_robust_open_loop", "worst_zone_switch", "worst_switch_closed_loop",
+                  "worst_closed_loop",
                   "plants_without_target_orbit", "launch_schemes", "recommended_why")
 RANKING_COLUMNS = ("meets_limits", "pareto", "design_score", "recommended_design")
 DESIGN_COLUMNS = DESIGN_COLUMNS + LAUNCH_COLUMNS + RANKING_COLUMNS

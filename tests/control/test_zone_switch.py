@@ -200,7 +200,7 @@ def test_optimize_writes_the_zone_switch_launch_for_a_noisy_switch(falling_1, tm
     # the options need --zone-switch
     assert main(["optimize", "--lr", "-0.05", "--torque", "200", "--switch-noise", "1e-3",
                  "--out", str(tmp_path / "x")]) == 2
-    assert "need --zone-switch" in capsys.readouterr().err
+    assert "needs --zone-switch" in capsys.readouterr().err
 
 
 @pytest.mark.slow

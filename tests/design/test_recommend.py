@@ -206,7 +206,8 @@ def test_shipped_tables_recommend_the_worst_case_best(folder):
         worst = row[f"worst_{rec}"]
         assert worst == row["transient_worst"]
         for k in LAUNCH_KINDS:
-            other = row[f"worst_{k}"]
+            # a kind newer than the table has no column there: it was not evaluated
+            other = row.get(f"worst_{k}", math.nan)
             if k in eligible and not (isinstance(other, float) and math.isnan(other)):
                 assert worst <= other, (folder.name, row["lr"], row["torque"], rec, k)
                 checked += 1
