@@ -1,6 +1,8 @@
 """Figure of a closed-loop launch (consumes a :class:`ClosedLoopResult`)."""
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 
 __all__ = ["plot_closed_loop", "plot_zone_switch"]
@@ -32,7 +34,8 @@ def plot_closed_loop(res, controller, parameters=None):
     for a, b, amp in rows:
         ax1.plot([a, b], [amp, amp], color="C0")
     ax1.set_ylabel("received amplitude, N m")
-    ax1.set_title(f"{res.label}: {res.message}", fontsize=9)
+    # wrapped: a long label and message ran off the figure's edge
+    ax1.set_title(textwrap.fill(f"{res.label}: {res.message}", 110), fontsize=9)
     ex = res.run.events.select("zone_exit").window(0.0, t_end)
     ax2.plot(ex.t, np.abs(ex.x_before[:, 2]), ".", ms=4, label="bell |w1| at zone exits")
     if np.isfinite(res.transient_time):
@@ -52,9 +55,9 @@ def plot_closed_loop(res, controller, parameters=None):
         ax3.plot(ts, v, ".-", ms=3, label=name)
     ax3.set_ylabel("estimate - nominal, prior spreads")
     if parameters:
-        ax3.set_title("assumed -> learnt (true): " + "; ".join(
+        ax3.set_title(textwrap.fill("assumed -> learnt (true): " + "; ".join(
             f"{k} {v['assumed']:.4g} -> {v['learnt']:.4g} ({v['true']:.4g})"
-            for k, v in parameters.items()), fontsize=7)
+            for k, v in parameters.items()), 130), fontsize=7)
     ax3.set_xlabel("t, s")
     ax3.legend(fontsize=7, ncol=3)
     ax3.set_xlim(0, t_end)
@@ -83,7 +86,7 @@ def plot_zone_switch(res):
     for a, b, amp in rows:
         ax1.plot([a, min(b, t_end)], [amp, amp], color="C0")
     ax1.set_ylabel("commanded amplitude, N m")
-    ax1.set_title(f"{res.label}: {res.message}", fontsize=9)
+    ax1.set_title(textwrap.fill(f"{res.label}: {res.message}", 110), fontsize=9)
     p = [q for q in res.pushes if np.isfinite(q["tau"])]
     ax2.plot([q["t"] for q in p], [q["tau"] for q in p], ".", ms=4,
              label="measured crossing time (with the switch noise)")
