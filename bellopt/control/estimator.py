@@ -315,17 +315,21 @@ def _start(e: Estimate, win, c) -> Estimate:
     return replace(e, t0=win.t0, x0=np.array([win.phi1, win.phi1 + c[0], win.w1, win.w1 + c[1]]))
 
 
+def nearest_offset(model_t, t) -> np.ndarray:
+    """Signed time from each of ``t`` to the nearest of the sorted, non-empty ``model_t``, s."""
+    i = np.searchsorted(model_t, t)
+    before = model_t[np.clip(i - 1, 0, len(model_t) - 1)] - t
+    after = model_t[np.clip(i, 0, len(model_t) - 1)] - t
+    return np.where(np.abs(before) <= np.abs(after), before, after)
+
+
 def _impact_residual(run, t0, heard, settings):
     """Signed time from each heard impact to the model's nearest heard one, in noise units."""
     cap = settings.max_impact_shift
     model = audible(run.impacts, settings.audible_speed) + t0
     if not len(model):
         return np.full(len(heard), cap / settings.sigma_impact)
-    i = np.searchsorted(model, heard)
-    before = model[np.clip(i - 1, 0, len(model) - 1)] - heard
-    after = model[np.clip(i, 0, len(model) - 1)] - heard
-    d = np.where(np.abs(before) <= np.abs(after), before, after)
-    return np.clip(d, -cap, cap) / settings.sigma_impact
+    return np.clip(nearest_offset(model, heard), -cap, cap) / settings.sigma_impact
 
 
 def _residual(p, bell, lr, torque, settings, rows, st, sphi, sw, win=None, heard=()):

@@ -31,6 +31,7 @@ from .estimator import (
     _OutOfTime,
     apply_estimate,
     model_run,
+    nearest_offset,
 )
 
 __all__ = ["SWITCH_KINDS", "estimate_from_switch", "switch_sigma", "switch_times"]
@@ -53,14 +54,6 @@ def switch_times(events) -> tuple[np.ndarray, np.ndarray]:
     """
     ev = events.select(*SWITCH_KINDS)
     return np.asarray(ev.t, float), (np.asarray(ev.kind) == EVENT_CODE["zone_exit"]).astype(int)
-
-
-def _nearest(model_t, t):
-    """Signed time from each of ``t`` to the nearest of the sorted ``model_t``."""
-    i = np.searchsorted(model_t, t)
-    before = model_t[np.clip(i - 1, 0, len(model_t) - 1)] - t
-    after = model_t[np.clip(i, 0, len(model_t) - 1)] - t
-    return np.where(np.abs(before) <= np.abs(after), before, after)
 
 
 def switch_sigma(settings: EstimatorSettings) -> float:
@@ -95,7 +88,7 @@ def _residual(z, bell, lr, torque, settings, rows, t, kind):
     for k in (0, 1):
         own = mt[mk == k]
         if len(own):
-            d[kind == k] = _nearest(own, t[kind == k])
+            d[kind == k] = nearest_offset(own, t[kind == k])
     return np.r_[np.clip(d, -cap, cap) / switch_sigma(settings), z]
 
 
