@@ -76,10 +76,16 @@ def test_the_switch_closed_loop_reaches_a_plant_the_zone_switch_law_misses(doubl
     res = ctl.run(plant, t_end=900.0)
     assert res.status == "ok" and res.scheme_settled == "double_kiss", res.message
     assert res.transient_time < 60.0
-    # the controller file keeps what the drive senses
+    # the controller file keeps what the drive senses, and bellopt launch runs it
     save_controller(ctl, tmp_path / "c.json")
     back = load_controller(tmp_path / "c.json")
     assert back.estimator.sensor == "zone-switch" and back.name == "switch_closed_loop"
+    from bellopt.cli import main
+
+    assert main(["launch", str(tmp_path / "c.json"), "--torque-gain", "0.97", "--duration",
+                 "300", "--out", str(tmp_path / "run")]) == 0
+    rep = json.loads((tmp_path / "run" / "report.json").read_text())
+    assert rep["status"] == "ok" and rep["scheme_settled"] == "double_kiss", rep["message"]
 
 
 def test_settings_refuse_an_unknown_sensor_and_a_negative_noise():
