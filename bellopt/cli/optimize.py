@@ -306,13 +306,8 @@ def _robust_line(rob) -> str:
             f"{'robust' if rob.robust else 'not robust'} ({rob.reason})")
 
 
-def cmd_optimize(args) -> int:
-    # lazy: import time (a command loads only what it runs)
-    from ..optimize import optimize_launch
-
-    bell = _bell(args)
-    if args.robust and args.free_lr:
-        raise UsageError("--robust and --free-lr cannot be combined")
+def _check_sensor_options(args) -> None:
+    """The closed-loop and zone-switch options that only make sense together."""
     if args.microphone is not None and not (args.closed_loop and args.microphone > 0):
         raise UsageError("--microphone needs --closed-loop and a timing noise > 0 s, got "
                          f"{args.microphone:g}")
@@ -326,6 +321,40 @@ def cmd_optimize(args) -> int:
     if switch_loop and args.microphone is not None:
         raise UsageError("--microphone is for an encoder controller, not --closed-loop-sensor "
                          "zone-switch")
+
+
+def _controller(args, res, bell):
+    """The closed-loop controller around the validated launch ``res`` (``--closed-loop``)."""
+    # lazy: import time (a command loads only what it runs)
+    from ..control import EstimatorSettings, controller_from_schedule
+
+    _progress.note("closed-loop controller: building it from the launch")
+    # The estimator's prior spreads: the uncertainty set's ranges where they are
+    # wider than the default spreads, never narrower. An identification's
+    # intervals hold only if its held parameters were right: a controller
+    # started from a bell identified with k held 30 % low (D_c 50 % high, its
+    # interval +-0.4 %) refused the true bell with those spreads, and launched it
+    # in 31.57 s (optimum 31.56 s) with the defaults, learning D_c to 1 %.
+    base = EstimatorSettings()
+    ranges = args.uset.mapping
+    prior = tuple(max(ranges.get(p, 0.0), s) for p, s in zip(base.parameters, base.prior))
+    switch = {} if args.closed_loop_sensor != "zone-switch" else {
+        "sensor": "zone-switch", "switch_noise": base.switch_noise
+        if args.switch_noise is None else args.switch_noise}
+    est = EstimatorSettings(sigma_impact=args.microphone or 0.0, prior=prior, **switch)
+    return controller_from_schedule(
+        bell, lr=res.lr, torque=res.torque, target=res.target, schedule=res.schedule,
+        amin=res.settings.amin, amax=res.settings.amax, estimator=est)
+
+
+def cmd_optimize(args) -> int:
+    # lazy: import time (a command loads only what it runs)
+    from ..optimize import optimize_launch
+
+    bell = _bell(args)
+    if args.robust and args.free_lr:
+        raise UsageError("--robust and --free-lr cannot be combined")
+    _check_sensor_options(args)
     cap = _horizontal_cap(args, bell)
     if args.robust and cap is not None:
         raise UsageError("--robust cannot be combined with --max-horizontal or "
@@ -349,25 +378,9 @@ def cmd_optimize(args) -> int:
         files["controller.json"] = None
         if res.schedule is not None:
             # lazy: import time (a command loads only what it runs)
-            from ..control import EstimatorSettings, controller_from_schedule, save_controller
+            from ..control import save_controller
 
-            _progress.note("closed-loop controller: building it from the launch")
-            # The estimator's prior spreads: the uncertainty set's ranges where they are
-            # wider than the default spreads, never narrower. An identification's
-            # intervals hold only if its held parameters were right: a controller
-            # started from a bell identified with k held 30 % low (D_c 50 % high, its
-            # interval +-0.4 %) refused the true bell with those spreads, and launched it
-            # in 31.57 s (optimum 31.56 s) with the defaults, learning D_c to 1 %.
-            base = EstimatorSettings()
-            ranges = args.uset.mapping
-            prior = tuple(max(ranges.get(p, 0.0), s) for p, s in zip(base.parameters, base.prior))
-            switch = {} if not switch_loop else {
-                "sensor": "zone-switch", "switch_noise": base.switch_noise
-                if args.switch_noise is None else args.switch_noise}
-            est = EstimatorSettings(sigma_impact=args.microphone or 0.0, prior=prior, **switch)
-            ctl = controller_from_schedule(
-                bell, lr=res.lr, torque=res.torque, target=res.target, schedule=res.schedule,
-                amin=res.settings.amin, amax=res.settings.amax, estimator=est)
+            ctl = _controller(args, res, bell)
             files["controller.json"] = lambda path: save_controller(ctl, path)
             wrote_ctl = True
     _write_files(out, files)
@@ -375,21 +388,26 @@ def cmd_optimize(args) -> int:
     if args.json:
         _print_json(res.to_dict())
     else:
-        print(_summary(res))
-        if res.schedule is not None and res.validation is not None:
-            print(f"replay: {_replay(out / 'schedule.csv', res, args.bell)}  "
-                  f"(settled: {res.validation.scheme_settled})")
-        print(f"wrote {out}/report.json, {out}/launch.png"
-              + (f", {out}/schedule.csv" if res.schedule is not None else "")
-              + (f", {out}/controller.json" if wrote_ctl else "")
-              + (f", {out}/zone_switch.json" if wrote_zs else ""))
-        if args.closed_loop and not wrote_ctl:
-            print("no controller.json: there is no validated launch to start from")
-        if wrote_zs:
-            print(f"zone-switch launch: {wrote_zs}")
-        elif args.zone_switch:
-            print("no zone_switch.json: there is no validated launch to start from")
+        _print_optimize(args, out, res, wrote_ctl, wrote_zs)
     return EXIT_OK if res.ok else EXIT_INCOMPLETE
+
+
+def _print_optimize(args, out, res, wrote_ctl, wrote_zs) -> None:
+    """``optimize``'s summary on the terminal: the launch, its replay and the files."""
+    print(_summary(res))
+    if res.schedule is not None and res.validation is not None:
+        print(f"replay: {_replay(out / 'schedule.csv', res, args.bell)}  "
+              f"(settled: {res.validation.scheme_settled})")
+    print(f"wrote {out}/report.json, {out}/launch.png"
+          + (f", {out}/schedule.csv" if res.schedule is not None else "")
+          + (f", {out}/controller.json" if wrote_ctl else "")
+          + (f", {out}/zone_switch.json" if wrote_zs else ""))
+    if args.closed_loop and not wrote_ctl:
+        print("no controller.json: there is no validated launch to start from")
+    if wrote_zs:
+        print(f"zone-switch launch: {wrote_zs}")
+    elif args.zone_switch:
+        print("no zone_switch.json: there is no validated launch to start from")
 
 
 def _replay(schedule_csv: Path, res, bell_path) -> str:
