@@ -67,8 +67,11 @@ REPLAY_TOL = 1e-3
 #: Guess variants tried per pass count: the energy-pumping launch alone (0), or
 #: ending with this many periods of the target orbit's own phase sequence.
 GUESS_TAILS = (0, 1, 2, 3)
-#: Step of the upward search over the number of passes.
-SEARCH_STEP = 2
+#: Step of the upward search over the number of passes. One: on a flying clapper
+#: (``l_r`` -0.96 m, ``T`` 575 N m) the 18-22 pass solutions replay 0.006-0.06 off
+#: the orbit, and a search in steps of two from 16 never met the 17 passes that land
+#: (it ran out of its 60 s at 22; in steps of one it finds them in 4 solves, 11 s).
+SEARCH_STEP = 1
 #: Where the quick search starts, above the energy-pumping launch's pass count: on the
 #: eleven launches of the shipped results that count itself never solved and the fewest
 #: passes were 1, 2 or 4 above it. The thorough search, if needed, starts at the count;
