@@ -76,6 +76,7 @@ class _State:
     child_flag = None  # in a supervised child: the byte shared with the parent
     stopping = False  # an Interrupted was raised: ignore repeated signals
     before_reporting = None  # the handlers that reporting() replaced, restored by reported()
+    recheck = False  # inside handling(): SIGALRM raises a signal the compiler kept (_recheck)
 
 
 _state = _State()
@@ -94,6 +95,11 @@ def _in_compiler(frame) -> bool:
     return False
 
 
+#: Seconds between the looks at a signal recorded inside the compiler (SIGALRM).
+_RECHECK = 0.05
+_CAN_RECHECK = hasattr(signal, "setitimer") and hasattr(signal, "SIGALRM")
+
+
 def _raising_handler(signum, frame):
     if _state.stopping:  # a repeat (Ctrl-C reaches the group, and the parent forwards it)
         return
@@ -102,8 +108,22 @@ def _raising_handler(signum, frame):
         _state.signum = None
         _state.stopping = True
         raise Interrupted(signum)
-    # inside native code or the compiler: recorded; raised when the block ends, or (in the
-    # compiler) the supervising parent stops the process after its grace period
+    # inside native code: recorded, raised when the block ends. Inside the compiler:
+    # recorded, and raised as soon as the compiler returns (_recheck); a compilation
+    # that outlasts the grace period is stopped by the supervising parent. Without the
+    # recheck a compilation that ended within it let the command run to its end.
+    if not _state.quiet and _state.recheck:
+        signal.setitimer(signal.ITIMER_REAL, _RECHECK)
+
+
+def _recheck(signum, frame):
+    """SIGALRM: raise a signal recorded inside the compiler once the compiler returned."""
+    if _state.signum is None or _state.stopping or _state.quiet:
+        return  # nothing pending, already stopping, or a block that raises it at its end
+    if _in_compiler(frame):
+        signal.setitimer(signal.ITIMER_REAL, _RECHECK)
+        return
+    check()
 
 
 def _main_thread() -> bool:
@@ -121,9 +141,16 @@ def handling():
     _state.stopping = False
     for s in _SIGNALS:
         signal.signal(s, _raising_handler)
+    # the recheck's SIGALRM only where nobody else uses it
+    _state.recheck = _CAN_RECHECK and signal.getsignal(signal.SIGALRM) == signal.SIG_DFL
+    if _state.recheck:
+        old[signal.SIGALRM] = signal.signal(signal.SIGALRM, _recheck)
     try:
         yield
     finally:
+        if _state.recheck:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            _state.recheck = False
         for s, h in old.items():
             signal.signal(s, h)
 

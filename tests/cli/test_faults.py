@@ -475,6 +475,30 @@ def test_a_signal_inside_the_compiler_is_recorded_not_raised():
         _interrupt._state.signum, _interrupt._state.stopping, _interrupt._state.quiet = before
 
 
+def test_a_signal_kept_by_the_compiler_is_raised_once_it_returns():
+    """A signal that comes while numba compiles is kept (above); once the compiler returns
+    it is raised within a fraction of a second, so a compilation that ends within the
+    parent's grace period no longer lets the command run on to its end."""
+    from bellopt import _interrupt
+
+    scope = {}
+    exec(compile("import os, signal, time\n"
+                 "def compiling(seconds):\n"
+                 "    os.kill(os.getpid(), signal.SIGINT)\n"
+                 "    end = time.perf_counter() + seconds\n"
+                 "    while time.perf_counter() < end:\n"
+                 "        pass\n", "/site/numba/core/fake.py", "exec"), scope)
+    with _interrupt.handling():
+        scope["compiling"](0.3)  # the signal comes inside: kept, not raised there
+        assert _interrupt.pending() == signal.SIGINT
+        t0 = time.perf_counter()
+        with pytest.raises(_interrupt.Interrupted):
+            while time.perf_counter() < t0 + 5.0:  # the command's own work after compiling
+                pass
+        assert time.perf_counter() - t0 < 0.5
+    assert signal.getsignal(signal.SIGALRM) == signal.SIG_DFL  # handling() put it back
+
+
 _SIGNAL_AT_FORK = []
 
 
