@@ -35,7 +35,7 @@ import time
 
 from . import _progress
 
-__all__ = ["Interrupted", "handling", "native", "pending", "check", "worker_init",
+__all__ = ["Interrupted", "handling", "native", "pending", "check", "swallowed", "worker_init",
            "stop_pool", "ipopt_callback", "deferred", "supervise", "reported", "GRACE"]
 
 #: Seconds a supervised command has to stop by itself after a signal before its
@@ -77,6 +77,7 @@ class _State:
     stopping = False  # an Interrupted was raised: ignore repeated signals
     before_reporting = None  # the handlers that reporting() replaced, restored by reported()
     recheck = False  # inside handling(): SIGALRM raises a signal the compiler kept (_recheck)
+    raised = None  # the signal of the last Interrupted raised inside handling()
 
 
 _state = _State()
@@ -107,6 +108,7 @@ def _raising_handler(signum, frame):
     if not _state.quiet and not _in_compiler(frame):
         _state.signum = None
         _state.stopping = True
+        _state.raised = signum
         raise Interrupted(signum)
     # inside native code: recorded, raised when the block ends. Inside the compiler:
     # recorded, and raised as soon as the compiler returns (_recheck); a compilation
@@ -139,6 +141,7 @@ def handling():
     old = {s: signal.getsignal(s) for s in _SIGNALS}
     _state.signum = None
     _state.stopping = False
+    _state.raised = None
     for s in _SIGNALS:
         signal.signal(s, _raising_handler)
     # the recheck's SIGALRM only where nobody else uses it
@@ -166,7 +169,16 @@ def check() -> None:
     if s is not None:
         _state.signum = None
         _state.stopping = True
+        _state.raised = s
         raise Interrupted(s)
+
+
+def swallowed() -> int | None:
+    """The signal of an :class:`Interrupted` raised inside :func:`handling` although the
+    block went on: something between the handler and the command caught it (CasADi turns
+    an exception raised inside one of its calls into an ordinary error, which a caller may
+    take for a failed step). The command must still stop; None if nothing was raised."""
+    return _state.raised
 
 
 @contextlib.contextmanager

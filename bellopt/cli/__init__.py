@@ -108,7 +108,12 @@ def _main(argv) -> int:
             args = parser.parse_args(argv)
             quiet = getattr(args, "quiet", False) or getattr(args, "json", False)
             with _progress.showing(None if not quiet else False):
-                return args.func(args)
+                code = args.func(args)
+            # a Ctrl-C that a library turned into an ordinary error, taken for a failure
+            # by the code that called it: the run went on, but it was asked to stop
+            if _interrupt.swallowed() is not None:
+                raise _interrupt.Interrupted(_interrupt.swallowed())
+            return code
     except _interrupt.Interrupted as exc:
         return _interrupted(exc, args, argv)
     except SystemExit as exc:  # --help, --version

@@ -551,3 +551,33 @@ def test_an_interrupt_wrapped_by_python_is_reported_as_one(monkeypatch, capsys, 
     assert cli._main(["compare-launch"]) == 130
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("bellopt: interrupted (SIGINT)"), err
+
+
+def test_an_interrupt_taken_for_a_failed_step_still_stops_the_command(monkeypatch, capsys):
+    """CasADi turns an exception raised inside one of its calls (the handler's Interrupted)
+    into an ordinary error, which a caller may take for a failed step and go on: the
+    command must still end as interrupted, with one line, not exit 0."""
+    import argparse
+    import types
+
+    import bellopt.cli as cli
+
+    def func(args):
+        try:
+            try:
+                os.kill(os.getpid(), signal.SIGINT)  # the handler raises here
+                time.sleep(2.0)
+            except KeyboardInterrupt:
+                raise RuntimeError("Error in Function::call for 'F'") from None
+        except RuntimeError:
+            pass  # a failed step: the caller goes on and finishes
+        return 0
+
+    class P(argparse.ArgumentParser):
+        def parse_args(self, argv=None, namespace=None):
+            return types.SimpleNamespace(func=func, quiet=True)
+
+    monkeypatch.setattr(cli, "build_parser", lambda: P())
+    assert cli._main(["continue"]) == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("bellopt: interrupted (SIGINT)"), err
