@@ -4,7 +4,7 @@ Imported first by the package. Only when the process is the ``bellopt``
 program (``bellopt ...`` or ``python -m bellopt``):
 
 * Ctrl-C while it is still importing: where SIGINT / SIGTERM still have their
-  default handlers, a signal received before the command starts ends the process
+  default handlers (or are ignored), a signal received before the command starts ends the process
   at once with the one line every interrupted command prints (nothing has been
   written yet). :func:`bellopt._interrupt.handling` replaces these handlers when
   the command starts.
@@ -60,9 +60,12 @@ if _is_program():
     for _var in BLAS_THREADS:
         os.environ.setdefault(_var, "1")
     try:
-        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        # an ignored signal too (inherited from the process that started this one): the
+        # command's own handlers take both signals once it runs, so ignoring them only
+        # while it starts would lose a signal sent then, and the run would go on to its end
+        if signal.getsignal(signal.SIGINT) in (signal.default_int_handler, signal.SIG_IGN):
             signal.signal(signal.SIGINT, _stop)
-        if signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
+        if signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, signal.SIG_IGN):
             signal.signal(signal.SIGTERM, _stop)
     except ValueError:  # not the main thread
         pass

@@ -581,3 +581,18 @@ def test_an_interrupt_taken_for_a_failed_step_still_stops_the_command(monkeypatc
     assert cli._main(["continue"]) == 130
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("bellopt: interrupted (SIGINT)"), err
+
+
+def test_a_signal_while_starting_stops_the_run_even_where_it_was_ignored(tmp_path):
+    """A process started with SIGINT ignored (a background job of a script; a test runner's
+    worker) used to ignore it only until the command's handlers came: a signal sent while
+    it started was lost and the run went on to its end with exit 0."""
+    p = subprocess.Popen([sys.executable, "-m", "bellopt", "continue", "--to", "260",
+                          "--no-check", "--out", str(tmp_path / "c")], cwd=tmp_path, env=_env(),
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    time.sleep(0.3)  # still importing
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert err.strip().startswith("bellopt: interrupted (SIGINT)"), err
