@@ -73,9 +73,9 @@ def main(argv=None) -> int:
         for kv in filter(None, args.set.split(",")):
             k, v = kv.split("=")
             extra[k.strip()] = type(getattr(ZoneSwitchLaunch, k.strip()))(float(v))
+        optimum_schedule = PiecewiseConstant.from_csv(d / "schedule.csv")
         zs = zone_switch_from_schedule(pb["bell"], lr=pb["lr"], torque=pb["torque"],
-                                       target=rep["target"],
-                                       schedule=PiecewiseConstant.from_csv(d / "schedule.csv"),
+                                       target=rep["target"], schedule=optimum_schedule,
                                        amin=rep["settings"]["amin"],
                                        amax=rep["settings"]["amax"], **extra)
         corners = sample_plants(uset, pb["bell"], pb["lr"], n=8)
@@ -85,7 +85,7 @@ def main(argv=None) -> int:
         quad = OpenLoopLaunch("quadratic", QuadraticLaunch(), lr=pb["lr"])
         ctl = controller_from_schedule(
             pb["bell"], lr=pb["lr"], torque=pb["torque"], target=rep["target"],
-            schedule=PiecewiseConstant.from_csv(d / "schedule.csv"), amin=rep["settings"]["amin"],
+            schedule=optimum_schedule, amin=rep["settings"]["amin"],
             amax=rep["settings"]["amax"], estimator=EstimatorSettings(
                 sensor="zone-switch", switch_noise=zs.timing_noise))
         t1 = time.perf_counter()

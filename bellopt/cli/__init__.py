@@ -111,8 +111,9 @@ def _main(argv) -> int:
                 code = args.func(args)
             # a Ctrl-C that a library turned into an ordinary error, taken for a failure
             # by the code that called it: the run went on, but it was asked to stop
-            if _interrupt.swallowed() is not None:
-                raise _interrupt.Interrupted(_interrupt.swallowed())
+            signum = _interrupt.swallowed()
+            if signum is not None:
+                raise _interrupt.Interrupted(signum)
             return code
     except _interrupt.Interrupted as exc:
         return _interrupted(exc, args, argv)

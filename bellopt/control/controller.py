@@ -259,10 +259,11 @@ class _Policy:
             more = self.rng.normal(0.0, sig, len(t) - len(self.jitter)) if sig > 0 and \
                 self.rng is not None else np.zeros(len(t) - len(self.jitter))
             self.jitter = np.r_[self.jitter, more]
-        order = np.argsort(t + self.jitter[:len(t)], kind="stable")
+        seen = t + self.jitter[:len(t)]
+        order = np.argsort(seen, kind="stable")
         n = len(t) if k >= s.fit_from else 0
         return estimate_from_switch(c.bell, lr=c.lr, torque=c.torque, settings=c.estimator,
-                                    rows=rows, switch_t=(t + self.jitter[:len(t)])[order][:n],
+                                    rows=rows, switch_t=seen[order][:n],
                                     switch_kind=kind[order][:n], z0=self.z,
                                     restart=time.perf_counter() < start + 0.4 * s.budget,
                                     deadline=start + 0.6 * s.budget)

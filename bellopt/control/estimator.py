@@ -315,6 +315,22 @@ def _start(e: Estimate, win, c) -> Estimate:
     return replace(e, t0=win.t0, x0=np.array([win.phi1, win.phi1 + c[0], win.w1, win.w1 + c[1]]))
 
 
+def forward_jacobian(fun, p, r0, hi) -> np.ndarray:
+    """Forward differences of ``fun`` at ``p`` (where it is ``r0``) with an absolute step of
+    :data:`_FD_STEP`, backward where the step would cross the upper bound ``hi``.
+
+    scipy's ``diff_step`` is relative to ``|p|``, and the offsets sit near 0 (at
+    nominal), where a relative step vanishes (a start at ``z = 1e-20`` froze the fit).
+    """
+    J = np.empty((len(r0), len(p)))
+    for i in range(len(p)):
+        q = np.array(p, float)
+        h = _FD_STEP if q[i] + _FD_STEP <= hi[i] else -_FD_STEP
+        q[i] += h
+        J[:, i] = (fun(q) - r0) / h
+    return J
+
+
 def nearest_offset(model_t, t) -> np.ndarray:
     """Signed time from each of ``t`` to the nearest of the sorted, non-empty ``model_t``, s."""
     i = np.searchsorted(model_t, t)
@@ -473,16 +489,8 @@ class _Fit:
             return r
 
         def jac(p):
-            # Forward differences with an absolute step: scipy's ``diff_step``
-            # is relative to |p|, and the offsets sit near 0 (at nominal), where
-            # a relative step vanishes (a start at z = 1e-20 froze the fit).
             r0 = last[1] if last[0] is not None and np.array_equal(last[0], p) else fun(p)
-            J = np.empty((len(r0), len(p)))
-            for i in range(len(p)):
-                q = np.array(p, float)
-                h = _FD_STEP if q[i] + _FD_STEP <= hi[i] else -_FD_STEP
-                q[i] += h
-                J[:, i] = (fun(q) - r0) / h
+            J = forward_jacobian(fun, p, r0, hi)
             last[:] = [np.array(p, float), r0]
             return J
 

@@ -23,13 +23,13 @@ from scipy.optimize import least_squares
 from ..params import ParameterError
 from ..sim.events import EVENT_CODE
 from .estimator import (
-    _FD_STEP,
     MIN_SIGMA_SWITCH,
     Estimate,
     EstimatorSettings,
     _information,
     _OutOfTime,
     apply_estimate,
+    forward_jacobian,
     model_run,
     nearest_offset,
 )
@@ -136,6 +136,7 @@ def estimate_from_switch(bell, *, lr: float, torque: float, settings: EstimatorS
     args = (bell, lr, torque, settings, rows, t, kind)
     lo, hi = np.full(npar, -settings.bound), np.full(npar, settings.bound)
     best = {"cost": math.inf, "z": z0, "info": None, "late": False, "run_cost": math.inf}
+    last = [None, None]  # the last point evaluated and its residuals
 
     def fun(z):
         if time.perf_counter() > deadline:
@@ -145,18 +146,13 @@ def estimate_from_switch(bell, *, lr: float, torque: float, settings: EstimatorS
         cost = 0.5 * float(r @ r)
         if cost < best["cost"]:
             best.update(cost=cost, z=np.array(z, float))
+        last[:] = [np.array(z, float), r]
         return r
 
     def jac(z):
-        # absolute forward steps, as the encoder's estimator (the offsets sit near 0)
-        r0 = fun(z)
-        J = np.empty((len(r0), npar))
-        for i in range(npar):
-            q = np.array(z, float)
-            h = _FD_STEP if q[i] + _FD_STEP <= hi[i] else -_FD_STEP
-            q[i] += h
-            J[:, i] = (fun(q) - r0) / h
-        return J
+        # least_squares asks for the Jacobian where it has just evaluated the residuals
+        r0 = last[1] if last[0] is not None and np.array_equal(last[0], z) else fun(z)
+        return forward_jacobian(fun, z, r0, hi)
 
     warm = bool(np.any(z0 != 0))
     starts = [(z0, settings.max_nfev_warm if warm else settings.max_nfev)]
