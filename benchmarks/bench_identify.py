@@ -8,9 +8,13 @@ by the simulator from the true bell:
 - ``encoder drive``: a constant-drive start from rest (delivered torque 0.95
   of the commanded), 90 s at 100 Hz, angle quantised to 0.1 deg, strikes with a
   7 ms timing jitter (each trial's sampling clock offset at random within one
-  sample, so that the quantisation errors differ between trials);
+  sample, so that the quantisation errors differ between trials); the encoder is
+  mounted anywhere on the axle and zeroed with the bell at rest to its nearest
+  count, so its 0 is off the rest by up to half a count (each trial's at random;
+  ``--sensor-zero rest`` puts it exactly at rest, on a count's centre);
 - ``video drive``: the same start, 25 fps, 0.75 deg Gaussian noise, three
-  2-second gaps, strikes with 7 ms jitter;
+  2-second gaps, strikes with 7 ms jitter, the camera's level off the bell's rest
+  by up to 0.5 deg;
 - ``encoder swing-down``: motor off, the bell released from rest at 45 deg with
   the clapper free, 60 s at 100 Hz, 0.1 deg quantisation, strikes 7 ms;
 - ``video swing-down``: the same, 30 fps, 1 deg noise, gaps, strikes 7 ms.
@@ -86,6 +90,7 @@ CASES = {
 }
 FIT = {True: ("torque_gain", "D_b", "B_b", "D_c", "k"), False: ("D_b", "B_b", "D_c", "k")}
 JITTER = 0.007
+VIDEO_ZERO = 0.5  # deg: the most a camera's level is off the bell's rest
 
 
 def _truth_run(bell, T, case, phase=0.0):
@@ -103,8 +108,18 @@ def _truth_run(bell, T, case, phase=0.0):
     return t, ang, audible(res.impacts, 0.05), x0
 
 
-def _noisy(t, ang, heard, case, rng):
-    deg = np.degrees(ang)
+def _zero(case, zrng, how: str) -> float:
+    """The sensor's reading of the bell at rest, deg: an encoder mounted anywhere and
+    zeroed at rest to its nearest count is off by up to half a count; a camera's level
+    by up to ``VIDEO_ZERO``. ``how="rest"``: exactly 0, on a count's centre."""
+    if how == "rest":
+        return 0.0
+    half = case["quant"] / 2 if case["quant"] else VIDEO_ZERO
+    return float(zrng.uniform(-half, half))
+
+
+def _noisy(t, ang, heard, case, rng, zero=0.0):
+    deg = np.degrees(ang) + zero
     if case["noise"]:
         deg = deg + rng.normal(0.0, case["noise"], len(deg))
     if case["quant"]:
@@ -209,6 +224,10 @@ def main(argv=None):
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--intervals", default=IdentifyOptions().intervals, choices=INTERVAL_KINDS,
                     help="the intervals identify reports (their coverage is the table's)")
+    ap.add_argument("--sensor-zero", choices=("random", "rest"), default="random",
+                    help="where the sensor's 0 sits: off the bell's rest at random within "
+                         "half an encoder count or a camera's level (default), or exactly at "
+                         "rest on a count's centre")
     ap.add_argument("--launch", action="store_true",
                     help="also optimise a launch for each case's first identified bell and run "
                          "it on the true bell, against the true bell's own optimum")
@@ -231,13 +250,15 @@ def main(argv=None):
             params = FIT[case["drive"]]
             prior, prior_gain = _prior(truth, params)
             rng = np.random.default_rng(int(1000 * s) + len(name))
+            # the zeros from their own stream: the noise is the same whatever the zero
+            zrng = np.random.default_rng(int(1000 * s) + len(name) + 7919)
             per = {p: [] for p in params}
             cover = {p: [] for p in params}
             cover_lin = {p: [] for p in params}
             walls, statuses, kept, scheme, launch = [], [], {}, None, None
             for k in range(args.trials):
                 t, ang, heard, _ = _truth_run(truth, T, case, rng.uniform(0, 1 / case["rate"]))
-                rec = _noisy(t, ang, heard, case, rng)
+                rec = _noisy(t, ang, heard, case, rng, _zero(case, zrng, args.sensor_zero))
                 res = identify(rec, prior=prior, torque=T if case["drive"] else None,
                                motor_off=not case["drive"], prior_gain=prior_gain,
                                options=IdentifyOptions(intervals=args.intervals))
@@ -282,6 +303,7 @@ def main(argv=None):
                              "coverage_95_linear": (float(np.mean(cover_lin[p]))
                                                     if cover_lin[p] else None)})
             summary.append({"bell": s, "recording": name, "trials": args.trials,
+                            "sensor_zero": args.sensor_zero,
                             "converged": statuses.count("ok"),
                             "wall_median": float(np.median(walls)), "wall_max": float(np.max(walls)),
                             "true_scheme": true_scheme, "identified_scheme": scheme,

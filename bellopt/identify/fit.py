@@ -67,6 +67,7 @@ _OPTS = SimulationOptions(record_turns=False, record_zero_passages=False)
 _CLAPPER = ("D_c", "k", "B_c", "l", "alpha")
 _LR_SPREAD = 0.01   # m per unit of lr's offset
 _BAD = 1e3          # residual of a parameter set the model cannot run
+_ZERO_SPAN = 0.1    # rad: the recording's zero is fitted within +-5.7 deg of the bell's rest
 
 
 #: The kinds of 95 % interval :func:`identify` reports (``IdentifyOptions.intervals``).
@@ -92,6 +93,14 @@ class IdentifyOptions:
         first sample); the fit finds it within +-2 s of this.
     sigma_angle : float or None
         Angle noise, rad; default estimated from the residuals.
+    fit_zero : bool
+        Fit the recording's zero: an angle offset, rad, between the sensor's 0 and
+        the bell's rest, added to the model's angle (default). No sensor's zero sits
+        exactly at rest: an encoder zeroed at rest reads 0 anywhere within half a
+        count of it, an inclinometer or a camera is off by its mounting. Held at 0
+        the estimates take up the offset (on the benchmark's encoder, mounted within
+        half a 0.1 deg count, ``k``'s 95 % intervals then held the truth in 20 of 50
+        trials, against 47 with the zero fitted). ``False`` holds it at 0.
     sigma_strike : float
         Strike-time noise used for the first fit, s (then estimated).
     audible_speed : float
@@ -143,6 +152,7 @@ class IdentifyOptions:
     clapper: str = "free"
     drive_start: float | None = None
     sigma_angle: float | None = None
+    fit_zero: bool = True
     sigma_strike: float = 0.01
     audible_speed: float = 0.05
     max_strike_shift: float = 0.3
@@ -212,12 +222,15 @@ class IdentifyResult:
     kept : dict
         ``{parameter: why}`` for parameters left at their prior.
     nuisance : dict
-        The fitted start state of a swing-down (rad, rad/s).
+        The fitted start state of a swing-down (rad, rad/s) or a drive's start time
+        (s), and the recording's zero ``zero`` (rad; ``zero_deg``): what the sensor
+        reads with the bell at rest.
     residual : dict
         ``angle_rms`` (rad), ``angle_rms_deg``, ``strike_rms`` (s), ``n_samples``,
         ``n_strikes``, ``noise_floor`` (rad: the recording's own noise estimate), ``cost``.
     model_t, model_angle : ndarray, shape (n,)
-        The identified model's angle (rad) at the recording's times (s).
+        The identified model's angle (rad) at the recording's times (s), as the
+        sensor reads it (its fitted zero added).
     model_strikes : ndarray, shape (m,)
         The identified model's audible impacts, s.
     recording : Recording
@@ -479,6 +492,7 @@ class _Problem:
         # recorder's clock: its time is fitted (an offset from the first sample).
         self.nuis = ("t_start",) if self.drive else (("phi0", "t_start") if opts.start == "rest"
                                                      else moving)
+        self.nuis += ("zero",) if opts.fit_zero else ()
         if opts.clapper == "tied" and len(rec.strikes):
             raise ParameterError(f"{rec.source}: strikes are given but the clapper was tied")
         self.sigma_a = opts.sigma_angle or math.radians(0.5)
@@ -513,7 +527,8 @@ class _Problem:
                 lo.append(-0.95)
                 hi.append(4.0)
         for n in self.nuis:
-            w = {"phi0": 0.3, "w0": 3.0, "r0": 2 * b.alpha, "dr0": 5.0, "t_start": 2.0}[n]
+            w = {"phi0": 0.3, "w0": 3.0, "r0": 2 * b.alpha, "dr0": 5.0, "t_start": 2.0,
+                 "zero": _ZERO_SPAN}[n]
             lo.append(-w if n != "r0" else -b.alpha)
             hi.append(w if n != "r0" else b.alpha)
         return np.array(lo), np.array(hi)
@@ -523,6 +538,11 @@ class _Problem:
         if "t_start" in self.nuis:
             return float(self.t0 + theta[len(self.params) + self.nuis.index("t_start")])
         return float(self.t0)
+
+    def zero(self, theta) -> float:
+        """The recording's zero, rad: its reading of the bell at rest (0 if not fitted)."""
+        return float(theta[len(self.params) + self.nuis.index("zero")]) if "zero" in self.nuis \
+            else 0.0
 
     def unpack(self, theta):
         n = len(self.params)
@@ -559,7 +579,7 @@ class _Problem:
             return np.full(n_a + len(strikes), _BAD)
         if res.status != "ok" or not np.all(np.isfinite(ang)):
             return np.full(n_a + len(strikes), _BAD)
-        parts = [(ang - rec.angle[:n_a]) / self.sigma_a]
+        parts = [(ang + self.zero(theta) - rec.angle[:n_a]) / self.sigma_a]
         if len(strikes):
             s = self.settings()
             parts.append(_impact_residual(res, self.start(theta), strikes, s))
@@ -896,6 +916,7 @@ def _result(prob, theta, r, kept, tried, experiment, t_wall, explicit) -> Identi
     n = len(prob.params)
     bell, lr, gain, x0 = prob.unpack(theta)
     ang, res = prob.run(theta)
+    ang = ang + prob.zero(theta)  # as the sensor reads it
     cov = covariance(np.asarray(r.jac))
     z_se = np.sqrt(np.maximum(np.diag(cov), 0))
     values, prior_v, se = {}, {}, {}
@@ -923,6 +944,8 @@ def _result(prob, theta, r, kept, tried, experiment, t_wall, explicit) -> Identi
         nuis = {"start_time": prob.start(theta), "phi0": float(x0[0]), "w0": float(x0[2]),
                 "r0": float(x0[1] - x0[0]), "dr0": float(x0[3] - x0[2]),
                 "fitted": list(prob.nuis)}
+    if "zero" in prob.nuis:
+        nuis.update(zero=prob.zero(theta), zero_deg=math.degrees(prob.zero(theta)))
     strikes_m = _audible(res, prob, prob.start(theta))
     ra = ang - rec.angle
     rs = _impact_residual(res, prob.start(theta), rec.strikes, prob.settings()) * prob.sigma_s \
