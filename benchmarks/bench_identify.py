@@ -228,6 +228,8 @@ def main(argv=None):
                     help="where the sensor's 0 sits: off the bell's rest at random within "
                          "half an encoder count or a camera's level (default), or exactly at "
                          "rest on a count's centre")
+    ap.add_argument("--hold-zero", action="store_true",
+                    help="identify with the recording's zero held at 0 instead of fitted")
     ap.add_argument("--launch", action="store_true",
                     help="also optimise a launch for each case's first identified bell and run "
                          "it on the true bell, against the true bell's own optimum")
@@ -261,7 +263,8 @@ def main(argv=None):
                 rec = _noisy(t, ang, heard, case, rng, _zero(case, zrng, args.sensor_zero))
                 res = identify(rec, prior=prior, torque=T if case["drive"] else None,
                                motor_off=not case["drive"], prior_gain=prior_gain,
-                               options=IdentifyOptions(intervals=args.intervals))
+                               options=IdentifyOptions(intervals=args.intervals,
+                                                       fit_zero=not args.hold_zero))
                 walls.append(res.stats["wall_time"])
                 statuses.append(res.status)
                 for p in params:
@@ -303,7 +306,7 @@ def main(argv=None):
                              "coverage_95_linear": (float(np.mean(cover_lin[p]))
                                                     if cover_lin[p] else None)})
             summary.append({"bell": s, "recording": name, "trials": args.trials,
-                            "sensor_zero": args.sensor_zero,
+                            "sensor_zero": args.sensor_zero, "zero_fitted": not args.hold_zero,
                             "converged": statuses.count("ok"),
                             "wall_median": float(np.median(walls)), "wall_max": float(np.max(walls)),
                             "true_scheme": true_scheme, "identified_scheme": scheme,

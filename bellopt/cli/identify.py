@@ -60,6 +60,10 @@ def register(sub) -> None:
     p.add_argument("--clapper-tied", action="store_true",
                    help="the clapper was tied to the bell in its rest position (the pair swings "
                         "as one body; D_c and k are not fitted)")
+    p.add_argument("--zero-at-rest", action="store_true",
+                   help="the recording's 0 is exactly the bell's rest (by default the "
+                        "sensor's reading at rest is fitted: an encoder zeroed at rest is off "
+                        "by up to half a count, an inclinometer or camera by its mounting)")
     p.add_argument("--torque-gain", type=_positive, default=1.0, metavar="G",
                    help="prior delivered over commanded torque (default 1)")
     # the kinds of bellopt.identify.fit.INTERVAL_KINDS and IdentifyOptions' default (a test
@@ -95,7 +99,8 @@ def cmd_identify(args) -> int:
                    fit=args.fit, prior_gain=args.torque_gain,
                    options=IdentifyOptions(start=args.start,
                                            clapper="tied" if args.clapper_tied else "free",
-                                           intervals=args.intervals))
+                                           intervals=args.intervals,
+                                           fit_zero=not args.zero_at_rest))
     paths = write_identification(res, out)
     # lazy: matplotlib (figures only)
     from ..identify.plot import plot_fit
@@ -109,6 +114,9 @@ def cmd_identify(args) -> int:
             lo, hi = res.intervals[p]
             print(f"  {p:12s} {res.estimates[p]:.6g}  (prior {res.prior[p]:.6g}; 95 % "
                   f"[{lo:.6g}, {hi:.6g}])")
+        if "zero" in res.nuisance:
+            print(f"  {'zero':12s} {res.nuisance['zero_deg']:.3g} deg ({res.nuisance['zero']:.3g} "
+                  "rad): the recording's reading of the bell at rest")
         for p, why in res.kept.items():
             print(f"  {p:12s} kept at the prior: {why}")
         print(f"wrote {paths['bell']}, {paths['uncertainty']}, {out / 'fit.png'}, "

@@ -913,67 +913,17 @@ def _undetermined(prob, J, theta, opts) -> dict:
 
 def _result(prob, theta, r, kept, tried, experiment, t_wall, explicit) -> IdentifyResult:
     rec = prob.rec
-    n = len(prob.params)
     bell, lr, gain, x0 = prob.unpack(theta)
     ang, res = prob.run(theta)
     ang = ang + prob.zero(theta)  # as the sensor reads it
     cov = covariance(np.asarray(r.jac))
     z_se = np.sqrt(np.maximum(np.diag(cov), 0))
-    values, prior_v, se = {}, {}, {}
-    for i, p in enumerate(prob.params):
-        if p == "torque_gain":
-            values[p], prior_v[p] = gain, prob.gain0
-        elif p == "lr":
-            values[p], prior_v[p] = lr, prob.lr0
-        else:
-            values[p], prior_v[p] = getattr(bell, p), getattr(prob.prior, p)
-        se[p] = _slope(prob, p) * z_se[i]
-    for p in kept:
-        prior_v[p] = prob.gain0 if p == "torque_gain" else (
-            prob.lr0 if p == "lr" else getattr(prob.prior, p))
+    values, prior_v, se = _values(prob, bell, lr, gain, z_se, kept)
     linear = {p: (values[p] - 1.959964 * se[p], values[p] + 1.959964 * se[p])
               for p in prob.params}
-    d = np.sqrt(np.maximum(np.diag(cov)[:n], 1e-300))
-    corr = cov[:n, :n] / np.outer(d, d)
-    correlations = {p: {q: float(corr[i, j]) for j, q in enumerate(prob.params)}
-                    for i, p in enumerate(prob.params)}
-    nuis = {}
-    if prob.drive:
-        nuis = {"drive_start": prob.start(theta), "fitted": ["t_start"]}
-    elif prob.nuis:
-        nuis = {"start_time": prob.start(theta), "phi0": float(x0[0]), "w0": float(x0[2]),
-                "r0": float(x0[1] - x0[0]), "dr0": float(x0[3] - x0[2]),
-                "fitted": list(prob.nuis)}
-    if "zero" in prob.nuis:
-        nuis.update(zero=prob.zero(theta), zero_deg=math.degrees(prob.zero(theta)))
     strikes_m = _audible(res, prob, prob.start(theta))
-    ra = ang - rec.angle
-    rs = _impact_residual(res, prob.start(theta), rec.strikes, prob.settings()) * prob.sigma_s \
-        if len(rec.strikes) else np.zeros(0)
-    floor = noise_floor(rec.t, rec.angle)
-    angle_rms = float(np.sqrt(np.mean(ra ** 2)))
-    residual = {"angle_rms": angle_rms, "angle_rms_deg": math.degrees(angle_rms),
-                "strike_rms": float(np.sqrt(np.mean(rs ** 2))) if len(rs) else None,
-                "n_samples": len(rec.t), "n_strikes": len(rec.strikes),
-                "noise_floor": floor, "noise_floor_deg": math.degrees(floor) if
-                math.isfinite(floor) else None, "cost": float(r.cost)}
-    status, message = "ok", (f"fitted {', '.join(prob.params) or 'nothing'} to {len(rec.t)} "
-                             f"samples" + (f" and {len(rec.strikes)} strikes"
-                                           if len(rec.strikes) else "")
-                             + f"; angle residual {math.degrees(angle_rms):.3g} deg RMS")
-    strike_rms = float(np.sqrt(np.mean(rs ** 2))) if len(rs) else 0.0
-    poor = (math.isfinite(floor) and angle_rms > prob.opts.poor_fit * floor
-            and angle_rms > math.radians(0.01)) or strike_rms > prob.opts.max_strike_rms
-    if res.status != "ok" or poor or not np.all(np.isfinite(z_se)):
-        why = ("the model run failed: " + res.message) if res.status != "ok" else (
-            f"the strikes are {1e3 * strike_rms:.3g} ms RMS from the model's (over "
-            f"{1e3 * prob.opts.max_strike_rms:g} ms)" if strike_rms > prob.opts.max_strike_rms
-            else f"the angle residual {math.degrees(angle_rms):.3g} deg RMS is over "
-            f"{prob.opts.poor_fit:g}x the recording's noise ({math.degrees(floor):.3g} deg)")
-        why += (" (a local minimum, or a parameter kept at a wrong prior: "
-                + ", ".join(kept) + ")") if kept else " (a local minimum)"
-        status, message = "not_converged", f"the fit did not converge: {why}; tried: " + \
-            "; ".join(tried)
+    residual = _residual_summary(prob, theta, r, ang, res)
+    status, message = _verdict(prob, res, residual, z_se, kept, tried)
     # a fit that did not converge keeps its linearised intervals: no refits around it
     intervals, n_refits = ((linear, 0) if status != "ok" or prob.opts.intervals == "linear"
                            else _intervals(prob, theta, r, z_se, values, ang, strikes_m))
@@ -987,12 +937,89 @@ def _result(prob, theta, r, kept, tried, experiment, t_wall, explicit) -> Identi
         prior={k: float(v) for k, v in prior_v.items()},
         std_errors={k: float(v) for k, v in se.items()},
         intervals={k: (float(a), float(b)) for k, (a, b) in intervals.items()},
-        correlations=correlations, kept=dict(kept), nuisance=nuis, residual=residual,
+        correlations=_correlations(cov, prob.params), kept=dict(kept),
+        nuisance=_nuisance(prob, theta, x0), residual=residual,
         model_t=rec.t.copy(), model_angle=ang, model_strikes=strikes_m, recording=rec,
         intervals_linear={k: (float(a), float(b)) for k, (a, b) in linear.items()},
         tried=tuple(tried), stats={"wall_time": time.perf_counter() - t_wall,
                                    "n_runs": prob.n_runs, "explicit_fit": explicit,
                                    "interval_fits": n_refits})
+
+
+def _values(prob, bell, lr, gain, z_se, kept):
+    """``(values, prior, se)``: each fitted parameter's estimate, prior and standard
+    error in its own units, and the prior of each one ``kept``."""
+    values, prior_v, se = {}, {}, {}
+    for i, p in enumerate(prob.params):
+        if p == "torque_gain":
+            values[p], prior_v[p] = gain, prob.gain0
+        elif p == "lr":
+            values[p], prior_v[p] = lr, prob.lr0
+        else:
+            values[p], prior_v[p] = getattr(bell, p), getattr(prob.prior, p)
+        se[p] = _slope(prob, p) * z_se[i]
+    for p in kept:
+        prior_v[p] = prob.gain0 if p == "torque_gain" else (
+            prob.lr0 if p == "lr" else getattr(prob.prior, p))
+    return values, prior_v, se
+
+
+def _correlations(cov, params) -> dict:
+    n = len(params)
+    d = np.sqrt(np.maximum(np.diag(cov)[:n], 1e-300))
+    corr = cov[:n, :n] / np.outer(d, d)
+    return {p: {q: float(corr[i, j]) for j, q in enumerate(params)}
+            for i, p in enumerate(params)}
+
+
+def _nuisance(prob, theta, x0) -> dict:
+    """The fitted start (a drive's time, a swing-down's state) and the recording's zero."""
+    nuis = {}
+    if prob.drive:
+        nuis = {"drive_start": prob.start(theta), "fitted": list(prob.nuis)}
+    elif prob.nuis:
+        nuis = {"start_time": prob.start(theta), "phi0": float(x0[0]), "w0": float(x0[2]),
+                "r0": float(x0[1] - x0[0]), "dr0": float(x0[3] - x0[2]),
+                "fitted": list(prob.nuis)}
+    if "zero" in prob.nuis:
+        nuis.update(zero=prob.zero(theta), zero_deg=math.degrees(prob.zero(theta)))
+    return nuis
+
+
+def _residual_summary(prob, theta, r, ang, res) -> dict:
+    """RMS angle (rad, deg) and strike (s) residuals of the fit, beside the noise floor."""
+    rec = prob.rec
+    ra = ang - rec.angle
+    rs = _impact_residual(res, prob.start(theta), rec.strikes, prob.settings()) * prob.sigma_s \
+        if len(rec.strikes) else np.zeros(0)
+    floor = noise_floor(rec.t, rec.angle)
+    angle_rms = float(np.sqrt(np.mean(ra ** 2)))
+    return {"angle_rms": angle_rms, "angle_rms_deg": math.degrees(angle_rms),
+            "strike_rms": float(np.sqrt(np.mean(rs ** 2))) if len(rs) else None,
+            "n_samples": len(rec.t), "n_strikes": len(rec.strikes),
+            "noise_floor": floor, "noise_floor_deg": math.degrees(floor) if
+            math.isfinite(floor) else None, "cost": float(r.cost)}
+
+
+def _verdict(prob, res, residual, z_se, kept, tried):
+    """``(status, message)``: ``"ok"``, or ``"not_converged"`` with why and what was tried."""
+    rec = prob.rec
+    angle_rms, floor = residual["angle_rms"], residual["noise_floor"]
+    strike_rms = residual["strike_rms"] or 0.0
+    poor = (math.isfinite(floor) and angle_rms > prob.opts.poor_fit * floor
+            and angle_rms > math.radians(0.01)) or strike_rms > prob.opts.max_strike_rms
+    if res.status == "ok" and not poor and np.all(np.isfinite(z_se)):
+        return "ok", (f"fitted {', '.join(prob.params) or 'nothing'} to {len(rec.t)} samples"
+                      + (f" and {len(rec.strikes)} strikes" if len(rec.strikes) else "")
+                      + f"; angle residual {math.degrees(angle_rms):.3g} deg RMS")
+    why = ("the model run failed: " + res.message) if res.status != "ok" else (
+        f"the strikes are {1e3 * strike_rms:.3g} ms RMS from the model's (over "
+        f"{1e3 * prob.opts.max_strike_rms:g} ms)" if strike_rms > prob.opts.max_strike_rms
+        else f"the angle residual {math.degrees(angle_rms):.3g} deg RMS is over "
+        f"{prob.opts.poor_fit:g}x the recording's noise ({math.degrees(floor):.3g} deg)")
+    why += (" (a local minimum, or a parameter kept at a wrong prior: "
+            + ", ".join(kept) + ")") if kept else " (a local minimum)"
+    return "not_converged", f"the fit did not converge: {why}; tried: " + "; ".join(tried)
 
 
 def _slope(prob, p):

@@ -6,6 +6,7 @@ is wrong on every fitted parameter. Small sizes: tens of seconds of swing.
 """
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -66,8 +67,6 @@ def test_swing_down_identifies_bearing_damping_and_inertia():
     assert "torque_gain" not in res.fitted and res.torque_gain is None
     df = res.to_pandas()
     assert list(df.parameter) == ["D_b", "B_b"] and (df.low < df.estimate).all()
-    import json
-
     d = json.loads(json.dumps(res.to_dict()))
     assert d["correlations"]["D_b"]["D_b"] == pytest.approx(1.0)
     assert set(d["uncertainty"]) == {"D_b", "B_b"}
@@ -139,6 +138,36 @@ def test_drive_identifies_gain_and_damping():
     assert set(uset.mapping) <= set(r.fitted) and "torque_gain" in uset.mapping
 
 
+def test_the_recordings_zero_is_fitted():
+    """A sensor whose 0 is 0.4 deg off the bell's rest (an inclinometer mounted off
+    level): the fit finds the offset, its residual is the quantisation's, and the
+    parameters are as good as from a sensor zeroed at rest. Held at 0, the offset
+    pushes the estimates off and outside their own intervals."""
+    from bellopt.identify.fit import IdentifyOptions
+
+    t = np.arange(0.0, 60.0, 0.02)
+    ang, res = model_angles(TRUTH, lr=0.0, t=t, amplitude=0.85 * T)
+    heard = audible(res.impacts, 0.05)
+    rng = np.random.default_rng(1)
+    strikes = heard + rng.normal(0, 0.005, len(heard))
+    rec = Recording.from_degrees(t, _encoder(ang + math.radians(0.4)), strikes=strikes)
+    prior = _wrong(TRUTH, ("D_b", "B_b", "D_c", "k"))
+    r = identify(rec, prior=prior, torque=T, options=IdentifyOptions(intervals="linear"))
+    assert r.ok, r.message
+    assert abs(r.nuisance["zero_deg"] - 0.4) < 0.01, r.nuisance
+    assert r.residual["angle_rms_deg"] < 0.05
+    assert np.allclose(r.model_angle - rec.angle, 0.0, atol=math.radians(0.15))
+    for p in ("D_b", "B_b", "k"):
+        assert abs(r.estimates[p] / getattr(TRUTH, p) - 1) < 0.02, (p, r.estimates[p])
+    held = identify(rec, prior=prior, torque=T,
+                    options=IdentifyOptions(intervals="linear", fit_zero=False))
+    assert "zero" not in held.nuisance and not held.ok  # refused: its residual is 0.4 deg
+    assert held.residual["angle_rms_deg"] > 2 * r.residual["angle_rms_deg"]
+    outside = [p for p in ("D_b", "B_b", "D_c", "k")
+               if not held.intervals[p][0] <= getattr(TRUTH, p) <= held.intervals[p][1]]
+    assert outside, held.intervals
+
+
 def test_parameter_without_effect_kept_at_prior_or_refused():
     # A 10 degree swing: the clapper never reaches the bell, so k changes nothing.
     t, ang, res = _swing_down(phi0_deg=10.0, dur=20.0)
@@ -195,6 +224,12 @@ def test_cli_identify_writes_outputs(tmp_path, run_cli):
 
     b = load_bell(tmp_path / "id" / "bell.toml")
     assert abs(b.D_b / TRUTH.D_b - 1) < 0.05
+    zero = json.loads((tmp_path / "id" / "report.json").read_text())["nuisance"]["zero_deg"]
+    assert abs(zero) < 0.05 and f"zero         {zero:.3g} deg" in out
+    code, out, err = run_cli("identify", csv, "--bell", prior, "--motor-off", "--fit", "D_b,B_b",
+                             "--zero-at-rest", "--out", tmp_path / "id0")
+    assert code == 0, err
+    assert "zero" not in json.loads((tmp_path / "id0" / "report.json").read_text())["nuisance"]
 
 
 @pytest.mark.parametrize("rows, fragment", [
