@@ -29,7 +29,8 @@ interval, estimate +- 1.96 standard errors). The first trial's identified bell
 is checked against the true bell's settled scheme at the delivered torque. The
 plain scipy reference (``scipy.optimize.least_squares`` on the residuals of the
 independent ``solve_ivp`` model of ``tests/``, started from the same point as
-bellopt's least squares after its physics start, same parameters) runs once per
+bellopt's least squares after its physics start, the same unknowns: parameters, start
+time and the recording's zero) runs once per
 recording type on the 0.68 bell in the same process.
 
 With ``--launch``, each case's first identified bell gets its optimised launch
@@ -182,15 +183,20 @@ def _scipy_fit(rec, truth, prior, prior_gain, T, case, params):
     names = [f.name for f in Bell.__dataclass_fields__.values() if f.name != "name"]
 
     def fun(th):
+        # the same unknowns as identify's: the start time and the recording's zero too
         bell, lr, gain, x0 = prob.unpack(th)
+        x0 = np.zeros(4) if x0 is None else np.asarray(x0, float)
+        t0 = prob.start(th)
+        j = int(np.searchsorted(rec.t, t0))
         pars = {n: getattr(bell, n) for n in names}
-        out = simulate_scipy(rec.t[-1] + 1e-9, params=pars, lr=lr,
-                             amplitude=gain * T if case["drive"] else 0.0,
-                             x0=tuple(x0) if x0 is not None else (0.0, 0.0, 0.0, 0.0),
-                             rtol=1e-10, atol=1e-12, sample_t=rec.t)
-        ra = (out["samples"] - rec.angle) / sig_a
-        model = np.array([i["t"] for i in out["impacts"]
-                          if abs(i["x_before"][3] - i["x_before"][2]) >= 0.05])
+        out = simulate_scipy(rec.t[-1] - t0 + 1e-9, params=pars, lr=lr,
+                             amplitude=gain * T if case["drive"] else 0.0, x0=tuple(x0),
+                             rtol=1e-10, atol=1e-12, sample_t=rec.t[j:] - t0)
+        ang = np.full(len(rec.t), x0[0])  # at rest before the start, as identify's model
+        ang[j:] = out["samples"]
+        ra = (ang + prob.zero(th) - rec.angle) / sig_a
+        model = t0 + np.array([i["t"] for i in out["impacts"]
+                               if abs(i["x_before"][3] - i["x_before"][2]) >= 0.05])
         if len(model):
             k = np.clip(np.searchsorted(model, rec.strikes), 1, len(model) - 1) \
                 if len(model) > 1 else np.zeros(len(rec.strikes), int)

@@ -98,9 +98,10 @@ class IdentifyOptions:
         the bell's rest, added to the model's angle (default). No sensor's zero sits
         exactly at rest: an encoder zeroed at rest reads 0 anywhere within half a
         count of it, an inclinometer or a camera is off by its mounting. Held at 0
-        the estimates take up the offset (on the benchmark's encoder, mounted within
-        half a 0.1 deg count, ``k``'s 95 % intervals then held the truth in 20 of 50
-        trials, against 47 with the zero fitted). ``False`` holds it at 0.
+        the estimates take up the offset (on the benchmark's encoder drive of the
+        1.4 bell, its encoder mounted within half a 0.1 deg count of rest, ``k``'s
+        95 % intervals then held the truth in 11 of 50 trials, against 50 with the
+        zero fitted). ``False`` holds it at 0.
     sigma_strike : float
         Strike-time noise used for the first fit, s (then estimated).
     audible_speed : float
@@ -135,8 +136,8 @@ class IdentifyOptions:
         unknown refitted) rises by ``chi2_1(0.95) / 2`` (see :mod:`bellopt.identify.lsq`):
         lopsided where the model is not linear in the parameter, 2-4 refits per
         parameter. On the identification benchmark (600 identifications, 2700
-        intervals) they hold the truth in 95.7 % (``wider``), 94.5 % (bootstrap) and
-        93.1 % (linearised and profile) of the trials.
+        intervals) they hold the truth in 96.3 % (``wider``), 94.8 % (bootstrap) and
+        93.3 % (linearised and profile) of the trials.
     profile_nfev : int
         Residual evaluations per profile point.
     n_bootstrap : int
