@@ -123,12 +123,15 @@ def _main(argv) -> int:
         msg = " ".join(str(exc).split())  # one line
         print(f"{PROG}: error: {msg}", file=sys.stderr)
         return EXIT_USAGE
-    except (SystemError, RuntimeError) as exc:
+    except (SystemError, RuntimeError, ImportError) as exc:
         # A signal handled where Python wraps what is raised comes back as another error
         # whose cause is the interrupt: a SystemError from a C extension's callback (numpy
         # asking CasADi for an array), a RuntimeError from a class being built while a
-        # library is imported (matplotlib's __set_name__).
+        # library is imported (matplotlib's __set_name__), an ImportError from a C
+        # extension whose initialisation it cut short (matplotlib's _image).
         intr = _interrupt_cause(exc)
+        if intr is None and _interrupt.swallowed() is not None:
+            intr = _interrupt.Interrupted(_interrupt.swallowed())
         if intr is None:
             raise
         return _interrupted(intr, args, argv)

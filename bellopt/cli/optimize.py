@@ -87,8 +87,10 @@ def _add_common(p):
                         "writes it instead of the nominal optimum; compare-launch adds it as "
                         "the launch robust_open_loop")
     p.add_argument("--sensor", default="none", metavar="SENSOR",
-                   help="what the drive senses, for the recommended launch: none, zone-switch, "
-                        "encoder, encoder+microphone (default none)")
+                   help="what the drive senses: none, zone-switch, encoder, encoder+microphone "
+                        "(default none). The launch recommended is one it can run; "
+                        "compare-launch also builds and compares the launches it adds (the "
+                        "zone-switch law and a closed loop)")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     add_quiet(p)
     p.set_defaults(kept="nothing was written (files already in {out} are unchanged; an "
@@ -336,8 +338,7 @@ def _controller(args, res, bell):
     # interval +-0.4 %) refused the true bell with those spreads, and launched it
     # in 31.57 s (optimum 31.56 s) with the defaults, learning D_c to 1 %.
     base = EstimatorSettings()
-    ranges = args.uset.mapping
-    prior = tuple(max(ranges.get(p, 0.0), s) for p, s in zip(base.parameters, base.prior))
+    prior = _estimator_prior(args.uset)
     switch = {} if args.closed_loop_sensor != "zone-switch" else {
         "sensor": "zone-switch", "switch_noise": base.switch_noise
         if args.switch_noise is None else args.switch_noise}
@@ -345,6 +346,33 @@ def _controller(args, res, bell):
     return controller_from_schedule(
         bell, lr=res.lr, torque=res.torque, target=res.target, schedule=res.schedule,
         amin=res.settings.amin, amax=res.settings.amax, estimator=est)
+
+
+def _estimator_prior(uset) -> tuple:
+    """A closed loop's prior spreads: the uncertainty set's ranges where they are wider
+    than the estimator's defaults, never narrower."""
+    # lazy: import time (a command loads only what it runs)
+    from ..control import EstimatorSettings
+
+    base = EstimatorSettings()
+    return tuple(max(uset.mapping.get(p, 0.0), s) for p, s in zip(base.parameters, base.prior))
+
+
+def _sensor_launches(args, bell, nominal):
+    """compare-launch ``--sensor``: the launches the drive's sensor runs, around the
+    nominal optimum (none without a validated one)."""
+    if args.sensor == "none" or not nominal.ok:
+        return ()
+    # lazy: import time (a command loads only what it runs)
+    from ..control.for_sensor import sensor_launches
+
+    _progress.note(f"launches of a drive with {args.sensor}: fitting the zone-switch law's "
+                   "gains, building the closed loop")
+    return sensor_launches(bell, lr=nominal.lr, torque=nominal.torque, target=nominal.target,
+                           schedule=nominal.schedule, amin=nominal.settings.amin,
+                           amax=nominal.settings.amax, sensor=args.sensor,
+                           uncertainty=args.uset, seed=args.seed,
+                           prior=_estimator_prior(args.uset))
 
 
 def cmd_optimize(args) -> int:
@@ -447,16 +475,19 @@ def cmd_compare(args) -> int:
     bell = _bell(args)
     out = _outdir(args.out)
     extra, nominal = [], None
-    if args.robust:
+    if args.robust or args.sensor != "none":
         # lazy: import time (a command loads only what it runs)
         from ..optimize import optimize_launch
-        from ..optimize.robust import optimize_robust_launch
-        from ..robust import OpenLoopLaunch
 
-        # one nominal optimisation: the comparison's row and the robust search's start
+        # one nominal optimisation: the comparison's row and the start of the others
         nominal = optimize_launch(bell, lr=args.lr, torque=args.torque, target=args.target,
                                   amax=args.amax, time_limit=args.time_limit,
                                   passes=args.passes, robustness=False)
+    if args.robust:
+        # lazy: import time (a command loads only what it runs)
+        from ..optimize.robust import optimize_robust_launch
+        from ..robust import OpenLoopLaunch
+
         rob = optimize_robust_launch(bell, lr=args.lr, torque=args.torque, target=args.target,
                                      amax=args.amax, time_limit=args.time_limit,
                                      passes=args.passes, robustness=False,
@@ -465,6 +496,8 @@ def cmd_compare(args) -> int:
             extra.append(OpenLoopLaunch("robust_open_loop", rob.schedule, lr=args.lr))
         else:
             print(f"robust open-loop schedule: {rob.status}: {rob.message}")
+    built = _sensor_launches(args, bell, nominal) if nominal is not None else ()
+    extra += [b.launch for b in built if b.launch is not None]
     cmp = compare_launches(bell, lr=args.lr, torque=args.torque, target=args.target,
                            amax=args.amax, time_limit=args.time_limit, passes=args.passes,
                            uncertainty=args.uset, plants=args.plants, seed=args.seed,
@@ -474,6 +507,10 @@ def cmd_compare(args) -> int:
     if args.robust:
         files["robust_schedule.csv"] = rob.schedule.to_csv if rob.ok else None
     table = [{k: r.get(k) for k in _COLUMNS} for r in cmp.rows]
+    for name in ("zone_switch.json", "switch_controller.json", "controller.json"):
+        files[name] = None  # a file of an earlier run with another sensor goes
+    for b in built:
+        files[b.suffix.lstrip("_")] = (lambda path, b=b: b.save(path)) if b.launch else None
     files["comparison.csv"] = lambda path: write_csv(path, pd.DataFrame(table, columns=_COLUMNS))
     # comparison.json: the comparison's own dict, its launches limited to the table's columns
     report = {**cmp.to_dict(), "launches": table, "solve_time": res.wall_time,
@@ -505,12 +542,20 @@ def cmd_compare(args) -> int:
         print(f"optimised / quadratic = {_f(q['optimised_over_quadratic'], 3)}; "
               f"/ energy pumping = {_f(q['optimised_over_energy_pumping'], 3)}; "
               f"/ lower bound = {_f(q['optimised_over_bound'], 3)}")
+        for b in built:
+            print(f"{b.kind}: " + (f"{b.suffix.lstrip('_')}" + (f" ({b.message})" if b.message
+                                                                  else "")
+                                   if b.launch else f"not built: {b.message}"))
+        if args.sensor != "none" and not built:
+            print(f"no launches of the {args.sensor}: there is no validated launch to start "
+                  "from")
         rec = report["recommendation"]
         print(f"recommended for sensor {args.sensor!r}: {rec['launch']}: {rec['reason']}")
         if not res.ok:
             print(f"optimiser: {res.status}: {res.message}")
         print(f"wrote {out}/comparison.csv, comparison.json, comparison.png, robustness.png, "
-              f"report.json, launch.png")
+              f"report.json, launch.png" + "".join(f", {b.suffix.lstrip('_')}" for b in built
+                                                  if b.launch))
     return EXIT_OK if res.ok else EXIT_INCOMPLETE
 
 

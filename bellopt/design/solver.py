@@ -36,7 +36,7 @@ from .. import _interrupt
 from .._io import figure_bytes, json_safe, write_atomic, write_csv, write_json
 from ..continuation.coexistence import SWEEPS
 from ..loads.belfry import LOAD_DESIGN_COLUMNS, design_load_columns
-from ..params import ParameterError, bell_scale
+from ..params import bell_scale
 from ..sim.schedules import QuadraticLaunch
 from .problem import OBJECTIVE_TEXT, OBJECTIVES, Problem
 from .recommend import DESIGN_RULE, LAUNCH_KINDS, LAUNCH_RULE, LimitsError, rank_designs, recommend_launch
@@ -48,9 +48,6 @@ __all__ = ["solve", "SolveResult", "ROBUSTNESS_WINDOW", "robustness_window"]
 #: other scheme, for the reference bell: (m, N m). :func:`robustness_window`
 #: scales it to a problem's bell.
 ROBUSTNESS_WINDOW = (0.05, 50.0)
-#: Timing noise of a microphone that hears the clapper's strikes, s (``sensor =
-#: "encoder+microphone"``).
-MICROPHONE_SIGMA = 0.003
 
 
 def robustness_window(bell) -> tuple[float, float]:
@@ -177,20 +174,6 @@ def _quadratic_transient(problem: Problem, lr: float, T: float, scheme: str):
     reached = res.ok and c.scheme == scheme
     return (float(c.transient_time) if reached else math.nan,
             float(problem.quadratic.peak(T, lr)))
-
-
-def _zone_switch_launch(problem: Problem, lr, T, scheme, schedule, amin, amax):
-    """The zone-switch launch around ``schedule`` for the problem's drive (its switch's
-    timing noise and hold, ``[motor]``), its gains fitted on the uncertainty set's
-    corners as ``optimize --zone-switch`` does. Returns ``(launch, fit message)``."""
-    # lazy: import time (a problem loads only the tasks it runs)
-    from ..control.zone_switch import fitted_zone_switch
-
-    m = problem.motor
-    fit = fitted_zone_switch(problem.bell, lr=lr, torque=T, target=scheme, schedule=schedule,
-                             amin=amin, amax=amax, uncertainty=problem.uncertainty,
-                             seed=problem.seed, noise=m.switch_noise, hold_settled=m.hold_settled)
-    return fit.launch, fit.message
 
 
 def _switch_key(problem: Problem):
@@ -739,58 +722,31 @@ def _extra_launches(problem, lr, T, scheme, nominal, out, say, time_limit):
             notes["robust_open_loop"] = str(path.relative_to(out))
         else:
             notes["robust_open_loop"] = f"{rob.status}: {rob.message}"
-    sensor = problem.motor.sensor
-    if sensor != "none":
-        say(f"zone-switch launch at l_r = {lr:g} m, T = {T:g} N m: fitting its gains")
-        try:
-            zs, fitted = _zone_switch_launch(problem, lr, T, scheme, nominal.schedule,
-                                             amin, amax)
-        except Exception as exc:  # noqa: BLE001 - a launch that cannot be built is a note
-            notes["zone_switch"] = f"{type(exc).__name__}: {exc}"
-        else:
-            # lazy: import time (a problem loads only the tasks it runs)
-            from ..control.zone_switch import save_zone_switch
-
-            extra.append(zs)
-            path = stem.with_name(stem.name + "_zone_switch.json")
-            save_zone_switch(zs, path)
-            notes["zone_switch"] = f"{path.relative_to(out)} ({fitted})"
-    # lazy: import time (a problem loads only the tasks it runs)
-    from ..control import EstimatorSettings
-
-    if sensor == "zone-switch":
-        # a drive with only the switch: the closed loop that learns the bell from its times
-        est = EstimatorSettings(sensor="zone-switch", switch_noise=(
-            problem.motor.switch_noise if problem.motor.switch_noise is not None
-            else EstimatorSettings().switch_noise))
-        _add_controller(problem, lr, T, scheme, nominal, amin, amax, est, stem, out, extra,
-                        notes, "switch_closed_loop", "_switch_controller.json")
-    if sensor.startswith("encoder"):
-        est = EstimatorSettings(sigma_impact=MICROPHONE_SIGMA if sensor.endswith("microphone")
-                                else 0.0)
-        _add_controller(problem, lr, T, scheme, nominal, amin, amax, est, stem, out, extra,
-                        notes, "closed_loop", "_controller.json")
+    if problem.motor.sensor != "none":
+        say(f"launches of the drive's {problem.motor.sensor} at l_r = {lr:g} m, T = {T:g} N m:"
+            " fitting the zone-switch law's gains, building the closed loop")
+    for s in _sensor_launches(problem, lr, T, scheme, nominal.schedule, amin, amax):
+        if s.launch is None:
+            notes[s.kind] = s.message
+            continue
+        path = stem.with_name(stem.name + s.suffix)
+        s.save(path)
+        extra.append(s.launch)
+        notes[s.kind] = str(path.relative_to(out)) + (f" ({s.message})" if s.message else "")
     return extra, notes
 
 
-def _add_controller(problem, lr, T, scheme, nominal, amin, amax, est, stem, out, extra, notes,
-                    kind, suffix):
-    """A closed-loop controller with estimator ``est`` around the nominal optimum: written
-    next to the launches and added to ``extra``, or why not in ``notes[kind]``."""
+def _sensor_launches(problem: Problem, lr, T, scheme, schedule, amin, amax):
+    """The launches of the problem's drive (its sensor, its switch's timing noise and
+    hold, ``[motor]``) around ``schedule``: :func:`bellopt.control.for_sensor.sensor_launches`."""
     # lazy: import time (a problem loads only the tasks it runs)
-    from ..control import controller_from_schedule, save_controller
+    from ..control.for_sensor import sensor_launches
 
-    try:
-        ctl = controller_from_schedule(problem.bell, lr=lr, torque=T, target=scheme,
-                                       schedule=nominal.schedule, amin=amin, amax=amax,
-                                       estimator=est)
-    except ParameterError as exc:
-        notes[kind] = str(exc)
-        return
-    path = stem.with_name(stem.name + suffix)
-    save_controller(ctl, path)
-    extra.append(ctl)
-    notes[kind] = str(path.relative_to(out))
+    m = problem.motor
+    return sensor_launches(problem.bell, lr=lr, torque=T, target=scheme, schedule=schedule,
+                           amin=amin, amax=amax, sensor=m.sensor,
+                           uncertainty=problem.uncertainty, seed=problem.seed,
+                           switch_noise=m.switch_noise, hold_settled=m.hold_settled)
 
 
 def _launch(problem, lr, T, scheme, cache, time_limit, out, say=lambda m: None):

@@ -16,8 +16,11 @@ from ..classify import DEFAULT_AT
 
 __all__ = ["plot_comparison", "plot_launch"]
 
+# one colour per launch kind, so that a comparison of up to eight never repeats one
 _COLOURS = {"constant": "0.5", "quadratic": "tab:blue", "energy_pumping": "tab:orange",
-            "optimised": "tab:green"}
+            "optimised": "tab:green", "robust_open_loop": "tab:purple",
+            "zone_switch": "tab:brown", "switch_closed_loop": "tab:pink",
+            "closed_loop": "tab:red"}
 
 
 def _figure(nrows):

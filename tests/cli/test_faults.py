@@ -527,10 +527,42 @@ def test_a_signal_while_the_workers_are_forked_stops_the_run():
     assert not _SIGNAL_AT_FORK
 
 
-@pytest.mark.parametrize("wrapper", [RuntimeError, SystemError])
+def test_an_interrupt_that_cut_an_extension_import_short_is_reported_as_one(monkeypatch,
+                                                                             capsys):
+    """A SIGINT handled while a C extension initialises (matplotlib's _image) leaves an
+    ImportError that need not carry the interrupt: the command still ends as interrupted,
+    with one line and 130, not a traceback and 1."""
+    import argparse
+    import os
+    import time
+    import types
+
+    import bellopt.cli as cli
+    from bellopt import _interrupt
+
+    def func(args):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(2)
+        except _interrupt.Interrupted:
+            pass
+        raise ImportError("initialization failed")
+
+    class P(argparse.ArgumentParser):
+        def parse_args(self, argv=None, namespace=None):
+            return types.SimpleNamespace(func=func, quiet=True)
+
+    monkeypatch.setattr(cli, "build_parser", lambda: P())
+    assert cli._main(["diagram"]) == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("bellopt: interrupted (SIGINT)"), err
+
+
+@pytest.mark.parametrize("wrapper", [RuntimeError, SystemError, ImportError])
 def test_an_interrupt_wrapped_by_python_is_reported_as_one(monkeypatch, capsys, wrapper):
     """A signal raised where Python wraps the exception (a class built during an import:
-    RuntimeError from __set_name__; a C callback: SystemError) is still an interrupt."""
+    RuntimeError from __set_name__; a C callback: SystemError; an extension's
+    initialisation: ImportError) is still an interrupt."""
     import argparse
     import types
 

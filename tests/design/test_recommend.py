@@ -167,19 +167,23 @@ def test_the_drive_s_switch_reaches_its_launch_and_the_cache_key():
     # and the solver builds the drive's launch with them
     import json
 
-    from bellopt.design.solver import _zone_switch_launch
+    from bellopt.design.solver import _sensor_launches
     from bellopt.sim.schedules import PiecewiseConstant
 
     d = ROOT / "results/launch/falling_1"
     rep = json.loads((d / "report.json").read_text())
     sched = PiecewiseConstant.from_csv(d / "schedule.csv")
-    zs, msg = _zone_switch_launch(p, rep["lr"], rep["torque"], rep["target"], sched,
-                                  rep["settings"]["amin"], rep["settings"]["amax"])
+    built = _sensor_launches(p, rep["lr"], rep["torque"], rep["target"], sched,
+                             rep["settings"]["amin"], rep["settings"]["amax"])
+    assert [b.kind for b in built] == ["zone_switch", "switch_closed_loop"]
+    zs, msg = built[0].launch, built[0].message
     assert (zs.timing_noise, zs.deadband, zs.hold_sigmas, zs.n_hold) == (1e-3, 3e-3, 2.0, 10)
     # its gains fitted on the set's corners, as optimize --zone-switch does
     assert msg.startswith("gains ") and zs.gain == 12.0, msg
-    zs, _ = _zone_switch_launch(plain, rep["lr"], rep["torque"], rep["target"], sched,
-                                rep["settings"]["amin"], rep["settings"]["amax"])
+    # the switch closed loop listens to the same switch
+    assert built[1].launch.estimator.switch_noise == 1e-3
+    zs = _sensor_launches(plain, rep["lr"], rep["torque"], rep["target"], sched,
+                          rep["settings"]["amin"], rep["settings"]["amax"])[0].launch
     assert zs.timing_noise == ZoneSwitchLaunch.timing_noise and zs.gain == 12.0
 
 
@@ -275,3 +279,37 @@ def test_an_encoder_drive_gets_the_closed_loop_from_the_nominal_optimum(tmp_path
     assert [x.name for x in extra if x.name == "closed_loop"] == ["closed_loop"]
     assert (tmp_path / notes["closed_loop"]).is_file()
     assert _extra_kinds(problem_from_dict(BASE)) == ()
+
+
+def test_compare_launch_builds_and_ranks_the_launches_a_zone_switch_drive_runs(tmp_path, capsys):
+    """``--sensor zone-switch``: the zone-switch law and the switch closed loop are built
+    around the optimum, compared with the four launches over the plants, written, and
+    the launch recommended is one the drive runs."""
+    from bellopt.cli import main
+    from bellopt.control import load_controller
+    from bellopt.control.zone_switch import ZoneSwitchLaunch, load_zone_switch
+
+    out = tmp_path / "c"
+    code = main(["compare-launch", "--lr", "0.15", "--torque", "275", "--passes", "7",
+                 "--plants", "2", "--sensor", "zone-switch", "--out", str(out), "--json"])
+    rep = json.loads(capsys.readouterr().out)
+    assert code == 0
+    t = {r["launch"]: r["transient_time"] for r in rep["launches"]}
+    assert list(t) == ["constant", "quadratic", "energy_pumping", "optimised", "zone_switch",
+                       "switch_closed_loop"]
+    # on the nominal bell the switch's launches realise the optimum (within 1.3x of it)
+    assert t["zone_switch"] <= 1.3 * t["optimised"]
+    assert t["switch_closed_loop"] <= 1.3 * t["optimised"]
+    assert [s["launch"] for s in rep["robustness"]["launches"]][-2:] == [
+        "zone_switch", "switch_closed_loop"]
+    assert rep["recommendation"]["launch"] in ELIGIBLE["zone-switch"]
+    assert load_controller(out / "switch_controller.json").estimator.sensor == "zone-switch"
+    assert load_zone_switch(out / "zone_switch.json").timing_noise == ZoneSwitchLaunch.timing_noise
+    assert not (out / "controller.json").exists()
+
+
+def test_every_launch_kind_has_its_own_colour_in_the_comparison_figure():
+    from bellopt.optimize.plot import _COLOURS
+
+    assert set(_COLOURS) == set(LAUNCH_KINDS)
+    assert len(set(_COLOURS.values())) == len(LAUNCH_KINDS)

@@ -1,0 +1,135 @@
+"""The launches a drive's sensor can run, each built around a nominal open-loop launch.
+
+One place decides which kinds a sensor gets and how each is built, for ``solve``
+and ``compare-launch`` alike:
+
+- a zone switch (``"zone-switch"``): the zone-switch law
+  (:mod:`bellopt.control.zone_switch`, its gains fitted on the uncertainty set's
+  corners) and the closed loop that learns the bell from the switch's times
+  (``switch_closed_loop``);
+- an encoder (``"encoder"``, ``"encoder+microphone"``): the zone-switch law too
+  (an encoder sees the zone) and the encoder closed loop (``closed_loop``; with a
+  microphone its estimator also fits the strike times).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..params import Bell, ParameterError
+from .build import controller_from_schedule
+from .estimator import EstimatorSettings
+from .io import save_controller
+from .zone_switch import fitted_zone_switch, save_zone_switch
+
+__all__ = ["MICROPHONE_SIGMA", "SensorLaunch", "sensor_launches"]
+
+#: Timing noise of a microphone that hears the clapper's strikes, s (``sensor =
+#: "encoder+microphone"``).
+MICROPHONE_SIGMA = 0.003
+
+
+@dataclass(frozen=True)
+class SensorLaunch:
+    """One launch kind of a sensor: the launch, or why it could not be built.
+
+    Attributes
+    ----------
+    kind : str
+        ``"zone_switch"``, ``"switch_closed_loop"`` or ``"closed_loop"`` (a launch
+        kind of :data:`bellopt.design.recommend.LAUNCH_KINDS`).
+    launch : ZoneSwitchLaunch, ClosedLoopLaunch or None
+        None when it could not be built.
+    suffix : str
+        How its file's name ends (``"_zone_switch.json"``, ``"_controller.json"``...).
+    message : str
+        How its gains were fitted (the zone-switch law), or why it is missing.
+    """
+
+    kind: str
+    launch: object | None
+    suffix: str
+    message: str = ""
+
+    def save(self, path) -> None:
+        """Write the launch as JSON (the format ``bellopt launch`` reads)."""
+        if self.kind == "zone_switch":
+            save_zone_switch(self.launch, path)
+        else:
+            save_controller(self.launch, path)
+
+
+def sensor_launches(bell: Bell, *, lr: float, torque: float, target: str, schedule,
+                    amin: float, amax: float, sensor: str, uncertainty, seed: int = 0,
+                    switch_noise: float | None = None, hold_settled: bool = False,
+                    prior: tuple | None = None) -> tuple[SensorLaunch, ...]:
+    """The launches a drive with ``sensor`` runs, around the open-loop ``schedule``.
+
+    Parameters
+    ----------
+    bell : Bell
+    lr, torque : float
+        Yoke offset, m, and motor torque, N m.
+    target : str
+        The scheme the launch reaches.
+    schedule : PiecewiseConstant
+        The nominal open-loop launch (amplitude per zone pass, N m).
+    amin, amax : float
+        Its amplitude bounds, N m.
+    sensor : str
+        ``"none"`` (no launch), ``"zone-switch"``, ``"encoder"`` or
+        ``"encoder+microphone"``.
+    uncertainty : UncertaintySet
+        The zone-switch law's gains are fitted on its corners.
+    seed : int
+        Of that fit.
+    switch_noise : float or None
+        The zone switch's timing noise, s (None: each launch's default).
+    hold_settled : bool
+        The zone-switch law holds its last push once the swing has settled.
+    prior : tuple of float or None
+        The closed loops' estimator prior spreads (None: their defaults).
+
+    Returns
+    -------
+    tuple of SensorLaunch
+        In the order built; empty for ``"none"``.
+    """
+    if sensor == "none":
+        return ()
+    out = [_zone_switch(bell, lr, torque, target, schedule, amin, amax, uncertainty, seed,
+                        switch_noise, hold_settled)]
+    base = EstimatorSettings()
+    spreads = {} if prior is None else {"prior": tuple(prior)}
+    if sensor == "zone-switch":
+        est = EstimatorSettings(sensor="zone-switch", switch_noise=(
+            base.switch_noise if switch_noise is None else switch_noise), **spreads)
+        out.append(_controller(bell, lr, torque, target, schedule, amin, amax, est,
+                               "switch_closed_loop", "_switch_controller.json"))
+    elif sensor.startswith("encoder"):
+        est = EstimatorSettings(sigma_impact=MICROPHONE_SIGMA if sensor.endswith("microphone")
+                                else 0.0, **spreads)
+        out.append(_controller(bell, lr, torque, target, schedule, amin, amax, est,
+                               "closed_loop", "_controller.json"))
+    return tuple(out)
+
+
+def _zone_switch(bell, lr, torque, target, schedule, amin, amax, uncertainty, seed, noise,
+                 hold_settled) -> SensorLaunch:
+    try:
+        fit = fitted_zone_switch(bell, lr=lr, torque=torque, target=target, schedule=schedule,
+                                 amin=amin, amax=amax, uncertainty=uncertainty, seed=seed,
+                                 noise=noise, hold_settled=hold_settled)
+    except Exception as exc:  # noqa: BLE001 - a launch that cannot be built is a note
+        return SensorLaunch("zone_switch", None, "_zone_switch.json",
+                            f"{type(exc).__name__}: {exc}")
+    return SensorLaunch("zone_switch", fit.launch, "_zone_switch.json", fit.message)
+
+
+def _controller(bell, lr, torque, target, schedule, amin, amax, est, kind,
+                suffix) -> SensorLaunch:
+    try:
+        ctl = controller_from_schedule(bell, lr=lr, torque=torque, target=target,
+                                       schedule=schedule, amin=amin, amax=amax, estimator=est)
+    except ParameterError as exc:
+        return SensorLaunch(kind, None, suffix, str(exc))
+    return SensorLaunch(kind, ctl, suffix)
