@@ -350,14 +350,14 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
     name = data.get("name") or (path.stem if path else "problem")
     if not name.replace("_", "").replace("-", "").isalnum():
         raise ProblemError(f"{where}: name {name!r} may hold only letters, digits, - and _")
-    uset, plants, seed = _uncertainty(data.get("uncertainty"), where, bell, lr, path)
+    unc = _uncertainty(data.get("uncertainty"), where, bell, lr, path)
     belfry = _belfry(data, where)
     return Problem(name=name, description=data.get("description", ""), bell=bell, lr=lr,
                    torque=torque, motor=motor_limits, schemes=tuple(schemes), objective=objective,
                    candidates=int(candidates), optimise_launch=out.get("optimise_launch", True),
                    settled_at=settled_at, perceived_at=perceived_at,
                    figures=out.get("figures", True), source=source, path=path,
-                   uncertainty=uset, plants=plants, seed=seed, belfry=belfry,
+                   uncertainty=unc.uset, plants=unc.plants, seed=unc.seed, belfry=belfry,
                    bell_note=bell_file.note, quadratic=quad,
                    weights={k: float(v) for k, v in weights.items()}, limits=limits,
                    robust_open_loop=out.get("robust_open_loop",
@@ -532,9 +532,18 @@ def _belfry(data: dict, where: str):
     except ParameterError as exc:
         raise ProblemError(str(exc)) from None
 
+@dataclass(frozen=True)
+class _Uncertainty:
+    """What an ``[uncertainty]`` table gives: the set, how many plants to draw, the seed."""
+
+    uset: UncertaintySet
+    plants: int
+    seed: int
+
+
 def _uncertainty(table, where: str, bell: Bell, lr: Range, path: Path | None = None):
-    """The ``[uncertainty]`` table: the set, the plant count and the seed (checked
-    against the bell at both ends of the ``lr`` range)."""
+    """The ``[uncertainty]`` table as an :class:`_Uncertainty` (checked against the bell
+    at both ends of the ``lr`` range)."""
     if table is None:
         uset, plants, seed = UncertaintySet(), 64, 0
     else:
@@ -564,7 +573,7 @@ def _uncertainty(table, where: str, bell: Bell, lr: Range, path: Path | None = N
             uset.check(bell, v)
         except ParameterError as exc:
             raise ProblemError(f"{where}: [uncertainty] at lr = {v:g} m: {exc}") from None
-    return uset, plants, seed
+    return _Uncertainty(uset, plants, seed)
 
 
 def _bell(table: dict, where: str, path: Path | None) -> BellFile:

@@ -594,57 +594,68 @@ def _lsq(prob, theta, t_end, nfev):
 
 def _physics_start(prob, theta, tried):
     """Inertia from the period, bearing damping from the decay, gain from the first peaks."""
-    rec = prob.rec
-    t, a = rec.t, rec.angle
-    names = prob.params
-    level = 3 * prob.sigma_a
-    hp_rec = _half_period(t, a, level)
     theta = np.array(theta, float)
+    level = 3 * prob.sigma_a
+    hp_rec = _half_period(prob.rec.t, prob.rec.angle, level)
 
     def model():
         ang, _ = prob.run(theta)
         return ang
 
+    names = prob.params
     if "B_b" in names and math.isfinite(hp_rec):
-        i = names.index("B_b")
-        lo, hi = prob.bounds()
-        for _ in range(4):
-            hp = _half_period(t, model(), level)
-            if not math.isfinite(hp):
-                break
-            ratio = (hp_rec / hp) ** 2
-            z_new = (1 + theta[i]) * ratio - 1
-            theta[i] = float(np.clip(z_new, lo[i], hi[i]))
-            if abs(ratio - 1) < 1e-3:
-                break
-        tried.append(f"period match: B_b x{1 + theta[i]:.4g} of the prior")
+        _match_period(prob, theta, names.index("B_b"), hp_rec, level, model, tried)
     if "D_b" in names and not prob.drive:
-        i = names.index("D_b")
-        lam_rec = _decay_rate(t, a, level)
-        if math.isfinite(lam_rec) and lam_rec < 0:
-            for _ in range(3):
-                lam = _decay_rate(t, model(), level)
-                if not (math.isfinite(lam) and lam < 0):
-                    break
-                ratio = lam_rec / lam
-                theta[i] = float(np.clip((1 + theta[i]) * ratio - 1, -0.95, 4.0))
-                if abs(ratio - 1) < 1e-3:
-                    break
-            tried.append(f"decay match: D_b x{1 + theta[i]:.4g} of the prior")
+        _match_decay(prob, theta, names.index("D_b"), level, model, tried)
     if "torque_gain" in names and prob.drive:
-        i = names.index("torque_gain")
-        # The first swings grow by the impulse of each push: their size is near
-        # proportional to the delivered torque while the damping is small.
-        t_early = prob.t0 + 4 * (hp_rec if math.isfinite(hp_rec) else 1.5)
-        m = t <= t_early
-        if m.sum() > 5:
-            for _ in range(3):
-                ratio = np.max(np.abs(a[m])) / max(np.max(np.abs(model()[m])), 1e-9)
-                theta[i] = float(np.clip((1 + theta[i]) * ratio - 1, -0.95, 4.0))
-                if abs(ratio - 1) < 1e-3:
-                    break
-            tried.append(f"first-swing match: torque gain {prob.gain0 * (1 + theta[i]):.4g}")
+        _match_first_swings(prob, theta, names.index("torque_gain"), hp_rec, model, tried)
     return theta
+
+
+def _match_period(prob, theta, i, hp_rec, level, model, tried) -> None:
+    # the period goes as the square root of the inertia
+    lo, hi = prob.bounds()
+    for _ in range(4):
+        hp = _half_period(prob.rec.t, model(), level)
+        if not math.isfinite(hp):
+            break
+        ratio = (hp_rec / hp) ** 2
+        theta[i] = float(np.clip((1 + theta[i]) * ratio - 1, lo[i], hi[i]))
+        if abs(ratio - 1) < 1e-3:
+            break
+    tried.append(f"period match: B_b x{1 + theta[i]:.4g} of the prior")
+
+
+def _match_decay(prob, theta, i, level, model, tried) -> None:
+    t = prob.rec.t
+    lam_rec = _decay_rate(t, prob.rec.angle, level)
+    if not (math.isfinite(lam_rec) and lam_rec < 0):
+        return
+    for _ in range(3):
+        lam = _decay_rate(t, model(), level)
+        if not (math.isfinite(lam) and lam < 0):
+            break
+        ratio = lam_rec / lam
+        theta[i] = float(np.clip((1 + theta[i]) * ratio - 1, -0.95, 4.0))
+        if abs(ratio - 1) < 1e-3:
+            break
+    tried.append(f"decay match: D_b x{1 + theta[i]:.4g} of the prior")
+
+
+def _match_first_swings(prob, theta, i, hp_rec, model, tried) -> None:
+    # The first swings grow by the impulse of each push: their size is near
+    # proportional to the delivered torque while the damping is small.
+    t, a = prob.rec.t, prob.rec.angle
+    t_early = prob.t0 + 4 * (hp_rec if math.isfinite(hp_rec) else 1.5)
+    m = t <= t_early
+    if m.sum() <= 5:
+        return
+    for _ in range(3):
+        ratio = np.max(np.abs(a[m])) / max(np.max(np.abs(model()[m])), 1e-9)
+        theta[i] = float(np.clip((1 + theta[i]) * ratio - 1, -0.95, 4.0))
+        if abs(ratio - 1) < 1e-3:
+            break
+    tried.append(f"first-swing match: torque gain {prob.gain0 * (1 + theta[i]):.4g}")
 
 
 def _which(p: str) -> str:
