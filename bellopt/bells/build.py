@@ -559,14 +559,40 @@ def build_from_spec(path) -> BellBuild:
         Naming the file and what is wrong.
     """
     path = Path(path)
+    data = _read_spec(path)
+    _check_spec(data, path)
+    b = dict(data.get("bell", {}))
     try:
-        data = tomllib.loads(path.read_text())
+        profile = None
+        if "profile" in b:
+            f = Path(b.pop("profile"))
+            profile = read_profile(f if f.is_absolute() else path.parent / f)
+        built = build_bell(clapper=Clapper(**data["clapper"]), axis_z=data["axis"]["z"],
+                           profile=profile, diameter=b.get("diameter"), mass=b.get("mass"),
+                           density=b.get("density"), yoke=_spec_yoke(data.get("yoke")),
+                           name=data.get("name", path.stem), **data.get("assumed", {}))
+        if "motor" in data:  # the drive: given, not computed
+            drive = motor_fields(data["motor"], "[motor]")
+            built = dataclasses.replace(built, bell=dataclasses.replace(built.bell, **drive))
+        return built
+    except ParameterError as exc:
+        raise ParameterError(f"{path}: {exc}") from None
+
+
+def _read_spec(path: Path) -> dict:
+    try:
+        return tomllib.loads(path.read_text())
     except FileNotFoundError:
         raise ParameterError(f"{path}: no such bell spec") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ParameterError(f"{path}: cannot read ({exc})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{path}: not valid TOML ({exc})") from None
+
+
+def _check_spec(data: dict, path: Path) -> None:
+    """Every key known, every value a number (but a profile's file and a yoke's box),
+    the clapper's pivot and the axis given."""
     for key in data:
         if key not in _SPEC[""]:
             raise ParameterError(f"{path}: unknown key {key!r}; allowed: "
@@ -589,27 +615,14 @@ def build_from_spec(path) -> BellBuild:
         raise ParameterError(f"{path}: clapper.pivot_z (m) is required")
     if "z" not in data["axis"]:
         raise ParameterError(f"{path}: axis.z (m) is required")
-    b = dict(data.get("bell", {}))
-    try:
-        profile = None
-        if "profile" in b:
-            f = Path(b.pop("profile"))
-            profile = read_profile(f if f.is_absolute() else path.parent / f)
-        yoke = None
-        if "yoke" in data:
-            y = data["yoke"]
-            for key in ("mass", "z"):
-                if key not in y:
-                    raise ParameterError(f"yoke.{key} is required")
-            yoke = Yoke(mass=y["mass"], z=y["z"], inertia=y.get("inertia"),
-                        box=tuple(y["box"]) if "box" in y else None)
-        built = build_bell(clapper=Clapper(**data["clapper"]), axis_z=data["axis"]["z"],
-                           profile=profile, diameter=b.get("diameter"), mass=b.get("mass"),
-                           density=b.get("density"), yoke=yoke,
-                           name=data.get("name", path.stem), **data.get("assumed", {}))
-        if "motor" in data:  # the drive: given, not computed
-            drive = motor_fields(data["motor"], "[motor]")
-            built = dataclasses.replace(built, bell=dataclasses.replace(built.bell, **drive))
-        return built
-    except ParameterError as exc:
-        raise ParameterError(f"{path}: {exc}") from None
+
+
+def _spec_yoke(y: dict | None):
+    """The ``[yoke]`` table as a :class:`Yoke` (None: no yoke)."""
+    if y is None:
+        return None
+    for key in ("mass", "z"):
+        if key not in y:
+            raise ParameterError(f"yoke.{key} is required")
+    return Yoke(mass=y["mass"], z=y["z"], inertia=y.get("inertia"),
+                box=tuple(y["box"]) if "box" in y else None)
