@@ -164,35 +164,11 @@ def _solve(scen, n_pass, amp_guess, amin, amax, torque, t_end, tr, time_limit):
     lb[0] = max(lb[0], 0.01)  # the first push starts the bell in +phi1 (sgn(0) = +1)
     a = b.var("a", n_push, lb, 1.0, np.clip(guess / amax, lb, 1.0))
     z = b.var("z", 1, 0.0, math.inf, 0.0)
-    tol = ClassifierOptions().transient_tol
     est, nominal_chain = [], None
     for s, (sc, ph) in enumerate(zip(scen, chains)):
-        plant, orbit, run = sc.plant, sc.orbit, sc.run
-        g = plant.torque_gain
-        p_num = plant.bell.vector(plant.lr)
-        amps = [g * amax * a[j] for j in range(n_push)]
-        ch = add_phase_chain(b, tr, ph, ca.DM.zeros(4), ca.DM(p_num), amps, p_guess=p_num,
-                             amp_guess=g * guess, name=f"s{s}_")
-        side = ph[-1].end_side
-        cand = [orbit, orbit.mirrored()] if not orbit.symmetric else [orbit]
-        o = min(cand, key=lambda c: np.max(np.abs(np.asarray(ph[-1].x1) - c.zone_exits[side])))
-        PM, rho, E = _sensitivity(o, side, p_num)
-        # the classifier's scale: bell amplitude or largest angular speed at the events
-        scale = float(max(np.max(np.abs(o.states[:, 0])), np.max(np.abs(o.states[:, 2:]))))
-        Mk = E @ np.linalg.matrix_power(PM, K_PERIODS) / rho ** K_PERIODS
-        e = ca.mtimes(ca.DM(Mk), (ch.end_before - ca.DM(o.zone_exits[side])) / scale)
-        def estimate(launch, e, period=o.period, rho=rho):
-            return launch + period * 0.5 * ca.log((ca.sumsqr(e) + tol ** 2) / tol ** 2) / (
-                math.log(1.0 / rho))
-
-        # Calibration: the estimate's error for the nominal optimum, measured by simulation.
-        ex = run.events.select("zone_exit")
-        e0 = Mk @ (ex.x_before[n_pass - 1] - o.zone_exits[side]) / scale
-        offset = float(classify(run).transient_time) - float(estimate(ex.t[n_pass - 1], e0))
-        offset = offset if math.isfinite(offset) else 0.0
-        b.constrain(z - estimate(sum(ch.durations), e) - offset, 0.0, math.inf)
-        est.append((plant.label, rho, o.period, offset))
-        if plant.label == "nominal":
+        ch, offset = _add_scenario(b, tr, sc, ph, a, z, guess, amax, n_pass, name=f"s{s}_")
+        est.append(offset)
+        if sc.plant.label == "nominal":
             nominal_chain = (ph, ch)
     b.objective = z
     b.finalize()
@@ -211,6 +187,39 @@ def _solve(scen, n_pass, amp_guess, amin, amax, torque, t_end, tr, time_limit):
     A = np.clip(A, amin, amax)
     t0 = np.concatenate([[0.0], np.cumsum(d)[:-1]])
     return schedule_from_pushes(ph, t0, d, A), info
+
+
+def _add_scenario(b, tr, sc, ph, a, z, guess, amax, n_pass, *, name):
+    """One scenario's phase chain in the NLP ``b`` and its bound ``z >= its estimated
+    transient``; returns ``(chain, (label, slowest multiplier, period, calibration offset))``."""
+    plant, orbit, run = sc.plant, sc.orbit, sc.run
+    n_push = len(guess)
+    g = plant.torque_gain
+    p_num = plant.bell.vector(plant.lr)
+    amps = [g * amax * a[j] for j in range(n_push)]
+    ch = add_phase_chain(b, tr, ph, ca.DM.zeros(4), ca.DM(p_num), amps, p_guess=p_num,
+                         amp_guess=g * guess, name=name)
+    side = ph[-1].end_side
+    cand = [orbit, orbit.mirrored()] if not orbit.symmetric else [orbit]
+    o = min(cand, key=lambda c: np.max(np.abs(np.asarray(ph[-1].x1) - c.zone_exits[side])))
+    PM, rho, E = _sensitivity(o, side, p_num)
+    # the classifier's scale: bell amplitude or largest angular speed at the events
+    scale = float(max(np.max(np.abs(o.states[:, 0])), np.max(np.abs(o.states[:, 2:]))))
+    Mk = E @ np.linalg.matrix_power(PM, K_PERIODS) / rho ** K_PERIODS
+    e = ca.mtimes(ca.DM(Mk), (ch.end_before - ca.DM(o.zone_exits[side])) / scale)
+    tol = ClassifierOptions().transient_tol
+
+    def estimate(launch, e):
+        return launch + o.period * 0.5 * ca.log((ca.sumsqr(e) + tol ** 2) / tol ** 2) / (
+            math.log(1.0 / rho))
+
+    # Calibration: the estimate's error for the nominal optimum, measured by simulation.
+    ex = run.events.select("zone_exit")
+    e0 = Mk @ (ex.x_before[n_pass - 1] - o.zone_exits[side]) / scale
+    offset = float(classify(run).transient_time) - float(estimate(ex.t[n_pass - 1], e0))
+    offset = offset if math.isfinite(offset) else 0.0
+    b.constrain(z - estimate(sum(ch.durations), e) - offset, 0.0, math.inf)
+    return ch, (plant.label, rho, o.period, offset)
 
 
 def _judge(cands, sel, torque, target, bell, lr, uset, seed):
