@@ -527,36 +527,42 @@ def cmd_compare(args) -> int:
     if args.json:
         _print_json(report)
     else:
-        print(f"launches onto {cmp.target}: l_r = {cmp.lr:g} m, T = {cmp.torque:g} N m, "
-              f"A_max = {cmp.amax:g} N m")
-        n = cmp.robustness.uncertainty["plants"]
-        print(f"{'launch':<18}{'transient s':>12}{'peak N m':>10}{'motor J':>10}  2 min / settled"
-              f"  | over {n} plants: median / p95 / worst s, on target 2 min / settled, robust")
-        for r in table:
-            print(f"{r['launch']:<18}{_f(r['transient_time']):>12}{_f(r['peak_torque']):>10}"
-                  f"{_f(r['motor_energy']):>10}  {r['scheme_2min']} / {r['scheme_settled']}"
-                  f"  | {_f(r['transient_median'])} / {_f(r['transient_p95'])} / "
-                  f"{_f(r['transient_worst'])}, {_pct(r['on_target_2min_share'])} / "
-                  f"{_pct(r['on_target_settled_share'])}, {'yes' if r['robust'] else 'no'}")
-        q = cmp.ratios
-        print(f"optimised / quadratic = {_f(q['optimised_over_quadratic'], 3)}; "
-              f"/ energy pumping = {_f(q['optimised_over_energy_pumping'], 3)}; "
-              f"/ lower bound = {_f(q['optimised_over_bound'], 3)}")
-        for b in built:
-            print(f"{b.kind}: " + (f"{b.suffix.lstrip('_')}" + (f" ({b.message})" if b.message
-                                                                  else "")
-                                   if b.launch else f"not built: {b.message}"))
-        if args.sensor != "none" and not built:
-            print(f"no launches of the {args.sensor}: there is no validated launch to start "
-                  "from")
-        rec = report["recommendation"]
-        print(f"recommended for sensor {args.sensor!r}: {rec['launch']}: {rec['reason']}")
-        if not res.ok:
-            print(f"optimiser: {res.status}: {res.message}")
-        print(f"wrote {out}/comparison.csv, comparison.json, comparison.png, robustness.png, "
-              f"report.json, launch.png" + "".join(f", {b.suffix.lstrip('_')}" for b in built
-                                                  if b.launch))
+        _print_compare(args, out, cmp, table, built, report["recommendation"])
     return EXIT_OK if res.ok else EXIT_INCOMPLETE
+
+
+def _print_compare(args, out, cmp, table, built, rec) -> None:
+    """compare-launch's summary on the terminal: the table, the ratios, the sensor's
+    launches, the recommendation and the files."""
+    res = cmp.optimisation
+    print(f"launches onto {cmp.target}: l_r = {cmp.lr:g} m, T = {cmp.torque:g} N m, "
+          f"A_max = {cmp.amax:g} N m")
+    n = cmp.robustness.uncertainty["plants"]
+    print(f"{'launch':<18}{'transient s':>12}{'peak N m':>10}{'motor J':>10}  2 min / settled"
+          f"  | over {n} plants: median / p95 / worst s, on target 2 min / settled, robust")
+    for r in table:
+        print(f"{r['launch']:<18}{_f(r['transient_time']):>12}{_f(r['peak_torque']):>10}"
+              f"{_f(r['motor_energy']):>10}  {r['scheme_2min']} / {r['scheme_settled']}"
+              f"  | {_f(r['transient_median'])} / {_f(r['transient_p95'])} / "
+              f"{_f(r['transient_worst'])}, {_pct(r['on_target_2min_share'])} / "
+              f"{_pct(r['on_target_settled_share'])}, {'yes' if r['robust'] else 'no'}")
+    q = cmp.ratios
+    print(f"optimised / quadratic = {_f(q['optimised_over_quadratic'], 3)}; "
+          f"/ energy pumping = {_f(q['optimised_over_energy_pumping'], 3)}; "
+          f"/ lower bound = {_f(q['optimised_over_bound'], 3)}")
+    for b in built:
+        print(f"{b.kind}: " + (f"{b.suffix.lstrip('_')}" + (f" ({b.message})" if b.message
+                                                              else "")
+                               if b.launch else f"not built: {b.message}"))
+    if args.sensor != "none" and not built:
+        print(f"no launches of the {args.sensor}: there is no validated launch to start "
+              "from")
+    print(f"recommended for sensor {args.sensor!r}: {rec['launch']}: {rec['reason']}")
+    if not res.ok:
+        print(f"optimiser: {res.status}: {res.message}")
+    print(f"wrote {out}/comparison.csv, comparison.json, comparison.png, robustness.png, "
+          f"report.json, launch.png" + "".join(f", {b.suffix.lstrip('_')}" for b in built
+                                              if b.launch))
 
 
 def _f(v, digits=4):
