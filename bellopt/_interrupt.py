@@ -74,10 +74,10 @@ class _State:
     signum: int | None = None  # the signal received and not raised yet
     quiet = 0  # > 0 inside native() or deferred(): record, do not raise
     child_flag = None  # in a supervised child: the byte shared with the parent
-    stopping = False  # an Interrupted was raised: ignore repeated signals
     before_reporting = None  # the handlers that reporting() replaced, restored by reported()
     recheck = False  # inside handling(): SIGALRM raises a signal the compiler kept (_recheck)
-    raised = None  # the signal of the last Interrupted raised inside handling()
+    raised = None  # the signal of the Interrupted raised inside handling(): stopping, so
+    # repeated signals are ignored
 
 
 _state = _State()
@@ -102,12 +102,12 @@ _CAN_RECHECK = hasattr(signal, "setitimer") and hasattr(signal, "SIGALRM")
 
 
 def _raising_handler(signum, frame):
-    if _state.stopping:  # a repeat (Ctrl-C reaches the group, and the parent forwards it)
+    if _state.raised is not None:  # a repeat (Ctrl-C reaches the group, and the parent
+        # forwards it)
         return
     _state.signum = signum
     if not _state.quiet and not _in_compiler(frame):
         _state.signum = None
-        _state.stopping = True
         _state.raised = signum
         raise Interrupted(signum)
     # inside native code: recorded, raised when the block ends. Inside the compiler:
@@ -120,7 +120,7 @@ def _raising_handler(signum, frame):
 
 def _recheck(signum, frame):
     """SIGALRM: raise a signal recorded inside the compiler once the compiler returned."""
-    if _state.signum is None or _state.stopping or _state.quiet:
+    if _state.signum is None or _state.raised is not None or _state.quiet:
         return  # nothing pending, already stopping, or a block that raises it at its end
     if _in_compiler(frame):
         signal.setitimer(signal.ITIMER_REAL, _RECHECK)
@@ -140,7 +140,6 @@ def handling():
         return
     old = {s: signal.getsignal(s) for s in _SIGNALS}
     _state.signum = None
-    _state.stopping = False
     _state.raised = None
     for s in _SIGNALS:
         signal.signal(s, _raising_handler)
@@ -168,7 +167,6 @@ def check() -> None:
     s = _state.signum
     if s is not None:
         _state.signum = None
-        _state.stopping = True
         _state.raised = s
         raise Interrupted(s)
 

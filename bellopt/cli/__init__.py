@@ -123,18 +123,6 @@ def _main(argv) -> int:
         msg = " ".join(str(exc).split())  # one line
         print(f"{PROG}: error: {msg}", file=sys.stderr)
         return EXIT_USAGE
-    except (SystemError, RuntimeError, ImportError) as exc:
-        # A signal handled where Python wraps what is raised comes back as another error
-        # whose cause is the interrupt: a SystemError from a C extension's callback (numpy
-        # asking CasADi for an array), a RuntimeError from a class being built while a
-        # library is imported (matplotlib's __set_name__), an ImportError from a C
-        # extension whose initialisation it cut short (matplotlib's _image).
-        intr = _interrupt_cause(exc)
-        if intr is None and _interrupt.swallowed() is not None:
-            intr = _interrupt.Interrupted(_interrupt.swallowed())
-        if intr is None:
-            raise
-        return _interrupted(intr, args, argv)
     except BrokenPipeError:  # e.g. piped into head
         try:
             sys.stdout = open(os.devnull, "w")
@@ -144,6 +132,20 @@ def _main(argv) -> int:
     except OSError as exc:  # a write that failed after the up-front checks (e.g. disk full)
         print(f"{PROG}: error: {write_error(exc)}", file=sys.stderr)
         return EXIT_USAGE
+    except Exception as exc:
+        # A signal handled where Python wraps what is raised comes back as another error:
+        # a SystemError from a C extension's callback (numpy asking CasADi for an array),
+        # a RuntimeError from a class being built while a library is imported
+        # (matplotlib's __set_name__), an ImportError from a C extension whose
+        # initialisation it cut short (matplotlib's _image). Its cause is the interrupt,
+        # or the handler raised one that the error no longer carries.
+        intr = _interrupt_cause(exc)
+        signum = _interrupt.swallowed()
+        if intr is None and signum is not None:
+            intr = _interrupt.Interrupted(signum)
+        if intr is None:
+            raise
+        return _interrupted(intr, args, argv)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -464,15 +464,15 @@ def test_a_signal_inside_the_compiler_is_recorded_not_raised():
     scope = {}
     exec(compile("import sys\nframe = sys._getframe()\n", "/site/numba/core/fake.py", "exec"),
          scope)
-    before = (_interrupt._state.signum, _interrupt._state.stopping, _interrupt._state.quiet)
+    before = (_interrupt._state.signum, _interrupt._state.raised, _interrupt._state.quiet)
     try:
-        _interrupt._state.signum, _interrupt._state.stopping = None, False
+        _interrupt._state.signum, _interrupt._state.raised = None, None
         _interrupt._raising_handler(signal.SIGINT, scope["frame"])  # must not raise
         assert _interrupt._state.signum == signal.SIGINT
         with pytest.raises(_interrupt.Interrupted):
             _interrupt._raising_handler(signal.SIGINT, sys._getframe())
     finally:
-        _interrupt._state.signum, _interrupt._state.stopping, _interrupt._state.quiet = before
+        _interrupt._state.signum, _interrupt._state.raised, _interrupt._state.quiet = before
 
 
 def test_a_signal_kept_by_the_compiler_is_raised_once_it_returns():
@@ -558,11 +558,32 @@ def test_an_interrupt_that_cut_an_extension_import_short_is_reported_as_one(monk
     assert len(err) == 1 and err[0].startswith("bellopt: interrupted (SIGINT)"), err
 
 
-@pytest.mark.parametrize("wrapper", [RuntimeError, SystemError, ImportError])
+def test_an_error_without_an_interrupt_behind_it_is_not_taken_for_one(monkeypatch):
+    """A fault of the program that no signal caused keeps its traceback (it is a bug to
+    report, not an interrupt)."""
+    import argparse
+    import types
+
+    import bellopt.cli as cli
+
+    def func(args):
+        raise ValueError("a bug")
+
+    class P(argparse.ArgumentParser):
+        def parse_args(self, argv=None, namespace=None):
+            return types.SimpleNamespace(func=func, quiet=True)
+
+    monkeypatch.setattr(cli, "build_parser", lambda: P())
+    with pytest.raises(ValueError, match="a bug"):
+        cli._main(["diagram"])
+
+
+@pytest.mark.parametrize("wrapper", [RuntimeError, SystemError, ImportError, ValueError])
 def test_an_interrupt_wrapped_by_python_is_reported_as_one(monkeypatch, capsys, wrapper):
     """A signal raised where Python wraps the exception (a class built during an import:
     RuntimeError from __set_name__; a C callback: SystemError; an extension's
-    initialisation: ImportError) is still an interrupt."""
+    initialisation: ImportError; any other error a library makes of it) is still an
+    interrupt."""
     import argparse
     import types
 
