@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "bellopt"
 #: The layers, lowest first; a module may import its own layer and the layers before it.
 #: ``docs/develop.rst`` states the same order (checked below).
-LAYERS = ("_startup", "_progress", "_interrupt", "_units", "_io", "params", "bells", "_parallel",
+LAYERS = ("_startup", "_progress", "_interrupt", "_units", "_jacobian", "_io", "params", "bells", "_parallel",
           "schemes", "sim", "_periodicity", "classify", "loads", "replay", "orbit", "launches",
           "diagram", "continuation", "robust", "optimize", "control", "identify", "design",
           "report", "cli", "__main__")

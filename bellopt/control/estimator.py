@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.optimize import least_squares
 
+from .._jacobian import forward_jacobian
 from ..params import Bell, ParameterError
 from ..sim.simulator import LEAN, simulate
 from .staged import audible, table
@@ -34,8 +35,6 @@ SENSORS = ("encoder", "zone-switch")
 #: Smallest noise level of a switch time in the fit, s (a noiseless simulated switch).
 MIN_SIGMA_SWITCH = 1e-5
 _OPTS = LEAN
-#: Finite-difference step of the fit's Jacobian, in the unknowns' units (prior spreads; rad, rad/s).
-_FD_STEP = 1e-6
 
 
 @dataclass(frozen=True)
@@ -313,22 +312,6 @@ def _start(e: Estimate, win, c) -> Estimate:
     if win is None:
         return e
     return replace(e, t0=win.t0, x0=np.array([win.phi1, win.phi1 + c[0], win.w1, win.w1 + c[1]]))
-
-
-def forward_jacobian(fun, p, r0, hi) -> np.ndarray:
-    """Forward differences of ``fun`` at ``p`` (where it is ``r0``) with an absolute step of
-    :data:`_FD_STEP`, backward where the step would cross the upper bound ``hi``.
-
-    scipy's ``diff_step`` is relative to ``|p|``, and the offsets sit near 0 (at
-    nominal), where a relative step vanishes (a start at ``z = 1e-20`` froze the fit).
-    """
-    J = np.empty((len(r0), len(p)))
-    for i in range(len(p)):
-        q = np.array(p, float)
-        h = _FD_STEP if q[i] + _FD_STEP <= hi[i] else -_FD_STEP
-        q[i] += h
-        J[:, i] = (fun(q) - r0) / h
-    return J
 
 
 def nearest_offset(model_t, t) -> np.ndarray:

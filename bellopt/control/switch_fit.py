@@ -20,6 +20,7 @@ from dataclasses import replace
 import numpy as np
 from scipy.optimize import least_squares
 
+from .._jacobian import forward_jacobian
 from ..params import ParameterError
 from ..sim.events import EVENT_CODE
 from .estimator import (
@@ -29,7 +30,6 @@ from .estimator import (
     _information,
     _OutOfTime,
     apply_estimate,
-    forward_jacobian,
     model_run,
     nearest_offset,
 )

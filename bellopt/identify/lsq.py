@@ -20,13 +20,14 @@ import math
 import numpy as np
 from scipy.optimize import least_squares
 
+from .._jacobian import forward_jacobian
+
 __all__ = ["PROFILE_RISE", "covariance", "least_squares_fit", "profile_interval"]
 
 #: Rise of the cost (half the chi-square) at the ends of a 95 % profile interval:
 #: ``scipy.stats.chi2.ppf(0.95, 1) / 2``.
 PROFILE_RISE = 1.920729410347062
 _Z95 = math.sqrt(2 * PROFILE_RISE)  # 1.959964: the normal quantile of the same level
-_FD_STEP = 1e-6     # absolute finite-difference step of the offsets
 _JUMP = 1.0         # noise units: a residual change this large over one FD step is a jump
 
 
@@ -92,20 +93,11 @@ def least_squares_fit(residual, theta, bounds, *, nfev: int, fixed: tuple | None
         return r
 
     def jac(th):
-        # Absolute steps: the offsets sit near 0, where scipy's relative step vanishes.
         r0 = last["r"] if "x" in last and np.array_equal(last["x"], th) else fun(th)
-        J = np.empty((len(r0), len(th)))
-        for j in range(len(th)):
-            q = np.array(th, float)
-            h = _FD_STEP if q[j] + _FD_STEP <= hi_f[j] else -_FD_STEP
-            q[j] += h
-            d = residual(full(q)) - r0
-            # A strike that changes partner (or audibility) within the step jumps by up to
-            # the cap; a smooth change is ~1e-4 noise units here. Jumps are not slopes: as
-            # slopes they swamped the column (the fit froze, its error bar shrank to 1e-8).
-            d[np.abs(d) > _JUMP] = 0.0
-            J[:, j] = d / h
-        return J
+        # A strike that changes partner (or audibility) within the step jumps by up to
+        # the cap; a smooth change is ~1e-4 noise units here. Jumps are not slopes: as
+        # slopes they swamped the column (the fit froze, its error bar shrank to 1e-8).
+        return forward_jacobian(lambda q: residual(full(q)), th, r0, hi_f, jump=_JUMP)
 
     r = least_squares(fun, np.clip(theta[free], lo_f, hi_f), jac=jac, bounds=(lo_f, hi_f),
                       method="trf", x_scale="jac", max_nfev=nfev, xtol=1e-10, ftol=1e-10,
