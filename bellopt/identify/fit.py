@@ -803,11 +803,11 @@ def _fit_determined(f: _Fit, opts: IdentifyOptions):
     r, retried = None, False
     while True:
         r, f.theta = _passes(f.prob, f.theta, f.horizons, opts, f.tried)
-        if _poor(f.prob, r) and not retried:
+        if _poor(f.prob) and not retried:
             retried = True
             _retry_finer(f, opts)
             continue
-        if _poor(f.prob, r):
+        if _poor(f.prob):
             break  # reported as not converged; nothing is dropped on a fit that failed
         drop = _undetermined(f.prob, r.jac, f.theta, opts)
         if not drop:
@@ -860,12 +860,16 @@ def _passes(prob, theta, horizons, opts, tried):
     return r, theta
 
 
-def _poor(prob, r) -> bool:
+def _poor(prob) -> bool:
     """The angle residual is well above the recording's own noise (a local minimum)."""
-    floor = prob.floor
-    rms = prob.sigma_a_rms
-    return bool((math.isfinite(floor) and rms > prob.opts.poor_fit * floor
-                 and rms > math.radians(0.01)) or prob.sigma_s_rms > prob.opts.max_strike_rms)
+    return _poor_fit(prob.opts, prob.sigma_a_rms, prob.floor, prob.sigma_s_rms)
+
+
+def _poor_fit(opts, angle_rms: float, floor: float, strike_rms: float) -> bool:
+    """The angle RMS over ``opts.poor_fit`` times the recording's noise floor and 0.01 deg
+    (rad), or the strikes' RMS over ``opts.max_strike_rms`` (s)."""
+    return bool((math.isfinite(floor) and angle_rms > opts.poor_fit * floor
+                 and angle_rms > math.radians(0.01)) or strike_rms > opts.max_strike_rms)
 
 
 def _reweight(prob, theta, opts):
@@ -1004,7 +1008,7 @@ def _residual_summary(prob, theta, r, ang, res) -> dict:
     ra = ang - rec.angle
     rs = _impact_residual(res, prob.start(theta), rec.strikes, prob.settings()) * prob.sigma_s \
         if len(rec.strikes) else np.zeros(0)
-    floor = noise_floor(rec.t, rec.angle)
+    floor = prob.floor  # the recording's own, computed once
     angle_rms = float(np.sqrt(np.mean(ra ** 2)))
     return {"angle_rms": angle_rms, "angle_rms_deg": math.degrees(angle_rms),
             "strike_rms": float(np.sqrt(np.mean(rs ** 2))) if len(rs) else None,
@@ -1018,9 +1022,8 @@ def _verdict(prob, res, residual, z_se, kept, tried):
     rec = prob.rec
     angle_rms, floor = residual["angle_rms"], residual["noise_floor"]
     strike_rms = residual["strike_rms"] or 0.0
-    poor = (math.isfinite(floor) and angle_rms > prob.opts.poor_fit * floor
-            and angle_rms > math.radians(0.01)) or strike_rms > prob.opts.max_strike_rms
-    if res.status == "ok" and not poor and np.all(np.isfinite(z_se)):
+    if (res.status == "ok" and not _poor_fit(prob.opts, angle_rms, floor, strike_rms)
+            and np.all(np.isfinite(z_se))):
         return "ok", (f"fitted {', '.join(prob.params) or 'nothing'} to {len(rec.t)} samples"
                       + (f" and {len(rec.strikes)} strikes" if len(rec.strikes) else "")
                       + f"; angle residual {math.degrees(angle_rms):.3g} deg RMS")
