@@ -361,7 +361,7 @@ def _estimator_prior(uset) -> tuple:
 def _sensor_launches(args, bell, nominal):
     """compare-launch ``--sensor``: the launches the drive's sensor runs, around the
     nominal optimum (none without a validated one)."""
-    if args.sensor == "none" or not nominal.ok:
+    if args.sensor == "none" or nominal is None or not nominal.ok:
         return ()
     # lazy: import time (a command loads only what it runs)
     from ..control.for_sensor import sensor_launches
@@ -470,6 +470,7 @@ _COLUMNS = ("launch", "transient_time", "scheme_2min", "scheme_settled", "reache
 
 def cmd_compare(args) -> int:
     # lazy: import time (a command loads only what it runs)
+    from ..control.for_sensor import SUFFIX
     from ..optimize.compare import compare_launches
 
     bell = _bell(args)
@@ -496,7 +497,7 @@ def cmd_compare(args) -> int:
             extra.append(OpenLoopLaunch("robust_open_loop", rob.schedule, lr=args.lr))
         else:
             print(f"robust open-loop schedule: {rob.status}: {rob.message}")
-    built = _sensor_launches(args, bell, nominal) if nominal is not None else ()
+    built = _sensor_launches(args, bell, nominal)
     extra += [b.launch for b in built if b.launch is not None]
     cmp = compare_launches(bell, lr=args.lr, torque=args.torque, target=args.target,
                            amax=args.amax, time_limit=args.time_limit, passes=args.passes,
@@ -507,10 +508,10 @@ def cmd_compare(args) -> int:
     if args.robust:
         files["robust_schedule.csv"] = rob.schedule.to_csv if rob.ok else None
     table = [{k: r.get(k) for k in _COLUMNS} for r in cmp.rows]
-    for name in ("zone_switch.json", "switch_controller.json", "controller.json"):
-        files[name] = None  # a file of an earlier run with another sensor goes
+    for suffix in SUFFIX.values():
+        files[suffix.lstrip("_")] = None  # a file of an earlier run with another sensor goes
     for b in built:
-        files[b.suffix.lstrip("_")] = (lambda path, b=b: b.save(path)) if b.launch else None
+        files[b.file_name] = (lambda path, b=b: b.save(path)) if b.launch else None
     files["comparison.csv"] = lambda path: write_csv(path, pd.DataFrame(table, columns=_COLUMNS))
     # comparison.json: the comparison's own dict, its launches limited to the table's columns
     report = {**cmp.to_dict(), "launches": table, "solve_time": res.wall_time,
@@ -551,9 +552,10 @@ def _print_compare(args, out, cmp, table, built, rec) -> None:
           f"/ energy pumping = {_f(q['optimised_over_energy_pumping'], 3)}; "
           f"/ lower bound = {_f(q['optimised_over_bound'], 3)}")
     for b in built:
-        print(f"{b.kind}: " + (f"{b.suffix.lstrip('_')}" + (f" ({b.message})" if b.message
-                                                              else "")
-                               if b.launch else f"not built: {b.message}"))
+        if b.launch is None:
+            print(f"{b.kind}: not built: {b.message}")
+        else:
+            print(f"{b.kind}: {b.file_name}" + (f" ({b.message})" if b.message else ""))
     if args.sensor != "none" and not built:
         print(f"no launches of the {args.sensor}: there is no validated launch to start "
               "from")
@@ -561,8 +563,7 @@ def _print_compare(args, out, cmp, table, built, rec) -> None:
     if not res.ok:
         print(f"optimiser: {res.status}: {res.message}")
     print(f"wrote {out}/comparison.csv, comparison.json, comparison.png, robustness.png, "
-          f"report.json, launch.png" + "".join(f", {b.suffix.lstrip('_')}" for b in built
-                                              if b.launch))
+          f"report.json, launch.png" + "".join(f", {b.file_name}" for b in built if b.launch))
 
 
 def _f(v, digits=4):

@@ -21,11 +21,19 @@ from .estimator import EstimatorSettings
 from .io import save_controller
 from .zone_switch import fitted_zone_switch, save_zone_switch
 
-__all__ = ["MICROPHONE_SIGMA", "SensorLaunch", "sensor_launches"]
+__all__ = ["MICROPHONE_SIGMA", "SENSOR_KINDS", "SUFFIX", "SensorLaunch", "sensor_launches"]
 
 #: Timing noise of a microphone that hears the clapper's strikes, s (``sensor =
 #: "encoder+microphone"``).
 MICROPHONE_SIGMA = 0.003
+#: The launch kinds each sensor adds to the open-loop ones, in the order they are built.
+SENSOR_KINDS = {"none": (), "zone-switch": ("zone_switch", "switch_closed_loop"),
+                "encoder": ("zone_switch", "closed_loop"),
+                "encoder+microphone": ("zone_switch", "closed_loop")}
+#: How the file of each kind's launch is named (after a design's stem, or alone without
+#: the leading ``_``).
+SUFFIX = {"zone_switch": "_zone_switch.json", "switch_closed_loop": "_switch_controller.json",
+          "closed_loop": "_controller.json"}
 
 
 @dataclass(frozen=True)
@@ -39,16 +47,23 @@ class SensorLaunch:
         kind of :data:`bellopt.design.recommend.LAUNCH_KINDS`).
     launch : ZoneSwitchLaunch, ClosedLoopLaunch or None
         None when it could not be built.
-    suffix : str
-        How its file's name ends (``"_zone_switch.json"``, ``"_controller.json"``...).
     message : str
         How its gains were fitted (the zone-switch law), or why it is missing.
     """
 
     kind: str
     launch: object | None
-    suffix: str
     message: str = ""
+
+    @property
+    def suffix(self) -> str:
+        """How its file's name ends after a design's stem (:data:`SUFFIX`)."""
+        return SUFFIX[self.kind]
+
+    @property
+    def file_name(self) -> str:
+        """Its file's name on its own (``zone_switch.json``, ``controller.json``...)."""
+        return self.suffix.lstrip("_")
 
     def save(self, path) -> None:
         """Write the launch as JSON (the format ``bellopt launch`` reads)."""
@@ -92,24 +107,31 @@ def sensor_launches(bell: Bell, *, lr: float, torque: float, target: str, schedu
     Returns
     -------
     tuple of SensorLaunch
-        In the order built; empty for ``"none"``.
+        The kinds of :data:`SENSOR_KINDS`, in that order; empty for ``"none"``.
+
+    Raises
+    ------
+    ValueError
+        For a sensor not in :data:`SENSOR_KINDS`.
     """
-    if sensor == "none":
-        return ()
-    out = [_zone_switch(bell, lr, torque, target, schedule, amin, amax, uncertainty, seed,
-                        switch_noise, hold_settled)]
+    if sensor not in SENSOR_KINDS:
+        raise ValueError(f"unknown sensor {sensor!r}; one of {', '.join(SENSOR_KINDS)}")
     base = EstimatorSettings()
     spreads = {} if prior is None else {"prior": tuple(prior)}
-    if sensor == "zone-switch":
-        est = EstimatorSettings(sensor="zone-switch", switch_noise=(
-            base.switch_noise if switch_noise is None else switch_noise), **spreads)
-        out.append(_controller(bell, lr, torque, target, schedule, amin, amax, est,
-                               "switch_closed_loop", "_switch_controller.json"))
-    elif sensor.startswith("encoder"):
-        est = EstimatorSettings(sigma_impact=MICROPHONE_SIGMA if sensor.endswith("microphone")
-                                else 0.0, **spreads)
-        out.append(_controller(bell, lr, torque, target, schedule, amin, amax, est,
-                               "closed_loop", "_controller.json"))
+    out = []
+    for kind in SENSOR_KINDS[sensor]:
+        if kind == "zone_switch":
+            out.append(_zone_switch(bell, lr, torque, target, schedule, amin, amax,
+                                    uncertainty, seed, switch_noise, hold_settled))
+            continue
+        if kind == "switch_closed_loop":
+            # the closed loop that learns the bell from the switch's times
+            est = EstimatorSettings(sensor="zone-switch", switch_noise=(
+                base.switch_noise if switch_noise is None else switch_noise), **spreads)
+        else:
+            est = EstimatorSettings(sigma_impact=MICROPHONE_SIGMA
+                                    if sensor.endswith("microphone") else 0.0, **spreads)
+        out.append(_controller(bell, lr, torque, target, schedule, amin, amax, est, kind))
     return tuple(out)
 
 
@@ -120,16 +142,14 @@ def _zone_switch(bell, lr, torque, target, schedule, amin, amax, uncertainty, se
                                  amin=amin, amax=amax, uncertainty=uncertainty, seed=seed,
                                  noise=noise, hold_settled=hold_settled)
     except Exception as exc:  # noqa: BLE001 - a launch that cannot be built is a note
-        return SensorLaunch("zone_switch", None, "_zone_switch.json",
-                            f"{type(exc).__name__}: {exc}")
-    return SensorLaunch("zone_switch", fit.launch, "_zone_switch.json", fit.message)
+        return SensorLaunch("zone_switch", None, f"{type(exc).__name__}: {exc}")
+    return SensorLaunch("zone_switch", fit.launch, fit.message)
 
 
-def _controller(bell, lr, torque, target, schedule, amin, amax, est, kind,
-                suffix) -> SensorLaunch:
+def _controller(bell, lr, torque, target, schedule, amin, amax, est, kind) -> SensorLaunch:
     try:
         ctl = controller_from_schedule(bell, lr=lr, torque=torque, target=target,
                                        schedule=schedule, amin=amin, amax=amax, estimator=est)
     except ParameterError as exc:
-        return SensorLaunch(kind, None, suffix, str(exc))
-    return SensorLaunch(kind, ctl, suffix)
+        return SensorLaunch(kind, None, str(exc))
+    return SensorLaunch(kind, ctl)

@@ -860,17 +860,14 @@ def _pushes(rows, T: float, lr: float):
 
 def _extra_kinds(problem) -> tuple:
     """Names of the extra launch kinds the problem asks for (part of the cache key)."""
-    kinds = []
-    if problem.robust_open_loop:
-        kinds.append("robust_open_loop")
-    if problem.motor.sensor != "none":
-        kinds.append("zone_switch")
-    if problem.motor.sensor == "zone-switch":
-        kinds.append("switch_closed_loop")
-    if problem.motor.sensor.startswith("encoder"):
-        kinds.append("closed_loop" + ("+microphone" if problem.motor.sensor.endswith(
-            "microphone") else ""))
-    return tuple(kinds)
+    # lazy: import time (a problem loads only the tasks it runs)
+    from ..control.for_sensor import SENSOR_KINDS
+
+    sensor = problem.motor.sensor
+    # a microphone changes the closed loop: its key says so
+    mic = "+microphone" if sensor.endswith("microphone") else ""
+    return (("robust_open_loop",) if problem.robust_open_loop else ()) + tuple(
+        k + mic if k == "closed_loop" else k for k in SENSOR_KINDS[sensor])
 
 
 def _yoke_summary(table: DesignTable, schemes):
