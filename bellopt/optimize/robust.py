@@ -166,8 +166,8 @@ def _solve(scen, n_pass, amp_guess, amin, amax, torque, t_end, tr, time_limit):
     z = b.var("z", 1, 0.0, math.inf, 0.0)
     est, nominal_chain = [], None
     for s, (sc, ph) in enumerate(zip(scen, chains)):
-        ch, offset = _add_scenario(b, tr, sc, ph, a, z, guess, amax, n_pass, name=f"s{s}_")
-        est.append(offset)
+        ch, entry = _add_scenario(b, tr, sc, ph, a, z, guess, amax, n_pass, name=f"s{s}_")
+        est.append(entry)
         if sc.plant.label == "nominal":
             nominal_chain = (ph, ch)
     b.objective = z
