@@ -527,17 +527,32 @@ def test_a_signal_while_the_workers_are_forked_stops_the_run():
     assert not _SIGNAL_AT_FORK
 
 
+def _main_running(monkeypatch, func, command: str) -> int:
+    """``bellopt COMMAND`` through the program's own ``_main`` with ``func`` as the
+    command's body (its handlers, its exit code, its one interrupted line)."""
+    import argparse
+    import types
+
+    import bellopt.cli as cli
+
+    class P(argparse.ArgumentParser):
+        def parse_args(self, argv=None, namespace=None):
+            return types.SimpleNamespace(func=func, quiet=True)
+
+    monkeypatch.setattr(cli, "build_parser", lambda: P())
+    return cli._main([command])
+
+
+def _assert_one_interrupted_line(capsys) -> None:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("bellopt: interrupted (SIGINT)"), err
+
+
 def test_an_interrupt_that_cut_an_extension_import_short_is_reported_as_one(monkeypatch,
                                                                              capsys):
     """A SIGINT handled while a C extension initialises (matplotlib's _image) leaves an
     ImportError that need not carry the interrupt: the command still ends as interrupted,
     with one line and 130, not a traceback and 1."""
-    import argparse
-    import os
-    import time
-    import types
-
-    import bellopt.cli as cli
     from bellopt import _interrupt
 
     def func(args):
@@ -548,34 +563,18 @@ def test_an_interrupt_that_cut_an_extension_import_short_is_reported_as_one(monk
             pass
         raise ImportError("initialization failed")
 
-    class P(argparse.ArgumentParser):
-        def parse_args(self, argv=None, namespace=None):
-            return types.SimpleNamespace(func=func, quiet=True)
-
-    monkeypatch.setattr(cli, "build_parser", lambda: P())
-    assert cli._main(["diagram"]) == 130
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("bellopt: interrupted (SIGINT)"), err
+    assert _main_running(monkeypatch, func, "diagram") == 130
+    _assert_one_interrupted_line(capsys)
 
 
 def test_an_error_without_an_interrupt_behind_it_is_not_taken_for_one(monkeypatch):
     """A fault of the program that no signal caused keeps its traceback (it is a bug to
     report, not an interrupt)."""
-    import argparse
-    import types
-
-    import bellopt.cli as cli
-
     def func(args):
         raise ValueError("a bug")
 
-    class P(argparse.ArgumentParser):
-        def parse_args(self, argv=None, namespace=None):
-            return types.SimpleNamespace(func=func, quiet=True)
-
-    monkeypatch.setattr(cli, "build_parser", lambda: P())
     with pytest.raises(ValueError, match="a bug"):
-        cli._main(["diagram"])
+        _main_running(monkeypatch, func, "diagram")
 
 
 @pytest.mark.parametrize("wrapper", [RuntimeError, SystemError, ImportError, ValueError])
@@ -584,10 +583,6 @@ def test_an_interrupt_wrapped_by_python_is_reported_as_one(monkeypatch, capsys, 
     RuntimeError from __set_name__; a C callback: SystemError; an extension's
     initialisation: ImportError; any other error a library makes of it) is still an
     interrupt."""
-    import argparse
-    import types
-
-    import bellopt.cli as cli
     from bellopt import _interrupt
 
     def func(args):
@@ -596,25 +591,14 @@ def test_an_interrupt_wrapped_by_python_is_reported_as_one(monkeypatch, capsys, 
         except _interrupt.Interrupted as exc:
             raise wrapper("Error calling __set_name__") from exc
 
-    class P(argparse.ArgumentParser):
-        def parse_args(self, argv=None, namespace=None):
-            return types.SimpleNamespace(func=func, quiet=True)
-
-    monkeypatch.setattr(cli, "build_parser", lambda: P())
-    assert cli._main(["compare-launch"]) == 130
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("bellopt: interrupted (SIGINT)"), err
+    assert _main_running(monkeypatch, func, "compare-launch") == 130
+    _assert_one_interrupted_line(capsys)
 
 
 def test_an_interrupt_taken_for_a_failed_step_still_stops_the_command(monkeypatch, capsys):
     """CasADi turns an exception raised inside one of its calls (the handler's Interrupted)
     into an ordinary error, which a caller may take for a failed step and go on: the
     command must still end as interrupted, with one line, not exit 0."""
-    import argparse
-    import types
-
-    import bellopt.cli as cli
-
     def func(args):
         try:
             try:
@@ -626,14 +610,8 @@ def test_an_interrupt_taken_for_a_failed_step_still_stops_the_command(monkeypatc
             pass  # a failed step: the caller goes on and finishes
         return 0
 
-    class P(argparse.ArgumentParser):
-        def parse_args(self, argv=None, namespace=None):
-            return types.SimpleNamespace(func=func, quiet=True)
-
-    monkeypatch.setattr(cli, "build_parser", lambda: P())
-    assert cli._main(["continue"]) == 130
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("bellopt: interrupted (SIGINT)"), err
+    assert _main_running(monkeypatch, func, "continue") == 130
+    _assert_one_interrupted_line(capsys)
 
 
 def test_a_signal_while_starting_stops_the_run_even_where_it_was_ignored(tmp_path):
