@@ -12,6 +12,10 @@ One mechanism for every long task:
   (:func:`ipopt_callback`) asks IPOPT to stop at the next iteration, and the
   flag is raised as :class:`Interrupted` when the block ends -- so an
   interrupted solve never comes back as a result.
+* Where Python ignores what is raised (a finalizer, a weakref callback run by the
+  garbage collector, an at-fork hook) the handler's :class:`Interrupted` is not
+  printed as "Exception ignored": it becomes pending again and is raised once
+  ordinary code runs.
 * Worker processes ignore SIGINT (:func:`worker_init`); the parent stops them
   when it is interrupted (:func:`stop_pool`).
 * The ``bellopt`` program runs each command in a child process
@@ -128,6 +132,23 @@ def _recheck(signum, frame):
     check()
 
 
+def _unraisable(hook, unraisable) -> None:
+    """``sys.unraisablehook`` inside :func:`handling`: the handler's :class:`Interrupted`
+    raised inside a finalizer, a weakref callback or an at-fork hook, where Python ignores
+    what is raised and prints "Exception ignored ... Traceback". It is pending again
+    instead, and raised once ordinary code runs (:func:`_recheck`): without that the run
+    printed a traceback and went on to its end. Anything else goes to ``hook``."""
+    exc = unraisable.exc_value
+    if not isinstance(exc, Interrupted):
+        hook(unraisable)
+        return
+    if _state.raised == exc.signum and _state.signum is None:
+        _state.raised = None
+        _state.signum = exc.signum
+        if _state.recheck and not _state.quiet:
+            signal.setitimer(signal.ITIMER_REAL, _RECHECK)
+
+
 def _main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
@@ -147,9 +168,12 @@ def handling():
     _state.recheck = _CAN_RECHECK and signal.getsignal(signal.SIGALRM) == signal.SIG_DFL
     if _state.recheck:
         old[signal.SIGALRM] = signal.signal(signal.SIGALRM, _recheck)
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda unraisable: _unraisable(hook, unraisable)
     try:
         yield
     finally:
+        sys.unraisablehook = hook
         if _state.recheck:
             signal.setitimer(signal.ITIMER_REAL, 0)
             _state.recheck = False
@@ -175,8 +199,9 @@ def swallowed() -> int | None:
     """The signal of an :class:`Interrupted` raised inside :func:`handling` although the
     block went on: something between the handler and the command caught it (CasADi turns
     an exception raised inside one of its calls into an ordinary error, which a caller may
-    take for a failed step). The command must still stop; None if nothing was raised."""
-    return _state.raised
+    take for a failed step). The command must still stop; None if nothing was raised.
+    A signal still pending (one swallowed where no recheck can raise it) counts too."""
+    return _state.raised if _state.raised is not None else _state.signum
 
 
 @contextlib.contextmanager

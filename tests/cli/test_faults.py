@@ -627,3 +627,36 @@ def test_a_signal_while_starting_stops_the_run_even_where_it_was_ignored(tmp_pat
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err
     assert err.strip().startswith("bellopt: interrupted (SIGINT)"), err
+
+
+class _SignalledWhileCollected:
+    """An object whose finalizer gets the signal: the handler runs inside ``__del__``, where
+    Python ignores what is raised (as in a weakref callback during garbage collection)."""
+
+    def __del__(self):
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(10000):  # the handler runs here, at a bytecode boundary
+            pass
+
+
+def test_a_signal_inside_a_finalizer_stops_the_command_without_a_traceback(monkeypatch,
+                                                                           capsys):
+    """Python swallows an exception raised inside a finalizer or a weakref callback and
+    prints "Exception ignored in ... Traceback": the handler's Interrupted raised there must
+    neither print that nor be lost; it is raised again once ordinary code runs, so the command
+    stops soon (not at its end) with its one line."""
+    ran, printed = [], []
+    monkeypatch.setattr(sys, "unraisablehook", printed.append)  # what Python would print
+
+    def func(args):
+        obj = _SignalledWhileCollected()
+        del obj  # collected now: the signal comes inside __del__
+        t0 = time.perf_counter()
+        while time.perf_counter() < t0 + 5.0:  # the command's work after the collection
+            pass
+        ran.append("to its end")
+        return 0
+
+    assert _main_running(monkeypatch, func, "compare-launch") == 130
+    assert not ran and not printed, printed
+    _assert_one_interrupted_line(capsys)
