@@ -213,16 +213,58 @@ def test_ipopt_interrupt_is_not_a_failed_attempt(fixtures):
     """SIGINT inside an IPOPT solve stops the solve and the command: no result is written."""
     d = fixtures["_dir"] / "ipopt-int"
     argv, _ = _argv("optimize", d, fixtures)
-    # the solve starts after imports and the orbit search; poll for it instead of guessing
-    code, err, stop = interrupt(argv, cwd=fixtures["_dir"], after=_solve_starts(fixtures))
-    assert_interrupted(code, err, stop)
-    assert stop is not None
+    code, err, stop = _interrupt_in_ipopt(argv, cwd=fixtures["_dir"])
+    assert stop is not None, "the run ended before its IPOPT solve was seen"
+    assert code == 130, (code, err)
+    assert stop <= STOP_LIMIT, f"stopped {stop:.2f} s after the signal"
+    assert "Traceback" not in err, err
+    assert err.count("bellopt: interrupted") == 1, err
+    assert err.rstrip().rsplit("bellopt: interrupted (SIGINT): ", 1)[-1].count("\n") == 0, err
     assert not (d / "report.json").exists() and not (d / "schedule.csv").exists()
 
 
-def _solve_starts(fixtures) -> float:
-    _, wall = reference("optimize", fixtures)
-    return 0.6 * wall
+def _interrupt_in_ipopt(argv, *, cwd, timeout: float = 300.0):
+    """Run ``bellopt ARGV`` with its stderr on a pseudo-terminal, so it shows its progress
+    bars; send SIGINT once the bar of an IPOPT solve is drawn (watched for, not guessed
+    from a reference run's wall time, which a loaded machine stretches).
+    ``(code, stderr, stop time)``; the stop time is None if no solve was seen."""
+    import fcntl
+    import pty
+    import select
+    import struct
+    import termios
+
+    master, slave = pty.openpty()
+    # a new pseudo-terminal is 0 columns wide, where tqdm draws its bars empty
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 160, 0, 0))
+    p = subprocess.Popen([sys.executable, "-m", "bellopt", *argv], cwd=cwd, env=_env(),
+                         stdout=subprocess.DEVNULL, stderr=slave)
+    os.close(slave)
+    buf, t0 = b"", None
+    deadline = time.monotonic() + timeout
+    try:
+        while time.monotonic() < deadline:
+            if t0 is None and b"IPOPT solve" in buf:
+                t0 = time.perf_counter()
+                p.send_signal(signal.SIGINT)
+            if not select.select([master], [], [], 0.2)[0]:
+                if p.poll() is not None:
+                    break
+                continue
+            try:
+                chunk = os.read(master, 65536)
+            except OSError:  # EIO: every writer closed it
+                break
+            if not chunk:
+                break
+            buf += chunk
+        p.wait(60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+        os.close(master)
+    stop = None if t0 is None else time.perf_counter() - t0
+    return p.returncode, buf.decode(errors="replace"), stop
 
 
 def test_solve_interrupted_in_its_launch_stage_caches_nothing_of_it(fixtures):
