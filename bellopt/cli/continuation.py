@@ -99,20 +99,9 @@ def cmd_continue(args) -> int:
     args : argparse.Namespace
     """
     # lazy: import time (a command loads only what it runs)
-    from ..classify import SCHEMES
     from ..continuation import ContinuationOptions, continue_orbit, start_orbit
-    from ..continuation.api import PARAMETERS
-    from ..continuation.verify import check_boundary
-    from ._common import bell_option
 
-    bell = bell_option(args.bell)
-    bell.check_lr(args.lr, where="--lr")
-    if args.scheme is not None and args.scheme not in SCHEMES:
-        raise UsageError(f"--scheme: unknown scheme {args.scheme!r}; one of {', '.join(SCHEMES)}")
-    if args.param not in PARAMETERS:
-        raise UsageError(f"--param: unknown parameter {args.param!r}; one of {', '.join(PARAMETERS)}")
-    if args.param == "lr":
-        bell.check_lr(args.to, where="--to")
+    bell = _checked_bell(args)
     out = _outdir(args.out)
     quiet = args.json or args.quiet or not sys.stderr.isatty()
 
@@ -128,13 +117,7 @@ def cmd_continue(args) -> int:
                          start=start, progress=progress)
     if not quiet:
         print(file=sys.stderr)
-    points = [s.to_dict() for s in res.special]
-    if not args.no_check:
-        h = args.step if args.step is not None else abs(res.target - res.start) / 50
-        offset = args.check_offset or (min(h / 2, 0.5) if args.param == "torque" else h / 2)
-        for s, d in zip(res.special, points):
-            if s in res.boundaries():
-                d["simulation_check"] = check_boundary(res, s, offset=offset).to_dict()
+    points = _special_points(args, res)
     # lazy: import time (a command loads only what it runs)
     from ..continuation.plot import plot_branch
 
@@ -147,22 +130,60 @@ def cmd_continue(args) -> int:
         _print_json({**{k: v for k, v in res.to_dict().items() if k != "points"},
                      "special": points})
     else:
-        print(f"{res.scheme} orbit from {args.param} = {res.start:g} ({res.start_info}): "
-              f"{res.status}: {res.message}; {len(res.points)} points in {res.wall_time:.3g} s")
-        for d in points:
-            if d["kind"] in ("end",):
-                continue
-            chk = d.get("simulation_check")
-            note = ""
-            if chk is not None:
-                note = "; simulation: " + ("confirmed" if chk.get("confirmed") else "NOT confirmed")
-            print(f"  {d['kind']} at {args.param} = {d['value']:.6g}{note}")
-        print(f"wrote {out}/branch.csv, {out}/points.json, {out}/branch.png")
+        _print_branch(args, res, points, out)
     if res.status != "ok":
         print(f"bellopt: continuation ended before {args.param} = {args.to:g}: {res.message}",
               file=sys.stderr)
         return EXIT_INCOMPLETE
     return EXIT_OK
+
+
+def _checked_bell(args):
+    """The bell of ``--bell``, with ``--lr``, ``--to``, ``--scheme`` and ``--param`` checked."""
+    # lazy: import time (a command loads only what it runs)
+    from ..classify import SCHEMES
+    from ..continuation.api import PARAMETERS
+    from ._common import bell_option
+
+    bell = bell_option(args.bell)
+    bell.check_lr(args.lr, where="--lr")
+    if args.scheme is not None and args.scheme not in SCHEMES:
+        raise UsageError(f"--scheme: unknown scheme {args.scheme!r}; one of {', '.join(SCHEMES)}")
+    if args.param not in PARAMETERS:
+        raise UsageError(f"--param: unknown parameter {args.param!r}; one of {', '.join(PARAMETERS)}")
+    if args.param == "lr":
+        bell.check_lr(args.to, where="--to")
+    return bell
+
+
+def _special_points(args, res) -> list:
+    """The branch's special points as dicts, each boundary with its simulation check
+    (unless ``--no-check``)."""
+    # lazy: import time (a command loads only what it runs)
+    from ..continuation.verify import check_boundary
+
+    points = [s.to_dict() for s in res.special]
+    if not args.no_check:
+        h = args.step if args.step is not None else abs(res.target - res.start) / 50
+        offset = args.check_offset or (min(h / 2, 0.5) if args.param == "torque" else h / 2)
+        for s, d in zip(res.special, points):
+            if s in res.boundaries():
+                d["simulation_check"] = check_boundary(res, s, offset=offset).to_dict()
+    return points
+
+
+def _print_branch(args, res, points, out) -> None:
+    print(f"{res.scheme} orbit from {args.param} = {res.start:g} ({res.start_info}): "
+          f"{res.status}: {res.message}; {len(res.points)} points in {res.wall_time:.3g} s")
+    for d in points:
+        if d["kind"] in ("end",):
+            continue
+        chk = d.get("simulation_check")
+        note = ""
+        if chk is not None:
+            note = "; simulation: " + ("confirmed" if chk.get("confirmed") else "NOT confirmed")
+        print(f"  {d['kind']} at {args.param} = {d['value']:.6g}{note}")
+    print(f"wrote {out}/branch.csv, {out}/points.json, {out}/branch.png")
 
 
 def add_coexistence_option(p) -> None:

@@ -109,6 +109,12 @@ def _common(p, *, at_help):
 
 def register(sub) -> None:
     """Add the diagram subcommands to ``bellopt``'s subparsers ``sub``."""
+    _register_diagram(sub)
+    _register_diagram_1d(sub)
+    _register_diagram_diff(sub)
+
+
+def _register_diagram(sub) -> None:
     p = sub.add_parser(
         "diagram", help="two-parameter ringing-scheme diagram (l_r by T by default)",
         description="Classify the ringing scheme of every cell of a grid, each run from rest; "
@@ -149,6 +155,8 @@ def register(sub) -> None:
     add_coexistence_option(p)
     p.set_defaults(func=cmd_diagram)
 
+
+def _register_diagram_1d(sub) -> None:
     p = sub.add_parser(
         "diagram-1d", help="one-parameter diagram: scheme and indicators against l_r",
         description="Run each l_r from rest to --at (default 2400 s) and record, over the "
@@ -170,6 +178,8 @@ def register(sub) -> None:
                    help="stop a cell once settled (default: every cell runs to --at)")
     p.set_defaults(func=cmd_diagram_1d)
 
+
+def _register_diagram_diff(sub) -> None:
     p = sub.add_parser(
         "diagram-diff", help="which cells changed between two diagrams",
         description="Compare two diagrams on the same grid (e.g. 2 minutes vs 38 minutes, or "

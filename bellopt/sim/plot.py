@@ -135,8 +135,6 @@ def plot_motion(result, *, window: float = 20.0, classification=None, fig=None):
     matplotlib.figure.Figure
     """
     from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
 
     t, x, events = motion_window(result, window)
     t0 = float(t[0])
@@ -161,18 +159,7 @@ def plot_motion(result, *, window: float = 20.0, classification=None, fig=None):
                title="(b) clapper: phase portrait")
 
     alpha = float(result.bell.alpha)
-    a_conf.plot(phi1, phi2, **_TRAJ)
-    xl = 1.15 * max(float(np.max(np.abs(phi1))), 0.05)
-    yl = 1.15 * max(float(np.max(np.abs(phi2))), 0.05)
-    span = np.array([-xl, xl])
-    for s in (+1, -1):
-        a_conf.plot(span, span + s * alpha, color="black", lw=1.2, ls="--", zorder=2)
-        a_conf.fill_between(span, span + s * alpha, span + s * (alpha + 4 * (xl + yl)),
-                            color="0.88", zorder=0, lw=0)
-    _mark(a_conf, events, 0, 1)
-    a_conf.set(xlim=(-xl, xl), ylim=(-yl, yl),
-               xlabel=r"bell angle $\varphi_1$ [rad]", ylabel=r"clapper angle $\varphi_2$ [rad]",
-               title=r"(c) configuration plane, impact lines $|\varphi_1-\varphi_2|=\alpha$")
+    _configuration_panel(a_conf, phi1, phi2, alpha, events)
 
     a_w2.plot(t, w2, **_TRAJ)
     _mark(a_w2, events, None, 3, use_time=True)
@@ -186,13 +173,43 @@ def plot_motion(result, *, window: float = 20.0, classification=None, fig=None):
         ax.set_axisbelow(True)
     # angles in degrees next to radians
     for ax, which in ((a_bell, "x"), (a_clap, "x"), (a_conf, "x"), (a_conf, "y")):
-        if which == "x":
-            sec = ax.secondary_xaxis("top", functions=(np.degrees, np.radians))
-            sec.set_xlabel("deg", fontsize=7)
-        else:
-            sec = ax.secondary_yaxis("right", functions=(np.degrees, np.radians))
-            sec.set_ylabel("deg", fontsize=7)
-        sec.tick_params(labelsize=7)
+        _degree_axis(ax, which)
+    _legends(fig, events, alpha)
+    fig.suptitle(_title(result, classification, t0))
+    return fig
+
+
+def _configuration_panel(ax, phi1, phi2, alpha: float, events) -> None:
+    """Panel (c): the configuration plane, its impact lines and the region beyond them."""
+    ax.plot(phi1, phi2, **_TRAJ)
+    xl = 1.15 * max(float(np.max(np.abs(phi1))), 0.05)
+    yl = 1.15 * max(float(np.max(np.abs(phi2))), 0.05)
+    span = np.array([-xl, xl])
+    for s in (+1, -1):
+        ax.plot(span, span + s * alpha, color="black", lw=1.2, ls="--", zorder=2)
+        ax.fill_between(span, span + s * alpha, span + s * (alpha + 4 * (xl + yl)),
+                        color="0.88", zorder=0, lw=0)
+    _mark(ax, events, 0, 1)
+    ax.set(xlim=(-xl, xl), ylim=(-yl, yl),
+           xlabel=r"bell angle $\varphi_1$ [rad]", ylabel=r"clapper angle $\varphi_2$ [rad]",
+           title=r"(c) configuration plane, impact lines $|\varphi_1-\varphi_2|=\alpha$")
+
+
+def _degree_axis(ax, which: str) -> None:
+    """A secondary axis in degrees on the top (``"x"``) or the right (``"y"``)."""
+    if which == "x":
+        sec = ax.secondary_xaxis("top", functions=(np.degrees, np.radians))
+        sec.set_xlabel("deg", fontsize=7)
+    else:
+        sec = ax.secondary_yaxis("right", functions=(np.degrees, np.radians))
+        sec.set_ylabel("deg", fontsize=7)
+    sec.tick_params(labelsize=7)
+
+
+def _legends(fig, events, alpha: float) -> None:
+    """The figure's two legends: the lines, and the markers of the events present."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
 
     lines = [Line2D([], [], **_TRAJ, label="trajectory (samples joined to the exact impact states)"),
              Line2D([], [], color="black", lw=1.2, ls="--",
@@ -214,8 +231,6 @@ def plot_motion(result, *, window: float = 20.0, classification=None, fig=None):
     fig.legend(handles=lines, loc="outside lower left", title="lines", **common)
     fig.legend(handles=markers, loc="outside lower right", ncols=2 if len(markers) > 2 else 1,
                title="markers: state just before the event", **common)
-    fig.suptitle(_title(result, classification, t0))
-    return fig
 
 
 def _marker_handle(Line2D, style):
