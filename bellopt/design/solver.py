@@ -467,43 +467,18 @@ def _multi_scheme(run: _Run, cmap):
 def _finish(run: _Run, grid, frame, columns, settled, perceived, cmap, multi, launches,
             stability_rows) -> SolveResult:
     """Rank, report, and write the problem's files as one group."""
-    import casadi
-
-    # lazy: import time (a problem loads only the tasks it runs)
-    from .. import __version__
-
-    problem, out, cache, timings = run.problem, run.out, run.cache, run.timings
+    problem = run.problem
     frame, ranking, limits_error = _rank(problem, frame)
     table = DesignTable(frame[columns].reset_index(drop=True), problem.objective)
-    status = "ok" if len(table) else "no_candidates"
-    message = (f"{len(table)} candidate design(s)" if len(table) else
-               f"no cell of the design range gives {' and '.join(problem.schemes)}")
-    n_ok = int(_acceptable(table.frame).sum())
-    if len(table) and not n_ok:
-        status, message = "no_candidates", (f"{len(table)} candidate design(s), none within the "
-                                            f"{_limits_text(table.frame)}")
-    if limits_error is not None:
-        status, message = "limits_not_met", str(limits_error)
+    status, message, n_ok = _verdict(problem, table, limits_error)
     yokes = _yoke_summary(table, problem.schemes) if len(problem.schemes) > 1 else None
-    report = _markdown_report(problem, table, message, yokes)
-    if multi is not None:
-        report += ("\n## One yoke, one torque, several schemes\n\nCells where two or more wanted "
-                   "schemes are stable (multistability map), each reached from rest by its own "
-                   "launch (hold: the torque hold_torque N m for hold_time s, then T), validated "
-                   "by simulation.\n\n" + (DesignTable(multi, problem.objective).to_markdown()
-                                             if len(multi) else "(none in the design range)\n"))
+    report = _markdown_report(problem, table, message, yokes) + _multi_section(problem, multi)
     # The diagrams' cells, small enough to ship (the report's hover map).
     cells_out = settled.table[["cell", "lr", "torque", "scheme", "transient_time"]].merge(
         perceived.table[["cell", "scheme"]].rename(columns={"scheme": "scheme_2min"}),
         on="cell", how="left")
-    figures = _figures(problem, settled, perceived, table) if problem.figures else {}
     judged = table.frame[table.frame["transient_worst"].notna()]
-    if len(judged) and problem.figures:
-        # lazy: matplotlib (figures only)
-        from .plot import plot_pareto
-
-        figures["pareto_front.png"] = figure_bytes(
-            plot_pareto(judged, title=f"{problem.name}: candidates over the plants"), dpi=120)
+    figures = _all_figures(problem, settled, perceived, table, judged)
     summary = {
         "status": status, "message": message, "problem": problem.name,
         "objective": _objective_text(problem), "sorted_by": OBJECTIVES[problem.objective],
@@ -513,42 +488,104 @@ def _finish(run: _Run, grid, frame, columns, settled, perceived, cmap, multi, la
         "bell": json_safe(problem.bell),  # the drive's fields only where not the reference's
         "uncertainty": dict(problem.uncertainty.to_dict(), plants=problem.plants,
                             seed=problem.seed),
-        "settings": {"settled_at": problem.settled_at, "perceived_at": problem.perceived_at,
-                     "amax": problem.motor.amax, "amin": problem.motor.amin,
-                     "braking": problem.motor.braking, "lr": [problem.lr.lo, problem.lr.hi],
-                     "torque": [problem.torque.lo, problem.torque.hi],
-                     "candidates": problem.candidates, "weights": problem.weights,
-                     "limits": problem.limits, "robust_open_loop": problem.robust_open_loop},
+        "settings": _settings(problem),
         "design_rule": DESIGN_RULE, "design_ranking": ranking,
         "n_candidates": len(table), "launches": launches, "figures": list(figures),
         "grid": {"lr": grid.x.to_dict(), "torque": grid.y.to_dict()},
         "robustness_window": dict(zip(("lr", "torque"), robustness_window(problem.bell))),
         "quadratic_launch": {"D1": problem.quadratic.D1, "D2": problem.quadratic.D2},
-        "timings_s": timings, "cache_hits": cache.hits,
+        "timings_s": run.timings, "cache_hits": run.cache.hits,
         "stability": stability_rows, "coexistence": cmap.to_dict(),
         "multi_scheme_designs": [] if multi is None else multi.to_dict("records"),
-        "provenance": {"bellopt": __version__, "casadi": casadi.__version__,
-                       "ipopt": _ipopt_version(), "numpy": np.__version__,
-                       "python": platform.python_version(),
-                       "problem_file": str(problem.path) if problem.path else None,
-                       "bell_note": problem.bell_note,
-                       "problem_source": problem.source},
+        "provenance": _provenance(problem),
     }
-    # the final files are one group: an interrupt waits until all are written
+    files = {"design_table.md": report, "diagram_cells.csv": cells_out, **figures}
+    if multi is not None:
+        files["multi_scheme_designs.csv"] = multi
+    if yokes is not None:
+        files["yokes.csv"] = yokes
+    if len(judged):
+        files["pareto_front.csv"] = judged
+    _write_group(run.out, table.frame, files, summary)
+    return SolveResult(status, message, problem, table, run.out, summary)
+
+
+def _verdict(problem, table: DesignTable, limits_error) -> tuple[str, str, int]:
+    """``(status, message, number of candidates within the limits)`` of a ranked table."""
+    status = "ok" if len(table) else "no_candidates"
+    message = (f"{len(table)} candidate design(s)" if len(table) else
+               f"no cell of the design range gives {' and '.join(problem.schemes)}")
+    n_ok = int(_acceptable(table.frame).sum())
+    if len(table) and not n_ok:
+        status, message = "no_candidates", (f"{len(table)} candidate design(s), none within the "
+                                            f"{_limits_text(table.frame)}")
+    if limits_error is not None:
+        status, message = "limits_not_met", str(limits_error)
+    return status, message, n_ok
+
+
+def _multi_section(problem, multi) -> str:
+    """The report's section on multistable cells ("" when the problem has none to look at)."""
+    if multi is None:
+        return ""
+    return ("\n## One yoke, one torque, several schemes\n\nCells where two or more wanted "
+            "schemes are stable (multistability map), each reached from rest by its own "
+            "launch (hold: the torque hold_torque N m for hold_time s, then T), validated "
+            "by simulation.\n\n" + (DesignTable(multi, problem.objective).to_markdown()
+                                      if len(multi) else "(none in the design range)\n"))
+
+
+def _all_figures(problem, settled, perceived, table, judged) -> dict:
+    """The problem's figures, name -> PNG bytes (none when the problem asks for none)."""
+    if not problem.figures:
+        return {}
+    figures = _figures(problem, settled, perceived, table)
+    if len(judged):
+        # lazy: matplotlib (figures only)
+        from .plot import plot_pareto
+
+        figures["pareto_front.png"] = figure_bytes(
+            plot_pareto(judged, title=f"{problem.name}: candidates over the plants"), dpi=120)
+    return figures
+
+
+def _settings(problem) -> dict:
+    """The problem's settings as summary.json records them."""
+    return {"settled_at": problem.settled_at, "perceived_at": problem.perceived_at,
+            "amax": problem.motor.amax, "amin": problem.motor.amin,
+            "braking": problem.motor.braking, "lr": [problem.lr.lo, problem.lr.hi],
+            "torque": [problem.torque.lo, problem.torque.hi],
+            "candidates": problem.candidates, "weights": problem.weights,
+            "limits": problem.limits, "robust_open_loop": problem.robust_open_loop}
+
+
+def _provenance(problem) -> dict:
+    """What produced the results: the versions and the problem's source."""
+    import casadi
+
+    # lazy: import time (a problem loads only the tasks it runs)
+    from .. import __version__
+
+    return {"bellopt": __version__, "casadi": casadi.__version__,
+            "ipopt": _ipopt_version(), "numpy": np.__version__,
+            "python": platform.python_version(),
+            "problem_file": str(problem.path) if problem.path else None,
+            "bell_note": problem.bell_note,
+            "problem_source": problem.source}
+
+
+def _write_group(out, table_frame, files: dict, summary: dict) -> None:
+    """Write the final files as one group: an interrupt waits until all are written.
+
+    ``files`` maps a name to its content: a data frame (CSV), text or PNG bytes."""
     with _interrupt.deferred():
-        if multi is not None:
-            write_csv(out / "multi_scheme_designs.csv", multi)
-        write_csv(out / "design_table.csv", table.frame)
-        if yokes is not None:
-            write_csv(out / "yokes.csv", yokes)
-        write_atomic(out / "design_table.md", report)
-        write_csv(out / "diagram_cells.csv", cells_out)
-        if len(judged):
-            write_csv(out / "pareto_front.csv", judged)
-        for name, png in figures.items():
-            write_atomic(out / name, png)
+        write_csv(out / "design_table.csv", table_frame)
+        for name, content in files.items():
+            if isinstance(content, (str, bytes)):
+                write_atomic(out / name, content)
+            else:
+                write_csv(out / name, content)
         write_json(out / "summary.json", summary)
-    return SolveResult(status, message, problem, table, out, summary)
 
 
 def _objective_text(problem) -> str:
@@ -759,6 +796,40 @@ def _launch(problem, lr, T, scheme, cache, time_limit, out, say=lambda m: None):
     hit = cache.get(key)
     if hit is not None:
         return hit
+    comp, notes = _compare_at(problem, lr, T, scheme, time_limit, out, say, kinds)
+    opt = comp.optimisation
+    entry = _launch_entry(problem, lr, T, scheme, comp, notes)
+    prefix = out / "launches" / f"lr{lr:+.3f}_T{T:g}"
+    sched = prefix.with_name(prefix.name + "_schedule.csv")
+    if opt.ok and opt.schedule is not None:
+        entry["schedule_file"] = str(sched.relative_to(out))
+    figures = _launch_figures(problem, comp, entry, prefix, out)
+    # Every launch's pushes on the nominal bell and the per-plant rows, for the report
+    # (kept out of summary.json: large).
+    pushes = prefix.with_name(prefix.name + "_pushes.csv")
+    plants = prefix.with_name(prefix.name + "_plants.csv")
+    entry["pushes_file"] = str(pushes.relative_to(out))
+    entry["plants_file"] = str(plants.relative_to(out))
+    # the schedule, its figures, the tables and the cache entry pointing at them go together
+    with _interrupt.deferred():
+        pushes.parent.mkdir(parents=True, exist_ok=True)
+        if "schedule_file" in entry:
+            opt.schedule.to_csv(sched)
+        else:  # no launch found: an earlier run's schedule and figure would pass for it
+            for stale in (sched, sched.with_suffix(".units.json"),
+                          prefix.with_name(prefix.name + "_launches.png")):
+                stale.unlink(missing_ok=True)
+        for fig_file in figures:
+            write_atomic(*fig_file)
+        write_csv(pushes, _pushes(comp.rows, T, lr))
+        write_csv(plants, comp.robustness.to_pandas())
+        cache.put(key, json.loads(json.dumps(json_safe(entry, keep_nan=True))))
+    return entry
+
+
+def _compare_at(problem, lr, T, scheme, time_limit, out, say, kinds):
+    """The nominal optimum, the sensor's extra launches and their comparison over the
+    plants: ``(LaunchComparison, notes on the extra launches)``."""
     # lazy: import time (a problem loads only the tasks it runs)
     from ..optimize import optimize_launch
     from ..optimize.compare import compare_launches
@@ -772,65 +843,54 @@ def _launch(problem, lr, T, scheme, cache, time_limit, out, say=lambda m: None):
                             t_settle=problem.settled_at, uncertainty=problem.uncertainty,
                             plants=problem.plants, seed=problem.seed, optimised=nominal,
                             extra_launches=extra, quadratic=problem.quadratic)
+    return comp, notes
+
+
+def _launch_entry(problem, lr, T, scheme, comp, notes) -> dict:
+    """The cache entry (and summary.json's ``launches`` item) of one comparison."""
     opt = comp.optimisation
-    rows = {r["launch"]: r for r in comp.rows}
-    best = rows.get("optimised", {})
+    best = {r["launch"]: r for r in comp.rows}.get("optimised", {})
     robustness = {sm.launch: sm.to_dict() for sm in comp.robustness.summaries}
     rec = recommend_launch(robustness, sensor=problem.motor.sensor)
-    entry = {"lr": lr, "torque": T, "scheme": scheme, "status": opt.status, "message": opt.message,
-             "transient_time": float(opt.transient_time) if opt.ok else math.nan,
-             "peak_torque": float(best.get("peak_torque", math.nan)),
-             "launches": [{k: r[k] for k in ("launch", "transient_time", "scheme_2min",
-                                             "scheme_settled", "reaches_target", "peak_torque",
-                                             "motor_energy")} for r in comp.rows],
-             "solver": opt.solver.to_dict(),
-             "bound": None if opt.bound is None else opt.bound.to_dict(),
-             "validation": None if opt.validation is None else opt.validation.to_dict(),
-             "robustness": robustness, "extra_launches": notes,
-             "recommendation": rec.to_dict()}
-    png = rob_png = None
-    if opt.ok and opt.schedule is not None:
-        sched = out / "launches" / f"lr{lr:+.3f}_T{T:g}_schedule.csv"
-        entry["schedule_file"] = str(sched.relative_to(out))
-        if problem.figures:
-            try:
-                # lazy: import time (a problem loads only the tasks it runs)
-                from ..optimize.plot import plot_comparison
+    return {"lr": lr, "torque": T, "scheme": scheme, "status": opt.status, "message": opt.message,
+            "transient_time": float(opt.transient_time) if opt.ok else math.nan,
+            "peak_torque": float(best.get("peak_torque", math.nan)),
+            "launches": [{k: r[k] for k in ("launch", "transient_time", "scheme_2min",
+                                            "scheme_settled", "reaches_target", "peak_torque",
+                                            "motor_energy")} for r in comp.rows],
+            "solver": opt.solver.to_dict(),
+            "bound": None if opt.bound is None else opt.bound.to_dict(),
+            "validation": None if opt.validation is None else opt.validation.to_dict(),
+            "robustness": robustness, "extra_launches": notes,
+            "recommendation": rec.to_dict()}
 
-                png = (sched.with_name(sched.name.replace("_schedule.csv", "_launches.png")),
-                       figure_bytes(plot_comparison(comp), dpi=120))
-                entry["figure"] = str(png[0].relative_to(out))
-            except ImportError:
-                pass
-    if problem.figures and comp.robustness is not None:
+
+def _launch_figures(problem, comp, entry, prefix, out) -> list:
+    """The comparison's figures as ``(path, PNG bytes)``, named in ``entry``."""
+    figures = []
+    if not problem.figures:
+        return figures
+    if "schedule_file" in entry:
+        try:
+            # lazy: import time (a problem loads only the tasks it runs)
+            from ..optimize.plot import plot_comparison
+
+            figures.append((prefix.with_name(prefix.name + "_launches.png"),
+                            figure_bytes(plot_comparison(comp), dpi=120)))
+            entry["figure"] = str(figures[-1][0].relative_to(out))
+        except ImportError:
+            pass
+    if comp.robustness is not None:
         try:
             # lazy: matplotlib (figures only)
             from ..robust.plot import plot_robustness
 
-            rob_png = (out / "launches" / f"lr{lr:+.3f}_T{T:g}_robustness.png",
-                       figure_bytes(plot_robustness(comp.robustness), dpi=110))
-            entry["robustness_figure"] = str(rob_png[0].relative_to(out))
+            figures.append((prefix.with_name(prefix.name + "_robustness.png"),
+                            figure_bytes(plot_robustness(comp.robustness), dpi=110)))
+            entry["robustness_figure"] = str(figures[-1][0].relative_to(out))
         except ImportError:
             pass
-    # Every launch's pushes on the nominal bell and the per-plant rows, for the report
-    # (kept out of summary.json: large).
-    pushes = out / "launches" / f"lr{lr:+.3f}_T{T:g}_pushes.csv"
-    plants = out / "launches" / f"lr{lr:+.3f}_T{T:g}_plants.csv"
-    entry["pushes_file"] = str(pushes.relative_to(out))
-    entry["plants_file"] = str(plants.relative_to(out))
-    # the schedule, its figures, the tables and the cache entry pointing at them go together
-    with _interrupt.deferred():
-        if "schedule_file" in entry:
-            sched.parent.mkdir(parents=True, exist_ok=True)
-            opt.schedule.to_csv(sched)
-        pushes.parent.mkdir(parents=True, exist_ok=True)
-        for fig_file in (png, rob_png):
-            if fig_file is not None:
-                write_atomic(*fig_file)
-        write_csv(pushes, _pushes(comp.rows, T, lr))
-        write_csv(plants, comp.robustness.to_pandas())
-        cache.put(key, json.loads(json.dumps(json_safe(entry, keep_nan=True))))
-    return entry
+    return figures
 
 
 def _pushes(rows, T: float, lr: float):

@@ -114,3 +114,32 @@ def test_candidates_replayed_on_plants_are_written_as_the_pareto_front(tmp_path)
     assert len(front) == len(replayed) == 1
     pd.testing.assert_frame_equal(front, replayed)
     assert bool(front.loc[0, "pareto"]) and front.loc[0, "recommended_launch"] in LAUNCH_KINDS
+
+
+def test_a_launch_not_found_leaves_no_schedule_of_an_earlier_run(tmp_path, monkeypatch):
+    """Where the launch optimisation finds nothing, the schedule and the comparison figure an
+    earlier run wrote for the same design are removed: left, they would pass for this run's."""
+    from types import SimpleNamespace
+
+    import bellopt.design.solver as solver
+
+    (tmp_path / "small.toml").write_text(SMALL)
+    problem = load_problem(tmp_path / "small.toml")
+    out = tmp_path / "out"
+    stale = [out / "launches" / f"lr+0.000_T225_{n}" for n in
+             ("schedule.csv", "schedule.units.json", "launches.png")]
+    for f in stale:
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_text("an earlier run's file")
+    failed = SimpleNamespace(ok=False, schedule=None)
+    comp = SimpleNamespace(optimisation=failed, rows=[], robustness=SimpleNamespace(
+        summaries=[], to_pandas=lambda: pd.DataFrame({"plant": ["nominal"]})))
+    monkeypatch.setattr(solver, "_compare_at", lambda *a, **k: (comp, {}))
+    monkeypatch.setattr(solver, "_launch_entry", lambda *a, **k: {"status": "solver_failed"})
+    monkeypatch.setattr(solver, "_pushes", lambda *a, **k: pd.DataFrame({"launch": []}))
+    monkeypatch.setattr(solver, "_launch_figures", lambda *a, **k: [])
+    entry = solver._launch(problem, 0.0, 225.0, "falling_2", solver._Cache(out / "cache.json"),
+                           60.0, out)
+    assert "schedule_file" not in entry
+    assert [f.name for f in stale if f.exists()] == []
+    assert (out / entry["pushes_file"]).exists() and (out / entry["plants_file"]).exists()
