@@ -264,6 +264,7 @@ def main(argv=None):
             cover = {p: [] for p in params}
             cover_lin = {p: [] for p in params}
             walls, statuses, kept, scheme, launch = [], [], {}, None, None
+            all_held = []  # per trial: every fitted parameter's interval holds the truth
             for k in range(args.trials):
                 t, ang, heard, _ = _truth_run(truth, T, case, rng.uniform(0, 1 / case["rate"]))
                 rec = _noisy(t, ang, heard, case, rng, _zero(case, zrng, args.sensor_zero))
@@ -283,6 +284,7 @@ def main(argv=None):
                         cover_lin[p].append(lo <= tv <= hi)
                     else:
                         kept[p] = kept.get(p, 0) + 1
+                all_held.append(all(cover[p][-1] for p in params if p in res.fitted))
                 if k == 0:
                     # a swing-down (motor off) does not determine the motor: its bell is
                     # judged with the motor's true gain, as from a separate drive test
@@ -311,7 +313,12 @@ def main(argv=None):
                              "coverage_95": float(np.mean(cover[p])) if cover[p] else None,
                              "coverage_95_linear": (float(np.mean(cover_lin[p]))
                                                     if cover_lin[p] else None)})
+            held = sum(sum(cover[p]) for p in params)
             summary.append({"bell": s, "recording": name, "trials": args.trials,
+                            # the case's intervals pooled over its parameters, and the trials
+                            # where every one of them held the truth
+                            "coverage_95_pooled": held / max(1, sum(len(cover[p]) for p in params)),
+                            "trials_all_held": sum(all_held),
                             "sensor_zero": args.sensor_zero, "zero_fitted": not args.hold_zero,
                             "converged": statuses.count("ok"),
                             "wall_median": float(np.median(walls)), "wall_max": float(np.max(walls)),
@@ -329,12 +336,14 @@ def main(argv=None):
     if args.launch:
         print()
         print_launch_table(summary)
-    print("\n| bell | recording | converged | wall median / max | settled scheme: true / identified |")
-    print("|---|---|---|---|---|")
+    print("\n| bell | recording | converged | wall median / max | settled scheme: true / identified "
+          "| intervals holding the truth, pooled | trials with every interval holding it |")
+    print("|---|---|---|---|---|---|---|")
     for r in summary:
         print(f"| {r['bell']} | {r['recording']} | {r['converged']}/{r['trials']} | "
               f"{r['wall_median']:.1f} / {r['wall_max']:.1f} s | {r['true_scheme']} / "
-              f"{r['identified_scheme']} |")
+              f"{r['identified_scheme']} | {_pct(r['coverage_95_pooled'])} | "
+              f"{r['trials_all_held']} of {r['trials']} |")
     ref = []
     if args.scipy:
         s = 0.68 if 0.68 in sizes else sizes[0]

@@ -51,6 +51,22 @@ def _print_pooled(pool, which) -> None:
         print(f"| {rec} | " + " | ".join(cells) + " |")
 
 
+def _print_cases(summary) -> None:
+    """One row per case; with the case's intervals pooled over its parameters and the
+    trials in which every one of them held the truth, where the files have them."""
+    pooled = all("coverage_95_pooled" in r for r in summary)
+    print("| recording | bell | converged | wall median / max | settled scheme true / identified |"
+          + (" intervals holding the truth, pooled | trials with every interval holding it |"
+             if pooled else ""))
+    print("|---|---|---|---|---|" + ("---|---|" if pooled else ""))
+    for r in summary:
+        print(f"| {r['recording']} | {r['bell']} | {r['converged']}/{r['trials']} | "
+              f"{r['wall_median']:.1f} / {r['wall_max']:.1f} s | {r['true_scheme']} / "
+              f"{r['identified_scheme']} |"
+              + (f" {_pct(r['coverage_95_pooled'])} | {r['trials_all_held']}/{r['trials']} |"
+                 if pooled else ""))
+
+
 def main(argv=None):
     files = sys.argv[1:] if argv is None else argv
     rows, summary = [], []
@@ -86,12 +102,7 @@ def main(argv=None):
                          f"{hit}/{r['n_fitted']}{kept}")
         print(f"| {rec} | {bell} | " + " | ".join(cells) + " |")
     print()
-    print("| recording | bell | converged | wall median / max | settled scheme true / identified |")
-    print("|---|---|---|---|---|")
-    for r in summary:
-        print(f"| {r['recording']} | {r['bell']} | {r['converged']}/{r['trials']} | "
-              f"{r['wall_median']:.1f} / {r['wall_max']:.1f} s | {r['true_scheme']} / "
-              f"{r['identified_scheme']} |")
+    _print_cases(summary)
     print()
     _print_pooled(pool, 0)
     if any(a[2] for a in pool.values()):
