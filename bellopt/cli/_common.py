@@ -22,7 +22,8 @@ from ..params import REFERENCE_TORQUE, ParameterError
 __all__ = ["PROG", "EXIT_OK", "EXIT_INCOMPLETE", "EXIT_USAGE", "UsageError", "add_bell",
            "add_launch", "add_lr", "add_model_options", "add_torque", "bell_option",
            "add_quiet", "interrupted_line", "write_error", "KEPT_NOTHING", "KEPT_CHUNKS",
-           "add_max_memory", "check_run_memory", "run_memory"]
+           "add_max_memory", "check_run_memory", "check_samples_memory", "run_memory",
+           "BYTES_PER_SAMPLE"]
 
 PROG = "bellopt"
 EXIT_OK, EXIT_INCOMPLETE, EXIT_USAGE = 0, 1, 2
@@ -255,6 +256,10 @@ EVENTS_PER_SECOND = 12.0
 BYTES_PER_EVENT = 96 * 5
 #: Default of ``--max-memory``, GB.
 DEFAULT_MAX_MEMORY = 2.0
+#: Peak bytes per uniform sample, measured and rounded up: ``plot-motion`` holds the
+#: samples and the figure drawn from them (220 B), ``loads`` the states and the forces at
+#: each sample (180 B).
+BYTES_PER_SAMPLE = {"plot-motion": 250, "loads": 200}
 
 
 def add_max_memory(p) -> None:
@@ -279,3 +284,16 @@ def check_run_memory(duration: float, max_gb: float, option: str) -> None:
         raise UsageError(f"{option} {duration:g} s: the event log would need about "
                          f"{need / 1e9:.3g} GB (limit {max_gb:g} GB, i.e. up to "
                          f"{limit_s:.3g} s of model time); raise it with --max-memory GB")
+
+
+def check_samples_memory(seconds: float, rate: float, bytes_per_sample: float,
+                         max_gb: float, what: str) -> None:
+    """Refuse (before any work) ``seconds`` of uniform samples at ``rate`` Hz whose
+    estimated peak memory exceeds ``max_gb`` GB; ``what`` names the options behind it."""
+    n = seconds * rate
+    need = n * bytes_per_sample
+    if need > max_gb * 1e9:
+        raise UsageError(f"{what}: {n:.3g} samples ({seconds:g} s at {rate:g} Hz) would need "
+                         f"about {need / 1e9:.3g} GB (limit {max_gb:g} GB, i.e. up to "
+                         f"{max_gb * 1e9 / bytes_per_sample:.3g} samples); lower --sample-rate "
+                         "or raise --max-memory GB")

@@ -18,6 +18,7 @@ from .. import _interrupt
 from .._io import figure_bytes, write_atomic, write_csv, write_json
 from ..params import ParameterError
 from ._common import (
+    BYTES_PER_SAMPLE,
     EXIT_INCOMPLETE,
     EXIT_OK,
     PROG,
@@ -25,7 +26,10 @@ from ._common import (
     _outdir,
     _positive,
     _setup,
+    add_max_memory,
     add_model_options,
+    check_run_memory,
+    check_samples_memory,
 )
 
 __all__ = ["register", "parse_tower"]
@@ -84,15 +88,22 @@ def register(sub) -> None:
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="output directory (loads.csv, loads.json, loads.png)")
     p.add_argument("--json", action="store_true", help="print the loads.json object")
+    add_max_memory(p)
     p.set_defaults(func=cmd_loads)
 
 
 def cmd_loads(args) -> int:
     # lazy: import time (a command loads only what it runs)
+    from ..classify import DEFAULT_AT
     from ..loads import analyse_loads
 
     bell, lr, schedule = _setup(args)
     tower = [parse_tower(t) for t in args.tower]
+    at = DEFAULT_AT["settled"] if args.at is None else args.at
+    check_run_memory(at, args.max_memory, "--at")
+    # the run is sampled uniformly from its start to --at
+    check_samples_memory(at, args.sample_rate, BYTES_PER_SAMPLE["loads"], args.max_memory,
+                         "--at and --sample-rate")
     out = _outdir(args.out)
     a = analyse_loads(bell, lr=lr, torque=args.torque, launch=schedule, at=args.at,
                       window=args.window, sample_rate=args.sample_rate, tower=tower)

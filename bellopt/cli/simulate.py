@@ -18,6 +18,7 @@ from pathlib import Path
 
 from .._io import figure_formats, save_figure, write_csv
 from ._common import (
+    BYTES_PER_SAMPLE,
     EXIT_INCOMPLETE,
     EXIT_OK,
     PROG,
@@ -28,6 +29,7 @@ from ._common import (
     add_max_memory,
     add_model_options,
     check_run_memory,
+    check_samples_memory,
 )
 
 __all__ = ["register"]
@@ -202,6 +204,9 @@ def cmd_classify(args) -> int:
 def cmd_plot_motion(args) -> int:
     bell, lr, schedule = _setup(args)
     check_run_memory(args.at, args.max_memory, "--at")
+    check_samples_memory(min(args.window, args.at), args.sample_rate,
+                         BYTES_PER_SAMPLE["plot-motion"], args.max_memory,
+                         "--window and --sample-rate")
     supported = figure_formats()
     _prepare_output(args.out, "--out", suffixes=supported)
     # Samples only over the plotted window: the run before it costs no memory.

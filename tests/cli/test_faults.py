@@ -440,6 +440,30 @@ def test_huge_duration_refused_up_front(fixtures):
     assert time.perf_counter() - t0 < 60
 
 
+@pytest.mark.parametrize("argv", [
+    ["plot-motion", "--at", "100", "--sample-rate", "1e7", "--out", "{d}/m.png"],
+    ["loads", "--at", "2400", "--sample-rate", "1e5", "--out", "{d}/loads"],
+    ["loads", "--at", "1e9", "--out", "{d}/loads"]], ids=["plot-motion", "loads", "loads-at"])
+def test_samples_beyond_the_memory_refused_up_front(argv, fixtures):
+    """Uniform samples are held whole (plot-motion: 20 s at 10 MHz, 50 GB; loads: 2400 s at
+    100 kHz, 48 GB): refused before any work, with one line naming the options, where the
+    run used to be killed by the kernel's out-of-memory killer (exit 137)."""
+    d = fixtures["_dir"] / "memory"
+    t0 = time.perf_counter()
+    code, _, err = run([a.format(d=d) for a in argv], cwd=fixtures["_dir"])
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "GB" in err and "--max-memory" in err, err
+    assert time.perf_counter() - t0 < 60 and not d.exists()
+
+
+def test_samples_within_the_memory_still_run(fixtures, tmp_path):
+    """The estimate is not a blanket refusal: a fine but affordable sampling still runs."""
+    code, _, err = run(["loads", "--at", "60", "--sample-rate", "2000", "--out",
+                        str(tmp_path / "loads")], cwd=fixtures["_dir"])
+    assert code == 0, err
+    assert (tmp_path / "loads" / "loads.csv").stat().st_size > 60 * 2000 * 10
+
+
 # -- replays as printed ----------------------------------------------------
 def _printed(stdout, prefix):
     line = next(ln for ln in stdout.splitlines() if ln.startswith(prefix))
