@@ -194,6 +194,17 @@ def test_ipopt_failure_gives_status_and_hint_not_a_traceback():
     assert not math.isfinite(r.transient_time)
 
 
+def test_more_passes_than_the_guess_holds_says_how_many_it_can():
+    """A pass count beyond what the initial guess holds sets up no NLP at all: the message
+    says so and gives the most it can take, not 'try more passes'."""
+    r = optimize_launch(BELL, **DK, passes=100000, robustness=False, time_limit=30.0)
+    assert r.status == "solver_failed" and not r.solver.attempts
+    assert "100000 passes asked for" in r.message and "at most" in r.message, r.message
+    most = int(r.message.split("at most ")[1].split()[0])
+    assert 1 < most < 100000
+    assert "more passes" not in r.message
+
+
 def test_too_small_amax_is_unreachable():
     r = optimize_launch(BELL, **DK, amax=60.0, robustness=False)
     assert r.status == "unreachable" and "raise amax" in r.message
