@@ -159,6 +159,7 @@ def _bell(args):
     """The bell of the common options, after checking them (before any work)."""
     # lazy: import time (a command loads only what it runs)
     from ..robust import UncertaintySet
+    from ..robust.uncertainty import MAX_PLANTS
 
     bell = bell_option(args.bell)
     bell.check_lr(args.lr, where="--lr")
@@ -168,8 +169,8 @@ def _bell(args):
         args.uset.check(bell, args.lr)
     except ParameterError as exc:
         raise UsageError(f"--uncertainty: {exc}") from None
-    if args.plants < 1:
-        raise UsageError(f"--plants must be >= 1, got {args.plants}")
+    if not 1 <= args.plants <= MAX_PLANTS:
+        raise UsageError(f"--plants must be from 1 to {MAX_PLANTS}, got {args.plants}")
     if args.passes is not None and args.passes < 1:
         raise UsageError(f"--passes must be >= 1, got {args.passes}")
     # lazy: import time (a command loads only what it runs)

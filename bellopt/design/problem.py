@@ -25,7 +25,7 @@ from ..params import (
     motor_fields,
     read_bell,
 )
-from ..robust.uncertainty import UncertaintySet
+from ..robust.uncertainty import MAX_PLANTS, UncertaintySet
 from ..sim.schedules import QuadraticLaunch
 from .recommend import CRITERIA, LIMIT_KEYS, SENSORS
 
@@ -564,6 +564,9 @@ def _uncertainty(table, where: str, bell: Bell, lr: Range, path: Path | None = N
             if isinstance(v, bool) or not isinstance(v, int) or v < (1 if key == "plants" else 0):
                 raise ProblemError(f"{where}: uncertainty.{key} must be an integer >= "
                                    f"{1 if key == 'plants' else 0}, got {v!r}")
+        if plants > MAX_PLANTS:
+            raise ProblemError(f"{where}: uncertainty.plants must be at most {MAX_PLANTS}, "
+                               f"got {plants}")
         try:
             uset = UncertaintySet.from_table(table)
         except ParameterError as exc:

@@ -45,6 +45,13 @@ class UncertaintyError(ParameterError):
     """An uncertainty range that cannot be used (a user error; names the key)."""
 
 
+#: The most plants a sample may hold. Each plant is a whole bell (2.5 kB, 0.5 ms to draw)
+#: and each is replayed over 38 minutes of model time per launch (about 0.3 s): 10^5
+#: plants take hours per launch on a few cores and resolve a miss rate of 10^-4; a larger
+#: number only runs the machine out of memory or time.
+MAX_PLANTS = 100_000
+
+
 @dataclass(frozen=True)
 class Plant:
     """One bell that could really be there.
@@ -364,7 +371,8 @@ def sample_plants(uset: UncertaintySet, bell: Bell, lr: float, *, n: int = 64,
     lr : float
         Nominal yoke offset, m.
     n : int
-        Number of plants (>= 1); fewer than ``2^c`` keeps the first ``n`` corners.
+        Number of plants (1 to :data:`MAX_PLANTS`); fewer than ``2^c`` keeps the first
+        ``n`` corners.
     seed : int
         Seed of the scrambling; the same seed gives the same plants.
 
@@ -379,8 +387,9 @@ def sample_plants(uset: UncertaintySet, bell: Bell, lr: float, *, n: int = 64,
     """
     from scipy.stats import qmc
 
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise UncertaintyError(f"number of plants must be an integer >= 1, got {n!r}")
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= MAX_PLANTS:
+        raise UncertaintyError(f"number of plants must be an integer from 1 to {MAX_PLANTS}, "
+                               f"got {n!r}")
     lr = bell.check_lr(lr)
     uset.check(bell, lr)
     act = uset.active

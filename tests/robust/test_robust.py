@@ -95,6 +95,26 @@ def test_parse_cli_and_problem_table():
                                uncertainty={"lr": 0.05}))
 
 
+def test_a_sample_beyond_max_plants_is_refused_before_it_is_drawn(capsys):
+    """A hundred million plants (250 GB of bells) used to fill the memory while being
+    drawn; the sampler, the problem file and the command line all refuse it at once."""
+    import time
+
+    from bellopt.robust.uncertainty import MAX_PLANTS
+
+    u = UncertaintySet.parse("torque_gain=0.05")
+    t0 = time.perf_counter()
+    with pytest.raises(UncertaintyError, match=f"from 1 to {MAX_PLANTS}"):
+        sample_plants(u, BELL, 0.0, n=100_000_000)
+    assert time.perf_counter() - t0 < 1.0
+    assert len(sample_plants(u, BELL, 0.0, n=3)) == 3
+    base = {"design": {"lr": 0.0, "torque": 229.6}, "target": {"schemes": ["falling_2"]}}
+    with pytest.raises(ProblemError, match="uncertainty.plants must be at most"):
+        problem_from_dict(dict(base, uncertainty={"torque_gain": 0.1, "plants": MAX_PLANTS + 1}))
+    assert main(["compare-launch", "--plants", str(MAX_PLANTS + 1), "--out", "unused"]) == 2
+    assert "--plants must be from 1 to" in capsys.readouterr().err
+
+
 def test_open_loop_launch_realises_the_gain_on_every_amplitude():
     plant = Plant(bell=BELL, lr=-0.3, torque_gain=1.1, label="x")
     q = OpenLoopLaunch("quadratic", QuadraticLaunch(), lr=-0.3).realise(plant, 400.0)
