@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..params import ParameterError
 from ..sim.model import build_model
 from ..sim.schedules import PiecewiseConstant
 from ..sim.simulator import simulate
@@ -46,11 +47,20 @@ def energy_pumping(bell, *, lr: float, torque: float, amax: float, orbit, t_max:
         ``A_max`` from 0 to the switch time, then ``T``.
     t_switch : float
         The zone exit at which the target energy was first reached, s (NaN if never).
+
+    Raises
+    ------
+    ParameterError
+        ``amax`` so large that the run driven at it stops (the integrator's step falls
+        below round-off).
     """
     m = build_model()
     p = bell.vector(lr)
     target = {s: float(sum(m.energy(x, p))) for s, x in orbit.zone_exits.items()}
     run = simulate(bell, lr=lr, torque=amax, t_end=t_max, options=None)
+    if run.status != "ok":  # not "never reaches the energy": the drive itself is impossible
+        raise ParameterError(f"amax = {amax:g} N m: the bell driven at it cannot be simulated "
+                             f"({run.message}); lower amax")
     ex = run.events.select("zone_exit")
     t_switch = float("nan")
     for i in range(len(ex)):

@@ -205,6 +205,15 @@ def test_more_passes_than_the_guess_holds_says_how_many_it_can():
     assert "more passes" not in r.message
 
 
+def test_an_amax_the_simulation_cannot_take_is_a_user_error_not_unreachable():
+    """amax = 1e300 N m stops the integrator at t = 0; it used to come back as 'unreachable:
+    raise amax'."""
+    from bellopt.params import ParameterError
+
+    with pytest.raises(ParameterError, match="amax = 1e\\+300 N m.*lower amax"):
+        optimize_launch(BELL, **DK, amax=1e300, robustness=False)
+
+
 def test_too_small_amax_is_unreachable():
     r = optimize_launch(BELL, **DK, amax=60.0, robustness=False)
     assert r.status == "unreachable" and "raise amax" in r.message
