@@ -65,18 +65,23 @@ def _open_out_dir(out_dir: Path, manifest: dict, overwrite: bool) -> Path:
             old = None
         if old != manifest:
             if not overwrite:
-                diff = sorted(k for k in set(manifest) | set(old or {})
-                              if (old or {}).get(k) != manifest.get(k))
-                raise ParameterError(
-                    f"{out_dir} holds the chunks of a different run (it differs in: "
-                    f"{', '.join(diff) or 'unreadable run.json'}); use another output "
-                    f"directory, or overwrite=True (--overwrite) to start afresh")
+                raise ParameterError(f"{out_dir} holds the chunks of {_other_run(old, manifest, path)}; "
+                                     "use another output directory, or overwrite=True "
+                                     "(--overwrite) to start afresh")
             for f in (out_dir / "chunks").glob("chunk-*.json"):
                 f.unlink()
     write_atomic(path, json.dumps(manifest, indent=1, sort_keys=True))
     for f in (out_dir / "chunks").glob("*.tmp*"):  # left by a killed run
         f.unlink(missing_ok=True)
     return out_dir / "chunks"
+
+
+def _other_run(old, manifest: dict, path: Path) -> str:
+    """What the run already in the folder is, against this one's ``manifest``."""
+    if not isinstance(old, dict):  # cut short, or not written by a diagram: its run unknown
+        return f"an unknown run ({path.name} is unreadable or not a diagram's manifest)"
+    diff = sorted(k for k in set(manifest) | set(old) if old.get(k) != manifest.get(k))
+    return f"a different run (it differs in: {', '.join(diff)})"
 
 
 def _load_done(chunk_dir: Path, n_chunks: int) -> dict:

@@ -149,6 +149,12 @@ def test_out_dir_tables_and_resume_without_recomputing(tmp_path, small_perceived
                         chunk_size=4)
     compute_diagram(SMALL, judge="perceived", launch="quadratic", out_dir=out, chunk_size=4,
                     overwrite=True, workers=2)
+    # a manifest that cannot be read is said to be that, not a run differing in everything
+    (out / "run.json").write_text("{cut short")
+    with pytest.raises(ParameterError, match="unknown run \\(run.json is unreadable") as exc:
+        compute_diagram(SMALL, judge="perceived", launch="quadratic", out_dir=out,
+                        chunk_size=4)
+    assert "differs in" not in str(exc.value)
 
 
 def test_progress_bar_shows_cells_rate_and_time_left(capsys):
