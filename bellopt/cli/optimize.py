@@ -329,34 +329,16 @@ def _check_sensor_options(args) -> None:
 def _controller(args, res, bell):
     """The closed-loop controller around the validated launch ``res`` (``--closed-loop``)."""
     # lazy: import time (a command loads only what it runs)
-    from ..control import EstimatorSettings, controller_from_schedule
+    from ..control import controller_from_schedule
+    from ..control.for_sensor import estimator_settings, prior_spreads
 
     _progress.note("closed-loop controller: building it from the launch")
-    # The estimator's prior spreads: the uncertainty set's ranges where they are
-    # wider than the default spreads, never narrower. An identification's
-    # intervals hold only if its held parameters were right: a controller
-    # started from a bell identified with k held 30 % low (D_c 50 % high, its
-    # interval +-0.4 %) refused the true bell with those spreads, and launched it
-    # in 31.57 s (optimum 31.56 s) with the defaults, learning D_c to 1 %.
-    base = EstimatorSettings()
-    prior = _estimator_prior(args.uset)
-    switch = {} if args.closed_loop_sensor != "zone-switch" else {
-        "sensor": "zone-switch", "switch_noise": base.switch_noise
-        if args.switch_noise is None else args.switch_noise}
-    est = EstimatorSettings(sigma_impact=args.microphone or 0.0, prior=prior, **switch)
+    kind = "switch_closed_loop" if args.closed_loop_sensor == "zone-switch" else "closed_loop"
+    est = estimator_settings(kind, microphone=args.microphone or 0.0,
+                             switch_noise=args.switch_noise, prior=prior_spreads(args.uset))
     return controller_from_schedule(
         bell, lr=res.lr, torque=res.torque, target=res.target, schedule=res.schedule,
         amin=res.settings.amin, amax=res.settings.amax, estimator=est)
-
-
-def _estimator_prior(uset) -> tuple:
-    """A closed loop's prior spreads: the uncertainty set's ranges where they are wider
-    than the estimator's defaults, never narrower."""
-    # lazy: import time (a command loads only what it runs)
-    from ..control import EstimatorSettings
-
-    base = EstimatorSettings()
-    return tuple(max(uset.mapping.get(p, 0.0), s) for p, s in zip(base.parameters, base.prior))
 
 
 def _sensor_launches(args, bell, nominal):
@@ -365,7 +347,7 @@ def _sensor_launches(args, bell, nominal):
     if args.sensor == "none" or nominal is None or not nominal.ok:
         return ()
     # lazy: import time (a command loads only what it runs)
-    from ..control.for_sensor import sensor_launches
+    from ..control.for_sensor import prior_spreads, sensor_launches
 
     _progress.note(f"launches of a drive with {args.sensor}: fitting the zone-switch law's "
                    "gains, building the closed loop")
@@ -373,7 +355,7 @@ def _sensor_launches(args, bell, nominal):
                            schedule=nominal.schedule, amin=nominal.settings.amin,
                            amax=nominal.settings.amax, sensor=args.sensor,
                            uncertainty=args.uset, seed=args.seed,
-                           prior=_estimator_prior(args.uset))
+                           prior=prior_spreads(args.uset))
 
 
 def cmd_optimize(args) -> int:
