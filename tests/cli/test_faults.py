@@ -235,7 +235,7 @@ def _interrupt_in_ipopt(argv, *, cwd, timeout: float = 300.0):
     import termios
 
     master, slave = pty.openpty()
-    # a new pseudo-terminal is 0 columns wide, where tqdm draws its bars empty
+    # a new pseudo-terminal reports 0 rows, where tqdm hides its bars
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 160, 0, 0))
     p = subprocess.Popen([sys.executable, "-m", "bellopt", *argv], cwd=cwd, env=_env(),
                          stdout=subprocess.DEVNULL, stderr=slave)
