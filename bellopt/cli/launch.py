@@ -113,10 +113,7 @@ def cmd_launch(args) -> int:
     ctl = load_controller(args.controller)
     bell = ctl.bell if args.bell is None else bell_option(args.bell)
     lr = ctl.lr if args.lr is None else bell.check_lr(args.lr, where="--lr")
-    if args.duration < 120.0:
-        raise UsageError(f"--duration must be at least 120 s (the 2-minute judgement), "
-                         f"got {args.duration:g}")
-    check_run_memory(args.duration, args.max_memory, "--duration")
+    _check_duration(args)
     plant = Plant(bell=bell, lr=lr, torque_gain=args.torque_gain,
                   label=_plant_label(bell, args, lr))
     ctl.check(plant, ctl.torque)
@@ -146,19 +143,33 @@ def cmd_launch(args) -> int:
     if args.json:
         _print_json(report)
     else:
-        tt = res.transient_time
-        print(f"plant: {plant.label}")
-        print(f"status: {res.status} ({res.message})")
-        print(f"transient time: {tt:.4g} s" if math.isfinite(tt) else "transient time: -")
-        print(f"scheme at 2 min: {res.scheme_2min}; settled: {res.scheme_settled}")
-        print(f"pushes: {len(res.commanded)}; decision time median "
-              f"{report['decision_time_median']:.3g} s, max {report['decision_time_max']:.3g} s")
-        print("learnt parameters (assumed -> learnt, true): " + "; ".join(
-            f"{k} {v['assumed']:.4g} -> {v['learnt']:.4g} ({v['true']:.4g})"
-            for k, v in params.items()))
-        print(f"replay: {replay}")
-        print(f"wrote {out}/schedule.csv, plant_bell.toml, report.json, launch.png")
+        _print_launch(res, plant, report, params, replay, out)
     return EXIT_OK if res.status == "ok" else EXIT_INCOMPLETE
+
+
+def _check_duration(args) -> None:
+    """``--duration``: long enough for the 2-minute judgement, and an event log that fits
+    ``--max-memory``."""
+    if args.duration < 120.0:
+        raise UsageError(f"--duration must be at least 120 s (the 2-minute judgement), "
+                         f"got {args.duration:g}")
+    check_run_memory(args.duration, args.max_memory, "--duration")
+
+
+def _print_launch(res, plant, report, params, replay, out) -> None:
+    """The closed-loop launch's summary on the terminal."""
+    tt = res.transient_time
+    print(f"plant: {plant.label}")
+    print(f"status: {res.status} ({res.message})")
+    print(f"transient time: {tt:.4g} s" if math.isfinite(tt) else "transient time: -")
+    print(f"scheme at 2 min: {res.scheme_2min}; settled: {res.scheme_settled}")
+    print(f"pushes: {len(res.commanded)}; decision time median "
+          f"{report['decision_time_median']:.3g} s, max {report['decision_time_max']:.3g} s")
+    print("learnt parameters (assumed -> learnt, true): " + "; ".join(
+        f"{k} {v['assumed']:.4g} -> {v['learnt']:.4g} ({v['true']:.4g})"
+        for k, v in params.items()))
+    print(f"replay: {replay}")
+    print(f"wrote {out}/schedule.csv, plant_bell.toml, report.json, launch.png")
 
 
 def _launch_zone_switch(args) -> int:
@@ -169,9 +180,7 @@ def _launch_zone_switch(args) -> int:
     zs = load_zone_switch(args.controller)
     bell = zs.bell if args.bell is None else bell_option(args.bell)
     lr = zs.lr if args.lr is None else bell.check_lr(args.lr, where="--lr")
-    if args.duration < 120.0:
-        raise UsageError(f"--duration must be at least 120 s (the 2-minute judgement), "
-                         f"got {args.duration:g}")
+    _check_duration(args)
     plant = Plant(bell=bell, lr=lr, torque_gain=args.torque_gain,
                   label=str(args.bell or "nominal bell"))
     out = _outdir(args.out)

@@ -467,19 +467,7 @@ def cmd_compare(args) -> int:
         nominal = optimize_launch(bell, lr=args.lr, torque=args.torque, target=args.target,
                                   amax=args.amax, time_limit=args.time_limit,
                                   passes=args.passes, robustness=False)
-    if args.robust:
-        # lazy: import time (a command loads only what it runs)
-        from ..optimize.robust import optimize_robust_launch
-        from ..robust import OpenLoopLaunch
-
-        rob = optimize_robust_launch(bell, lr=args.lr, torque=args.torque, target=args.target,
-                                     amax=args.amax, time_limit=args.time_limit,
-                                     passes=args.passes, robustness=False,
-                                     uncertainty=args.uset, seed=args.seed, nominal=nominal)
-        if rob.ok:
-            extra.append(OpenLoopLaunch("robust_open_loop", rob.schedule, lr=args.lr))
-        else:
-            print(f"robust open-loop schedule: {rob.status}: {rob.message}")
+    rob = _robust_open_loop(args, bell, nominal, extra) if args.robust else None
     built = _sensor_launches(args, bell, nominal)
     extra += [b.launch for b in built if b.launch is not None]
     cmp = compare_launches(bell, lr=args.lr, torque=args.torque, target=args.target,
@@ -513,6 +501,24 @@ def cmd_compare(args) -> int:
     else:
         _print_compare(args, out, cmp, table, built, report["recommendation"])
     return EXIT_OK if res.ok else EXIT_INCOMPLETE
+
+
+def _robust_open_loop(args, bell, nominal, extra: list):
+    """compare-launch ``--robust``: the robust open-loop schedule, added to ``extra`` when
+    it was found (its result either way)."""
+    # lazy: import time (a command loads only what it runs)
+    from ..optimize.robust import optimize_robust_launch
+    from ..robust import OpenLoopLaunch
+
+    rob = optimize_robust_launch(bell, lr=args.lr, torque=args.torque, target=args.target,
+                                 amax=args.amax, time_limit=args.time_limit,
+                                 passes=args.passes, robustness=False,
+                                 uncertainty=args.uset, seed=args.seed, nominal=nominal)
+    if rob.ok:
+        extra.append(OpenLoopLaunch("robust_open_loop", rob.schedule, lr=args.lr))
+    else:
+        print(f"robust open-loop schedule: {rob.status}: {rob.message}")
+    return rob
 
 
 def _print_compare(args, out, cmp, table, built, rec) -> None:

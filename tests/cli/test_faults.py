@@ -443,11 +443,15 @@ def test_huge_duration_refused_up_front(fixtures):
 @pytest.mark.parametrize("argv", [
     ["plot-motion", "--at", "100", "--sample-rate", "1e7", "--out", "{d}/m.png"],
     ["loads", "--at", "2400", "--sample-rate", "1e5", "--out", "{d}/loads"],
-    ["loads", "--at", "1e9", "--out", "{d}/loads"]], ids=["plot-motion", "loads", "loads-at"])
+    ["loads", "--at", "1e9", "--out", "{d}/loads"],
+    ["launch", str(ROOT / "results" / "double_kiss_zone_switch" / "launches"
+                   / "lr+0.150_T275_zone_switch.json"), "--duration", "1e9", "--out", "{d}/zs"]],
+    ids=["plot-motion", "loads", "loads-at", "launch-zone-switch"])
 def test_samples_beyond_the_memory_refused_up_front(argv, fixtures):
     """Uniform samples are held whole (plot-motion: 20 s at 10 MHz, 50 GB; loads: 2400 s at
-    100 kHz, 48 GB): refused before any work, with one line naming the options, where the
-    run used to be killed by the kernel's out-of-memory killer (exit 137)."""
+    100 kHz, 48 GB), and so is the event log (loads and the zone-switch launch did not check
+    it): refused before any work, with one line naming the options, where the run used to
+    be killed by the kernel's out-of-memory killer (exit 137) or to run for days."""
     d = fixtures["_dir"] / "memory"
     t0 = time.perf_counter()
     code, _, err = run([a.format(d=d) for a in argv], cwd=fixtures["_dir"])
