@@ -19,7 +19,8 @@ from pathlib import Path
 
 from ._units import units_of, units_of_columns
 
-__all__ = ["json_safe", "write_atomic", "write_json", "write_csv", "write_units_sidecar",
+__all__ = ["json_safe", "write_atomic", "write_json", "write_csv", "write_parquet",
+           "write_units_sidecar",
            "units_path", "save_figure", "figure_bytes", "figure_formats", "rounded", "DIGITS",
            "EXACT_KEYS"]
 
@@ -209,6 +210,26 @@ def write_csv(path: Path, frame, *, exact=EXACT_KEYS, units: bool = True,
     write_atomic(path, out.to_csv(index=False))
     if units:
         write_units_sidecar(path, list(df.columns), unit_of=unit_of)
+
+
+def write_parquet(path: Path, frame) -> None:
+    """Write a table as Parquet (needs pyarrow), atomically.
+
+    pyarrow writing to the file itself left a part-written file where the disk filled, and
+    its error named no file: the table goes to memory first, then through
+    :func:`write_atomic`.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        Destination, ``NAME.parquet``.
+    frame : pandas.DataFrame
+    """
+    import io
+
+    buf = io.BytesIO()
+    frame.to_parquet(buf, index=False)
+    write_atomic(Path(path), buf.getvalue())
 
 
 def write_units_sidecar(path: Path, columns, *, unit_of: dict | None = None) -> None:

@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from .. import _interrupt
-from .._io import figure_bytes, write_atomic, write_csv, write_json
+from .._io import figure_bytes, write_atomic, write_csv, write_json, write_parquet
 from .._units import unit
 from ..params import REFERENCE_TORQUE
 from ._common import (
@@ -258,7 +258,7 @@ def run_coexistence(args, diagram) -> None:
 
     write_csv(args.out / "diagram.csv", m.table)
     if (args.out / "diagram.parquet").exists():  # keep the two copies of the table alike
-        m.table.to_parquet(args.out / "diagram.parquet", index=False)
+        write_parquet(args.out / "diagram.parquet", m.table)
     bounds = None
     if args.boundary_columns and m.grid.x.name == "lr" and m.grid.y.name == "torque":
         # lazy: import time (a command loads only what it runs)

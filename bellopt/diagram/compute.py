@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import EXACT_KEYS, json_safe, write_csv, write_json
+from .._io import EXACT_KEYS, json_safe, write_csv, write_json, write_parquet
 from ..classify import DEFAULT_AT, DEFAULT_WINDOW, JUDGES, SCHEMES, ClassifierOptions
 from ..params import Bell, ParameterError, heart_of_lodz, renamed_keyword
 from ..sim.schedules import as_schedule
@@ -171,9 +171,9 @@ class Diagram(CellStatus):
         Parameters
         ----------
         path : str or path-like
-            The file to write (overwritten).
+            The file to write (overwritten, atomically).
         """
-        self.table.to_parquet(path, index=False)
+        write_parquet(path, self.table)
 
     def schemes(self) -> np.ndarray:
         """The ``scheme`` column as an array of shape ``grid.shape`` (rows: y)."""

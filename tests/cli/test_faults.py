@@ -730,3 +730,27 @@ def test_a_signal_inside_a_finalizer_stops_the_command_without_a_traceback(monke
     assert _main_running(monkeypatch, func, "compare-launch") == 130
     assert not ran and not printed, printed
     _assert_one_interrupted_line(capsys)
+
+
+_PARQUET_ON_A_FULL_DISK = """
+import resource, signal, sys
+import pandas as pd
+from bellopt._io import write_parquet
+from bellopt.cli._common import write_error
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write past the limit fails with EFBIG
+resource.setrlimit(resource.RLIMIT_FSIZE, (2000, 2000))
+try:
+    write_parquet(sys.argv[1], pd.DataFrame({"x": range(5000)}))
+except OSError as exc:
+    print(write_error(exc))
+"""
+
+
+def test_a_parquet_table_on_a_full_disk_names_its_file_and_leaves_none(tmp_path):
+    """pyarrow wrote the table to its file directly: a full disk left a part-written file
+    and an error naming no file ('cannot write an output file')."""
+    dest = tmp_path / "diagram.parquet"
+    p = subprocess.run([sys.executable, "-c", _PARQUET_ON_A_FULL_DISK, str(dest)], env=_env(),
+                       capture_output=True, text=True, timeout=120)
+    assert p.stdout.strip().startswith(f"cannot write {dest} "), (p.stdout, p.stderr)
+    assert not dest.exists() and list(tmp_path.iterdir()) == []
