@@ -36,9 +36,9 @@ from .. import _interrupt
 from .._io import figure_bytes, json_safe, write_atomic, write_csv, write_json
 from ..continuation.coexistence import SWEEPS
 from ..loads.belfry import LOAD_DESIGN_COLUMNS, design_load_columns
-from ..params import bell_scale
+from ..params import ParameterError, bell_scale
 from ..sim.schedules import QuadraticLaunch
-from .problem import OBJECTIVE_TEXT, OBJECTIVES, Problem
+from .problem import OBJECTIVE_TEXT, OBJECTIVES, Problem, ProblemError
 from .recommend import DESIGN_RULE, LAUNCH_KINDS, LAUNCH_RULE, LimitsError, rank_designs, recommend_launch
 from .table import DESIGN_COLUMNS, DesignTable, robustness_margins
 
@@ -410,7 +410,12 @@ def _launch_stage(run: _Run, frame, time_limit):
         lr, T, scheme = float(r["lr"]), float(r["torque"]), str(r["scheme"])
         hits0 = cache.hits
         say(f"launch optimisation at l_r = {lr:g} m, T = {T:g} N m ({scheme})")
-        comp = _launch(problem, lr, T, scheme, cache, time_limit, out, say)
+        try:
+            comp = _launch(problem, lr, T, scheme, cache, time_limit, out, say)
+        except ParameterError as exc:  # a value of the problem's that only the launch sees
+            where = problem.path.name if problem.path else problem.name
+            raise ProblemError(f"{where}: the launch at l_r = {lr:g} m, T = {T:g} N m: "
+                               f"{exc}") from None
         say(f"launch optimisation at l_r = {lr:g} m, T = {T:g} N m: "
             f"{'reused' if cache.hits > hits0 else 'computed'} ({comp['status']})")
         launches.append(comp)

@@ -143,3 +143,16 @@ def test_a_launch_not_found_leaves_no_schedule_of_an_earlier_run(tmp_path, monke
     assert "schedule_file" not in entry
     assert [f.name for f in stale if f.exists()] == []
     assert (out / entry["pushes_file"]).exists() and (out / entry["plants_file"]).exists()
+
+
+def test_an_impossible_motor_amplitude_is_named_with_the_problem_file(tmp_path):
+    """amax = 1e300 N m passes the file's checks (a positive number) and only the launch
+    optimisation finds it impossible: the error names the problem file and the design."""
+    from bellopt.design.problem import ProblemError
+
+    text = SMALL.replace("optimise_launch = false", "optimise_launch = true") + (
+        "[motor]\namax = 1e300\n")
+    (tmp_path / "amax.toml").write_text(text)
+    with pytest.raises(ProblemError, match=r"^amax\.toml: the launch at l_r = .*amax = 1e\+300"):
+        solve(load_problem(tmp_path / "amax.toml"), results_dir=tmp_path / "out", workers=1,
+              progress=False)
