@@ -62,3 +62,35 @@ def test_named_path_imports(path):
         resolve(path)
     except (ImportError, AttributeError) as exc:
         pytest.fail(f"{PATHS[path]} names {path}: {exc}")
+
+
+_LINK = re.compile(r"\]\(([^)#\s]+)(?:#[^)]*)?\)")
+_PROBLEM = re.compile(r"(?<![\w/.-])problems/[\w./-]+\.(?:toml|csv)")
+
+
+def _missing_files() -> list:
+    """Markdown links and ``problems/`` files the documents name that do not exist."""
+    missing = []
+    for f in _documents():
+        text = f.read_text()
+        for m in _LINK.finditer(text):
+            target = m.group(1)
+            if "://" not in target and not (f.parent / target).exists():
+                missing.append(f"{f.relative_to(ROOT)} links {target}")
+        for m in _PROBLEM.finditer(text):
+            # NAME is the guides' placeholder for a user's own problem
+            if "NAME" not in m.group(0) and not (ROOT / m.group(0)).exists():
+                missing.append(f"{f.relative_to(ROOT)} names {m.group(0)}")
+    return missing
+
+
+def test_named_files_exist():
+    assert _missing_files() == []
+
+
+def test_a_missing_file_is_caught(tmp_path, monkeypatch):
+    doc = tmp_path / "guide.md"
+    doc.write_text("Run `bellopt solve problems/no_such.toml`; see [it](no_such.md).\n")
+    monkeypatch.setattr(f"{__name__}._documents", lambda: [doc])
+    monkeypatch.setattr(f"{__name__}.ROOT", tmp_path)
+    assert _missing_files() == ["guide.md links no_such.md", "guide.md names problems/no_such.toml"]
