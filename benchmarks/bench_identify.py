@@ -64,9 +64,9 @@ from identify_tables import print_launch_table  # noqa: E402
 from independent_scipy import simulate_scipy  # noqa: E402
 
 from bellopt import classify, simulate  # noqa: E402
-from bellopt.control.staged import audible  # noqa: E402
-from bellopt.identify import Recording, identify, model_angles  # noqa: E402
+from bellopt.identify import identify  # noqa: E402
 from bellopt.identify.fit import INTERVAL_KINDS, IdentifyOptions, _physics_start, _Problem  # noqa: E402
+from bellopt.identify.synthetic import Sensor, record, true_swing  # noqa: E402
 from bellopt.optimize import optimize_launch  # noqa: E402
 from bellopt.optimize.launch import default_amax  # noqa: E402
 from bellopt.params import Bell  # noqa: E402
@@ -99,14 +99,10 @@ def _truth_run(bell, T, case, phase=0.0):
     # swing), so that the quantisation errors differ from trial to trial.
     t = phase + np.arange(0.0, case["dur"] - phase, 1.0 / case["rate"])
     if case["drive"]:
-        x0 = None
-        amp = GAIN * T
+        ang, heard, x0 = true_swing(bell, t, torque=GAIN * T)
     else:
-        p0 = math.radians(45.0)
-        x0 = np.array([p0, p0 - bell.alpha * (1 - 1e-6), 0.0, 0.0])
-        amp = 0.0
-    ang, res = model_angles(bell, lr=0.0, t=t, amplitude=amp, x0=x0)
-    return t, ang, audible(res.impacts, 0.05), x0
+        ang, heard, x0 = true_swing(bell, t, start_deg=45.0)
+    return t, ang, heard, x0
 
 
 def _zero(case, zrng, how: str) -> float:
@@ -120,17 +116,9 @@ def _zero(case, zrng, how: str) -> float:
 
 
 def _noisy(t, ang, heard, case, rng, zero=0.0):
-    deg = np.degrees(ang) + zero
-    if case["noise"]:
-        deg = deg + rng.normal(0.0, case["noise"], len(deg))
-    if case["quant"]:
-        deg = np.round(deg / case["quant"]) * case["quant"]
-    keep = np.ones(len(t), bool)
-    for _ in range(case["gaps"]):
-        a = rng.uniform(5.0, t[-1] - 5.0)
-        keep &= ~((t > a) & (t < a + 2.0))
-    strikes = heard + rng.normal(0.0, JITTER, len(heard))
-    return Recording.from_degrees(t[keep], deg[keep], strikes=strikes, source="synthetic")
+    sensor = Sensor(rate=case["rate"], quantisation=case["quant"], noise=case["noise"],
+                    gaps=case["gaps"], zero=zero, strike_jitter=JITTER)
+    return record(t, ang, heard, sensor, rng)
 
 
 def _prior(truth, params):

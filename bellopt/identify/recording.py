@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import write_atomic
 from ..params import ParameterError
 
 __all__ = ["MIN_SAMPLES", "MIN_SWING", "Recording", "read_recording"]
@@ -82,6 +83,23 @@ class Recording:
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "angle", a)
         object.__setattr__(self, "strikes", s)
+
+    def to_csv(self, path) -> None:
+        """Write the recording as :func:`read_recording` reads it.
+
+        Columns ``t`` (s), ``angle_deg`` and ``event``: a row per angle sample,
+        then a row per strike (``event`` = ``strike``, the angle blank). Values
+        to 9 significant digits. Written through a temporary file, so an
+        interrupted write leaves no part-written recording.
+
+        Parameters
+        ----------
+        path : str or path-like
+        """
+        rows = ["t,angle_deg,event"]
+        rows += [f"{t:.9g},{a:.9g}," for t, a in zip(self.t, np.degrees(self.angle))]
+        rows += [f"{s:.9g},,strike" for s in self.strikes]
+        write_atomic(Path(path), "\n".join(rows) + "\n")
 
     @classmethod
     def from_degrees(cls, t, angle_deg, strikes=(), source: str = "recording") -> Recording:
