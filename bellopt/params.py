@@ -292,6 +292,11 @@ class Bell:
     def replace(self, **changes) -> Bell:
         """A copy with some fields changed (validated).
 
+        A new ``motor_zone`` without a new ``motor_wavenumber`` keeps the drive's
+        torque profile: a cos push still vanishes at the new zone's edges (its
+        wavenumber follows the zone, :func:`motor_wavenumber`), a flat one stays flat.
+        So a diagram may sweep the zone of a cos drive past the reference's 12 degrees.
+
         Parameters
         ----------
         **changes
@@ -309,6 +314,11 @@ class Bell:
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
             raise ParameterError(f"unknown bell parameter(s): {', '.join(sorted(unknown))}")
+        if "motor_zone" in changes and "motor_wavenumber" not in changes \
+                and self.motor_wavenumber == motor_wavenumber(self.motor_zone, "cos"):
+            zone = changes["motor_zone"]
+            if isinstance(zone, (int, float)) and zone > 0:  # else __post_init__ says why
+                changes["motor_wavenumber"] = motor_wavenumber(float(zone), "cos")
         return dataclasses.replace(self, **changes)
 
 

@@ -84,3 +84,16 @@ def test_a_renamed_keyword_takes_its_old_name_with_a_warning():
     with pytest.raises(ParameterError, match="give reach_torque= only"):
         design_stability(heart_of_lodz(), lr=0.0, torque=229.6, scheme="falling_2",
                          reach_torque=100.0, reach_T=100.0)
+
+
+def test_a_new_motor_zone_keeps_the_drives_profile():
+    ref = Bell()
+    wide = ref.replace(motor_zone=math.radians(20.0))
+    # the cos push still vanishes at the new zone's edges
+    assert wide.motor_wavenumber == pytest.approx(math.pi / (2 * math.radians(20.0)))
+    flat = ref.replace(motor_zone=0.2, motor_wavenumber=0.0)
+    assert flat.replace(motor_zone=0.3).motor_wavenumber == 0.0
+    # a wavenumber given with the zone is taken as given
+    assert ref.replace(motor_zone=0.1, motor_wavenumber=3.0).motor_wavenumber == 3.0
+    with pytest.raises(ParameterError, match="motor_zone"):
+        ref.replace(motor_zone=-0.1)

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io import json_safe
+from .._units import unit
 from ..params import (
     DAMPING_EXPONENT,
     MOTOR_WAVENUMBER,
@@ -265,7 +266,7 @@ class BellBuild:
         """The provenance table: one row per field (``field, value, unit, kind, how``)."""
         import pandas as pd
 
-        return pd.DataFrame([{"field": k, "value": getattr(self.bell, k), "unit": _UNITS[k],
+        return pd.DataFrame([{"field": k, "value": getattr(self.bell, k), "unit": unit(k) or "1",
                               "kind": v[0], "how": v[1]} for k, v in self.provenance.items()])
 
     def to_toml(self, *, command: str | None = None) -> str:
@@ -292,7 +293,7 @@ class BellBuild:
                 lines.append(f"alpha_deg = {math.degrees(v)!r}  # {kind}: {how}; "
                              f"{v:.6f} rad")
             else:
-                lines.append(f"{k} = {v!r}  # {_UNITS[k]}, {kind}: {how}")
+                lines.append(f"{k} = {v!r}  # {unit(k) or '1'}, {kind}: {how}")
         if (b.motor_zone, b.motor_wavenumber) != (MOTOR_ZONE, MOTOR_WAVENUMBER):
             profile = "flat" if b.motor_wavenumber == 0 else "cos"
             lines += ["", "[motor]  # the drive, given",
@@ -307,8 +308,6 @@ class BellBuild:
         return "\n".join(lines) + "\n"
 
 
-_UNITS = {"M": "kg", "m": "kg", "B_b": "kg m^2", "B_c": "kg m^2", "L": "m", "l": "m", "l_c": "m",
-          "alpha": "rad", "D_c": "N m s", "D_b": "N m s", "k": "1", "g": "m/s^2"}
 
 
 def build_bell(*, clapper: Clapper, axis_z: float, profile: Profile | None = None,

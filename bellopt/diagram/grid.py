@@ -14,6 +14,7 @@ from functools import cached_property
 
 import numpy as np
 
+from .._units import unit
 from ..params import REFERENCE_TORQUE, Bell, ParameterError
 
 __all__ = ["Axis", "Grid", "DEFAULT_LR", "DEFAULT_TORQUE", "MODEL_PARAMETERS", "UNITS"]
@@ -21,10 +22,8 @@ __all__ = ["Axis", "Grid", "DEFAULT_LR", "DEFAULT_TORQUE", "MODEL_PARAMETERS", "
 #: Parameters an axis may sweep: the yoke offset, the motor torque, any bell field.
 MODEL_PARAMETERS = ("lr", "torque") + tuple(f.name for f in fields(Bell) if f.name != "name")
 
-#: Units of the parameters (for labels and messages).
-UNITS = {"lr": "m", "torque": "N m", "M": "kg", "m": "kg", "B_b": "kg m^2", "B_c": "kg m^2",
-         "L": "m", "l": "m", "l_c": "m", "alpha": "rad", "D_c": "N m s", "D_b": "N m s",
-         "k": "", "g": "m/s^2"}
+#: Units of the parameters (for labels and messages; "" dimensionless).
+UNITS = {name: unit(name) or "" for name in MODEL_PARAMETERS}
 
 #: Most cells an axis may have (a guard against a step typed in the wrong unit).
 MAX_AXIS_CELLS = 100_000

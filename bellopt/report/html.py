@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .._io import write_atomic
+from .._units import unit
 from ..params import ParameterError
 
 __all__ = ["ReportError", "ReportResult", "fmt", "write_report", "LOADS_COLUMNS"]
@@ -19,9 +20,6 @@ LOADS_COLUMNS = ("peak_horizontal_kN", "peak_vertical_kN", "horizontal_factor",
                  "vertical_factor", "peak_moment_kNm", "tower_check", "tower_frequency_Hz",
                  "tower_margin")
 
-_UNITS = {"M": "kg", "m": "kg", "B_b": "kg m²", "B_c": "kg m²", "L": "m", "l": "m",
-          "l_c": "m", "alpha": "rad", "D_c": "N m s", "D_b": "N m s", "k": "", "g": "m/s²",
-          "motor_zone": "rad", "motor_wavenumber": "1/rad"}
 
 
 class ReportError(ParameterError):
@@ -304,7 +302,7 @@ def _problem_section(pg: _Page) -> str:
     bell = summary.get("bell") or {}
     if bell:
         body += "<h3>The bell</h3>" + _table(
-            [{"p": k, "v": v, "u": _UNITS.get(k, "")} for k, v in bell.items()],
+            [{"p": k, "v": v, "u": (unit(k) or "").replace("^2", "²")} for k, v in bell.items()],
             ["p", "v", "u"], ["parameter", "value", "unit"])
     src = prov.get("problem_source") or ""
     bell_lines = [ln.strip() for ln in src.splitlines() if ln.strip().startswith("file")]

@@ -186,6 +186,15 @@ def test_a_bell_parameter_can_be_swept():
     assert d.table["scheme"][i] == bellopt.classify(res, judge="perceived").scheme
 
 
+def test_the_motor_zone_of_a_cos_drive_can_be_swept_past_12_degrees():
+    ax = Axis("motor_zone", 0.15, 0.30, 0.15)  # 8.6 and 17.2 deg
+    assert ax.label == "motor_zone [rad]"
+    d = compute_diagram_1d(ax, torque=229.6, at=120.0, judge="perceived", workers=1)
+    wide = bellopt.heart_of_lodz().replace(motor_zone=0.30)
+    res = bellopt.simulate(wide, lr=0.0, torque=229.6, t_end=120.0)
+    assert d.table["scheme"].iloc[-1] == bellopt.classify(res, judge="perceived").scheme
+
+
 def test_one_parameter_diagram_indicators():
     ax = Axis("lr", -0.1, 0.2, 0.1)
     d = compute_diagram_1d(ax, torque=412.5, at=300.0, workers=1)
