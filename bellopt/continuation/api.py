@@ -2,6 +2,7 @@
 :func:`find_orbit` (the target orbit: from rest, else by continuation)."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -215,6 +216,8 @@ def continue_orbit(bell: Bell | None = None, *, lr: float, torque: float, to: fl
         raise ParameterError(f"the end value must be finite, got {to!r}")
     if param == "lr":
         bell.check_lr(to, where="the end value of l_r")
+    elif param != "torque":
+        _check_end_bell(bell, param, to)
     opts = options or ContinuationOptions()
     if step is not None:
         opts = ContinuationOptions(**{**opts.__dict__, "step": float(step)})
@@ -222,6 +225,18 @@ def continue_orbit(bell: Bell | None = None, *, lr: float, torque: float, to: fl
         start = start_orbit(bell, lr=lr, torque=torque, scheme=scheme)
     return run_branch(bell, start.q, param, to, start.system, start.z, scheme=start.scheme,
                       start_info=start.info, options=opts, progress=progress)
+
+
+def _check_end_bell(bell: Bell, param: str, to: float) -> None:
+    """Refuse an end value that makes an impossible bell, every other field held as the
+    continuation holds it (so ``motor_wavenumber`` stays put when ``motor_zone`` moves)."""
+    try:
+        dataclasses.replace(bell, **{param: to})
+    except ParameterError as exc:
+        hint = (" (the continuation holds motor_wavenumber; a cos drive's push would "
+                "reverse inside the wider zone)" if param == "motor_zone" else "")
+        raise ParameterError(f"the end value {param} = {to:g} is not a possible bell{hint}: "
+                             f"{exc}") from None
 
 
 def orbit_at(result: ContinuationResult, index: int = -1) -> PeriodicOrbit:

@@ -55,6 +55,8 @@ def bell_and_design(bell: Bell, q) -> tuple:
     """
     changes = {n: float(q[i]) for i, n in enumerate(PARAM_ORDER[:-1])
                if float(q[i]) != getattr(bell, n)}
+    if "motor_zone" in changes:  # q's wavenumber, not one Bell.replace would make follow the zone
+        changes["motor_wavenumber"] = float(q[PARAM_INDEX["motor_wavenumber"]])
     b = bell.replace(**changes) if changes else bell
     return b, b.check_lr(float(q[PARAM_INDEX["lr"]])), float(q[PARAM_INDEX["torque"]])
 

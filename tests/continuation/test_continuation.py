@@ -1,5 +1,6 @@
 """Continuation of periodic orbits: equations, simulation agreement, located bifurcations."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ from bellopt.continuation import (
 )
 from bellopt.continuation.branch import run_branch
 from bellopt.continuation.verify import check_boundary, check_orbit
-from bellopt.params import heart_of_lodz
+from bellopt.params import ParameterError, heart_of_lodz
 
 
 @pytest.fixture(scope="module")
@@ -291,3 +292,12 @@ def test_fold_of_double_kiss_is_located_and_confirmed():
     folds = [s for s in res.special if s.kind == "fold"]
     assert folds and 174.0 < folds[0].value < 176.0
     assert check_boundary(res, folds[0], offset=0.5).confirmed
+
+
+@pytest.mark.parametrize("param, to, fragment", [
+    ("motor_zone", 0.3, "holds motor_wavenumber"),  # the reference's cos push reverses past 12 deg
+    ("k", 1.5, "Bell.k must lie in [0, 1]"),
+])
+def test_an_end_value_that_is_no_possible_bell_is_refused_up_front(param, to, fragment):
+    with pytest.raises(ParameterError, match=re.escape(fragment)):
+        continue_orbit(lr=0.0, torque=229.6, scheme="falling_2", param=param, to=to)
