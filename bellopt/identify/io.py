@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import fields
 from pathlib import Path
 
 from .._io import write_atomic, write_json
+from .._units import unit
 from .fit import IdentifyResult
 
 __all__ = ["bell_toml", "uncertainty_toml", "write_identification"]
@@ -40,6 +42,8 @@ def bell_toml(res: IdentifyResult) -> str:
             note = ""
         else:
             note = "prior (not fitted)"
+        if unit(f.name) == "rad":  # angles also in degrees, as users measure them
+            note += f"; {math.degrees(v):.6g} deg"
         lines.append(f"{f.name} = {text}" + (f"  # {note}" if note else ""))
     return "\n".join(lines) + "\n"
 

@@ -112,6 +112,9 @@ def test_identify_finds_the_tower_bell_in_the_shipped_recordings(tmp_path, run_c
     for p, (lo, hi) in report["intervals_95"].items():
         assert lo <= getattr(truth, p) <= hi, (p, lo, hi, getattr(truth, p))
     assert set(report["intervals_95"]) == {"D_b", "B_b", "D_c", "k"}
+    alpha = next(ln for ln in (tmp_path / "id" / "bell.toml").read_text().splitlines()
+                 if ln.startswith("alpha ="))
+    assert alpha.endswith(f"; {math.degrees(truth.alpha):.6g} deg")  # angles in degrees too
     # the drive start, from the swing-down's bell: the motor's gain besides
     code, out, err = run_cli("identify", DATA / "drive_800kg.csv", "--bell",
                              tmp_path / "id" / "bell.toml", "--torque", mod.COMMANDED,
