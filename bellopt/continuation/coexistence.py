@@ -214,42 +214,45 @@ def coexistence_map(diagram, *, quadratic=None, options: CoexistenceOptions | No
     grid, bell = diagram.grid, diagram.bell
     if grid.y is None:
         raise ParameterError("a multistability map needs a two-parameter grid")
-    tasks, names = [], []
-    for name, axis, direction in SWEEPS:
-        for line in _lines(grid.shape, axis, direction):
-            tasks.append((grid, bell, line, opts))
-            names.append(name)
-    n = len(grid)
-    res = {name: [None] * n for name, _, _ in SWEEPS}
     workers = 2 if workers is None else int(workers)
-    done = 0
-
-    def collect(name, cells, schemes):
-        for i, s in zip(cells, schemes):
-            res[name][i] = s
-
     if sweeps is not None:
         res = {name: list(sweeps[name]) for name, _, _ in SWEEPS}
-        tasks, names = [], []
+    else:
+        tasks = [(name, (grid, bell, line, opts)) for name, axis, direction in SWEEPS
+                 for line in _lines(grid.shape, axis, direction)]
+        res = _run_sweeps(tasks, len(grid), workers, progress)
+    return CoexistenceMap(table=_map_table(diagram, quadratic, res), grid=grid, options=opts,
+                          stats={"wall": time.perf_counter() - start, "sweep_runs": 4 * len(grid),
+                                 "workers": workers})
+
+
+def _run_sweeps(tasks, n: int, workers: int, progress) -> dict:
+    """``{sweep name: [scheme per cell]}`` of the sweep lines ``tasks`` (``(name, task)``)."""
+    res = {name: [None] * n for name, _, _ in SWEEPS}
+    names = [name for name, _ in tasks]
+    args = [task for _, task in tasks]
     if workers <= 1 or not tasks:
-        for name, task in zip(names, tasks):
-            collect(name, *_sweep_line(task))
-            done += 1
+        results = map(_sweep_line, args)
+    else:
+        ex = local_executor(workers)
+        results = ex.map(_sweep_line, args, chunksize=1)
+    try:
+        for done, (name, (cells, schemes)) in enumerate(zip(names, results), start=1):
+            for i, s in zip(cells, schemes):
+                res[name][i] = s
             if progress:
                 progress(done, len(tasks))
-    else:
-        # long lines first so the pool's tail is short
-        ex = local_executor(workers)
-        try:
-            for name, (cells, schemes) in zip(names, ex.map(_sweep_line, tasks, chunksize=1)):
-                collect(name, cells, schemes)
-                done += 1
-                if progress:
-                    progress(done, len(tasks))
-        except BaseException:
+    except BaseException:
+        if workers > 1 and tasks:
             stop_pool(ex)  # an interrupt must not wait for the running sweeps
-            raise
+        raise
+    if workers > 1 and tasks:
         ex.shutdown(wait=True)
+    return res
+
+
+def _map_table(diagram, quadratic, res: dict):
+    """The diagram's table with the quadratic launch's scheme, the sweeps' and the stable set."""
     table = diagram.table.copy()
     if quadratic is not None:
         table["scheme_quadratic"] = quadratic.table["scheme"].to_numpy()
@@ -265,9 +268,7 @@ def coexistence_map(diagram, *, quadratic=None, options: CoexistenceOptions | No
     sets = [found(r) for r in table[cols].to_dict("records")]
     table["stable_schemes"] = ["|".join(s) for s in sets]
     table["n_stable"] = [len(s) for s in sets]
-    return CoexistenceMap(table=table, grid=grid, options=opts,
-                          stats={"wall": time.perf_counter() - start, "sweep_runs": 4 * n,
-                                 "workers": workers})
+    return table
 
 
 def exact_boundaries(cmap: CoexistenceMap, *, bell, lr_values, schemes=CONTINUED_SCHEMES,
