@@ -324,7 +324,7 @@ def _problem_section(pg: _Page) -> str:
 
 def _design_section(pg: _Page) -> str:
     """The recommended design, why, the rules and the candidates compared in full."""
-    summary, table, figs, best, folder = pg.summary, pg.table, pg.figs, pg.best, pg.folder
+    summary, table, best, folder = pg.summary, pg.table, pg.best, pg.folder
     rk = summary.get("design_ranking") or {}
     rows = [{"k": k, "v": best.get(c)} for k, c in (
         ("l_r, m", "lr"), ("T, N m", "torque"), ("scheme", "scheme"),
@@ -355,29 +355,31 @@ def _design_section(pg: _Page) -> str:
         if col not in judged:
             judged[col] = False
     if len(judged):
-        body += "<h3>The candidates compared in full</h3>" + _table(_records(judged[cols]),
-                                                                   cols)
-        if figs.on:
-            go = figs.go
-            hover = [
-                "<br>".join(f"{c}: {fmt(r.get(c))}" for c in cols)
-                for r in _records(judged[cols])]
-            y = [v if math.isfinite(v) else None for v in judged["transient_worst"]]
-            fig = go.Figure(go.Scatter(
-                x=judged["stability_margin_torque"], y=y, mode="markers",
-                marker=dict(size=14, color=judged["basin_stability"], colorscale="Viridis",
-                            cmin=0, cmax=1, colorbar=dict(title="basin"),
-                            symbol=["star" if r else ("circle" if p else "circle-open")
-                                    for r, p in zip(judged["recommended_design"],
-                                                    judged["pareto"])],
-                            line=dict(width=1, color="black")),
-                hovertext=hover, hoverinfo="text"))
-            fig.update_layout(title="Candidates: hover for a design's figures",
-                              xaxis_title="stability margin in T, N m",
-                              yaxis_title="recommended launch: worst transient, s")
-            body += figs.html(fig)
+        body += _candidates(pg, judged, cols)
     body += _img(folder / "pareto_front.png", "Pareto front (static)")
     return body
+
+
+def _candidates(pg: _Page, judged, cols) -> str:
+    """The candidates compared in full: their table, and a figure to hover over."""
+    body = "<h3>The candidates compared in full</h3>" + _table(_records(judged[cols]), cols)
+    if not pg.figs.on:
+        return body
+    go = pg.figs.go
+    hover = ["<br>".join(f"{c}: {fmt(r.get(c))}" for c in cols) for r in _records(judged[cols])]
+    y = [v if math.isfinite(v) else None for v in judged["transient_worst"]]
+    fig = go.Figure(go.Scatter(
+        x=judged["stability_margin_torque"], y=y, mode="markers",
+        marker=dict(size=14, color=judged["basin_stability"], colorscale="Viridis",
+                    cmin=0, cmax=1, colorbar=dict(title="basin"),
+                    symbol=["star" if r else ("circle" if p else "circle-open")
+                            for r, p in zip(judged["recommended_design"], judged["pareto"])],
+                    line=dict(width=1, color="black")),
+        hovertext=hover, hoverinfo="text"))
+    fig.update_layout(title="Candidates: hover for a design's figures",
+                      xaxis_title="stability margin in T, N m",
+                      yaxis_title="recommended launch: worst transient, s")
+    return body + pg.figs.html(fig)
 
 
 def _scheme_section(pg: _Page) -> str:
@@ -430,63 +432,71 @@ def _scheme_section(pg: _Page) -> str:
 
 def _launch_section(pg: _Page, entry) -> str:
     """Every launch kind's figures for the recommended design and the recommended one push by push."""
-    import pandas as pd
-
-    figs, best, folder = pg.figs, pg.best, pg.folder
-    body = ""
     if entry is None:
-        body = _p("The launches of this design were not compared (outputs.optimise_launch "
+        return _p("The launches of this design were not compared (outputs.optimise_launch "
                   "or not among the best candidates): recommended by its nominal "
                   "transient only.")
-    else:
-        rob = entry.get("robustness") or {}
-        rows = []
-        for r in entry.get("launches", []):
-            s = dict(rob.get(r["launch"], {}))
-            if s.get("n_missed"):  # JSON writes a missed plant's inf as null
-                for k in ("median", "p95", "worst", "worst_target_exists"):
-                    if s.get(k) is None and k in s:
-                        s[k] = math.inf
-            rows.append({"launch": r["launch"], "nominal": r.get("transient_time"),
-                         "median": s.get("median"), "p95": s.get("p95"),
-                         "worst": s.get("worst"),
-                         "worst_target_exists": s.get("worst_target_exists"),
-                         "missed": s.get("n_missed"), "peak": r.get("peak_torque"),
-                         "energy": r.get("motor_energy"),
-                         "rank": next((x["rank"] for x in (entry.get("recommendation") or
-                                                            {}).get("ranking", [])
-                                       if x["launch"] == r["launch"]), None)})
-        body += _table(rows, ["launch", "rank", "nominal", "median", "p95", "worst",
-                              "worst_target_exists", "missed", "peak", "energy"],
-                       ["launch", "rank for this drive", "nominal, s", "median, s",
-                        "p95, s", "worst, s", "worst where the target orbit exists, s",
-                        "plants missed", "peak amplitude, N m", "motor energy, J"])
-        for k, v in (entry.get("extra_launches") or {}).items():
-            body += _p(f"{k}: {v}")
-        rec = best.get("recommended_launch")
-        pf = folder / entry["pushes_file"] if entry.get("pushes_file") else None
-        if pf is not None and pf.is_file():
-            p = pd.read_csv(pf)
-            p = p[p["launch"] == rec]
-            body += f"<h3>The recommended launch ({html.escape(str(rec))}), push by push</h3>"
-            if len(p):
-                body += _p("On the nominal bell; after the last push the drive runs at T.")
-                body += _push_table(_records(p))
-                if figs.on:
-                    xs, ys = [], []
-                    for r in _records(p):
-                        xs += [r["t_start"], r["t_end"], None]
-                        ys += [r["amplitude_start"], r["amplitude_end"], None]
-                    fig = figs.go.Figure(figs.go.Scatter(x=xs, y=ys, mode="lines+markers"))
-                    fig.update_layout(title="Motor amplitude per push", xaxis_title="t, s",
-                                      yaxis_title="amplitude, N m")
-                    body += figs.html(fig)
-            else:
-                body += _p("This launch is not a time table (the constant drive, or a "
-                           "feedback law that decides each push on the bell): no pushes "
-                           "to list.")
-        if entry.get("figure"):
-            body += _img(folder / entry["figure"], "launches on the nominal bell")
+    body = _table(_launch_rows(entry), ["launch", "rank", "nominal", "median", "p95", "worst",
+                                        "worst_target_exists", "missed", "peak", "energy"],
+                  ["launch", "rank for this drive", "nominal, s", "median, s",
+                   "p95, s", "worst, s", "worst where the target orbit exists, s",
+                   "plants missed", "peak amplitude, N m", "motor energy, J"])
+    for k, v in (entry.get("extra_launches") or {}).items():
+        body += _p(f"{k}: {v}")
+    body += _pushes_section(pg, entry)
+    if entry.get("figure"):
+        body += _img(pg.folder / entry["figure"], "launches on the nominal bell")
+    return body
+
+
+def _launch_rows(entry) -> list:
+    """One row per launch kind: its nominal transient, its spread over the plants, its rank."""
+    rob = entry.get("robustness") or {}
+    ranking = (entry.get("recommendation") or {}).get("ranking", [])
+    rows = []
+    for r in entry.get("launches", []):
+        s = dict(rob.get(r["launch"], {}))
+        if s.get("n_missed"):  # JSON writes a missed plant's inf as null
+            for k in ("median", "p95", "worst", "worst_target_exists"):
+                if s.get(k) is None and k in s:
+                    s[k] = math.inf
+        rows.append({"launch": r["launch"], "nominal": r.get("transient_time"),
+                     "median": s.get("median"), "p95": s.get("p95"),
+                     "worst": s.get("worst"),
+                     "worst_target_exists": s.get("worst_target_exists"),
+                     "missed": s.get("n_missed"), "peak": r.get("peak_torque"),
+                     "energy": r.get("motor_energy"),
+                     "rank": next((x["rank"] for x in ranking if x["launch"] == r["launch"]),
+                                  None)})
+    return rows
+
+
+def _pushes_section(pg: _Page, entry) -> str:
+    """The recommended launch push by push (a table, and its amplitudes as a figure)."""
+    import pandas as pd
+
+    rec = pg.best.get("recommended_launch")
+    pf = pg.folder / entry["pushes_file"] if entry.get("pushes_file") else None
+    if pf is None or not pf.is_file():
+        return ""
+    p = pd.read_csv(pf)
+    p = p[p["launch"] == rec]
+    body = f"<h3>The recommended launch ({html.escape(str(rec))}), push by push</h3>"
+    if not len(p):
+        return body + _p("This launch is not a time table (the constant drive, or a "
+                         "feedback law that decides each push on the bell): no pushes "
+                         "to list.")
+    body += _p("On the nominal bell; after the last push the drive runs at T.")
+    body += _push_table(_records(p))
+    if pg.figs.on:
+        xs, ys = [], []
+        for r in _records(p):
+            xs += [r["t_start"], r["t_end"], None]
+            ys += [r["amplitude_start"], r["amplitude_end"], None]
+        fig = pg.figs.go.Figure(pg.figs.go.Scatter(x=xs, y=ys, mode="lines+markers"))
+        fig.update_layout(title="Motor amplitude per push", xaxis_title="t, s",
+                          yaxis_title="amplitude, N m")
+        body += pg.figs.html(fig)
     return body
 
 
