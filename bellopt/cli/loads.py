@@ -123,29 +123,34 @@ def cmd_loads(args) -> int:
     if args.json:
         sys.stdout.write((out / "loads.json").read_text())  # the object as written
     else:
-        W = a.weight
-        print(f"run: {bell.name}, l_r = {lr:g} m, T = {args.torque:g} N m, launch {schedule.name}; "
-              f"scheme {a.scheme}, window {a.window[0]:g}..{a.window[1]:g} s")
-        print(f"weight: {W / 1e3:.4g} kN; peak |H| {a.peak_horizontal / 1e3:.4g} kN "
-              f"({a.horizontal_factor:.3g} x), V {a.min_vertical / 1e3:.4g}..{a.peak_vertical / 1e3:.4g}"
-              f" kN ({a.min_vertical / W:.3g}..{a.vertical_factor:.3g} x)")
-        print(f"launch 0..{a.launch_window[1]:.4g} s: peak |H| {a.launch_peak_horizontal / 1e3:.4g} "
-              f"kN, peak V {a.launch_peak_vertical / 1e3:.4g} kN")
-        if a.settled:
-            print(f"period {a.period:.6g} s; |H_k| (kN) "
-                  + ", ".join(f"{v / 1e3:.3g}" for v in d["harmonics_horizontal"])
-                  + "; |V_k| (kN) " + ", ".join(f"{v / 1e3:.3g}" for v in d["harmonics_vertical"]))
-        m = a.motor
-        print(f"motor: peak torque {m.peak_torque:.4g} N m, peak power {m.peak_power:.4g} W, RMS "
-              f"torque launch {m.rms_torque_launch:.4g} / settled {m.rms_torque_settled:.4g} N m, "
-              f"{m.energy_per_hour / 3.6e6:.4g} kWh per hour")
-        for r in a.tower:
-            sway = r.steady_sway if math.isfinite(r.steady_sway) else float("nan")
-            print(f"tower {r.mode.direction} {r.mode.frequency:g} Hz: steady sway {sway:.3g} mm, "
-                  f"launch sway {r.launch_sway:.3g} mm, frequency margin {r.frequency_margin:.3g}")
-        print(f"wrote {out / 'loads.csv'}, {out / 'loads.json'}, {out / 'loads.png'}")
+        _print_loads(a, d, bell, lr, args.torque, schedule, out)
     if a.status != "ok":
         print(f"{PROG}: warning: the simulation stopped early ({a.status}): {a.message}",
               file=sys.stderr)
         return EXIT_INCOMPLETE
     return EXIT_OK
+
+
+def _print_loads(a, d: dict, bell, lr: float, torque: float, schedule, out) -> None:
+    """The terminal summary of a loads analysis (``d``: its ``to_dict()``)."""
+    W = a.weight
+    print(f"run: {bell.name}, l_r = {lr:g} m, T = {torque:g} N m, launch {schedule.name}; "
+          f"scheme {a.scheme}, window {a.window[0]:g}..{a.window[1]:g} s")
+    print(f"weight: {W / 1e3:.4g} kN; peak |H| {a.peak_horizontal / 1e3:.4g} kN "
+          f"({a.horizontal_factor:.3g} x), V {a.min_vertical / 1e3:.4g}..{a.peak_vertical / 1e3:.4g}"
+          f" kN ({a.min_vertical / W:.3g}..{a.vertical_factor:.3g} x)")
+    print(f"launch 0..{a.launch_window[1]:.4g} s: peak |H| {a.launch_peak_horizontal / 1e3:.4g} "
+          f"kN, peak V {a.launch_peak_vertical / 1e3:.4g} kN")
+    if a.settled:
+        print(f"period {a.period:.6g} s; |H_k| (kN) "
+              + ", ".join(f"{v / 1e3:.3g}" for v in d["harmonics_horizontal"])
+              + "; |V_k| (kN) " + ", ".join(f"{v / 1e3:.3g}" for v in d["harmonics_vertical"]))
+    m = a.motor
+    print(f"motor: peak torque {m.peak_torque:.4g} N m, peak power {m.peak_power:.4g} W, RMS "
+          f"torque launch {m.rms_torque_launch:.4g} / settled {m.rms_torque_settled:.4g} N m, "
+          f"{m.energy_per_hour / 3.6e6:.4g} kWh per hour")
+    for r in a.tower:
+        sway = r.steady_sway if math.isfinite(r.steady_sway) else float("nan")
+        print(f"tower {r.mode.direction} {r.mode.frequency:g} Hz: steady sway {sway:.3g} mm, "
+              f"launch sway {r.launch_sway:.3g} mm, frequency margin {r.frequency_margin:.3g}")
+    print(f"wrote {out / 'loads.csv'}, {out / 'loads.json'}, {out / 'loads.png'}")
