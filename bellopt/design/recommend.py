@@ -306,6 +306,42 @@ def _violation(row, limits) -> float:
     return total
 
 
+def _limits_error(judged, viol, limits) -> LimitsError:
+    """The error when no judged candidate meets ``limits``: names the closest one."""
+    r = judged.loc[viol.idxmin()]
+    closest = {"lr": float(r["lr"]), "torque": float(r["torque"]),
+               **{k: float(r[CRITERIA[LIMIT_KEYS[k][0]][0]]) for k in limits}}
+    lims = ", ".join(f"{k} = {v:g}" for k, v in limits.items())
+    got = ", ".join(f"{CRITERIA[LIMIT_KEYS[k][0]][0]} = {closest[k]:.4g}" for k in limits)
+    return LimitsError(f"no candidate meets the limits {lims}; closest: l_r = "
+                       f"{closest['lr']:g} m, T = {closest['torque']:g} N m ({got})", closest)
+
+
+def _pareto_front(M):
+    """Rows of ``M`` (n, criteria; larger is better) that no other row dominates, shape (n,)."""
+    import numpy as np
+
+    front = np.ones(len(M), bool)
+    for i in range(len(M)):
+        dominated = np.all(M >= M[i], axis=1) & np.any(M > M[i], axis=1)
+        front[i] = not dominated.any()
+    return front
+
+
+def _front_scores(F, crit, weights):
+    """Weighted sum of each front row's criteria, each scaled to 0..1 over the front."""
+    import numpy as np
+
+    score = np.zeros(len(F))
+    for j, c in enumerate(crit):
+        col = F[:, j]
+        finite = col[np.isfinite(col)]
+        lo, hi = (finite.min(), finite.max()) if len(finite) else (0.0, 0.0)
+        scaled = np.where(np.isfinite(col), (col - lo) / (hi - lo) if hi > lo else 1.0, 0.0)
+        score += float(weights.get(c, 1.0)) * scaled
+    return score
+
+
 def rank_designs(frame, *, weights=None, limits=None, scored: bool = True) -> DesignRanking:
     """Judge candidate designs by :data:`DESIGN_RULE`.
 
@@ -349,31 +385,14 @@ def rank_designs(frame, *, weights=None, limits=None, scored: bool = True) -> De
     viol = judged.apply(lambda r: _violation(r, limits), axis=1)
     judged["meets_limits"] = viol <= 0
     if not judged["meets_limits"].any():
-        i = viol.idxmin()
-        r = judged.loc[i]
-        closest = {"lr": float(r["lr"]), "torque": float(r["torque"]),
-                   **{k: float(r[CRITERIA[LIMIT_KEYS[k][0]][0]]) for k in limits}}
-        lims = ", ".join(f"{k} = {v:g}" for k, v in limits.items())
-        got = ", ".join(f"{CRITERIA[LIMIT_KEYS[k][0]][0]} = {closest[k]:.4g}" for k in limits)
-        raise LimitsError(f"no candidate meets the limits {lims}; closest: l_r = "
-                          f"{closest['lr']:g} m, T = {closest['torque']:g} N m ({got})", closest)
+        raise _limits_error(judged, viol, limits)
     ok = judged[judged["meets_limits"]]
     # Larger is better on every column of M (the sense folded in); NaN counts as worst.
     M = np.column_stack([CRITERIA[c][1] * ok[CRITERIA[c][0]].to_numpy(float) for c in crit]) \
         if crit else np.zeros((len(ok), 0))
     M = np.where(np.isnan(M), -np.inf, M)
-    front = np.ones(len(ok), bool)
-    for i in range(len(ok)):
-        dominated = np.all(M >= M[i], axis=1) & np.any(M > M[i], axis=1)
-        front[i] = not dominated.any()
-    F = M[front]
-    score = np.zeros(len(F))
-    for j, c in enumerate(crit):
-        col = F[:, j]
-        finite = col[np.isfinite(col)]
-        lo, hi = (finite.min(), finite.max()) if len(finite) else (0.0, 0.0)
-        scaled = np.where(np.isfinite(col), (col - lo) / (hi - lo) if hi > lo else 1.0, 0.0)
-        score += float(weights.get(c, 1.0)) * scaled
+    front = _pareto_front(M)
+    score = _front_scores(M[front], crit, weights)
     idx = ok.index[front]
     judged.loc[idx, "pareto"] = True
     judged.loc[idx, "design_score"] = score
