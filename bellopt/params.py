@@ -22,7 +22,7 @@ __all__ = ["Bell", "heart_of_lodz", "ParameterError", "PARAM_ORDER", "MOTOR_ZONE
            "MOTOR_WAVENUMBER", "MOTOR_PROFILES", "motor_wavenumber", "motor_zone_from_degrees",
            "ZONE_INDEX", "WAVENUMBER_INDEX", "MOTOR_KEYS", "motor_fields", "MOTOR_FIELDS",
            "REFERENCE_TORQUE", "load_bell", "save_bell", "BellFile", "read_bell",
-           "bell_from_table", "scale_bell", "REQUIRED_FIELDS", "DAMPING_EXPONENT",
+           "bell_from_table", "alpha_in_radians", "scale_bell", "REQUIRED_FIELDS", "DAMPING_EXPONENT",
            "BellScale", "bell_scale"]
 
 #: Maximum motor torque of the reference bell, N m.
@@ -478,6 +478,37 @@ class BellFile:
                 "borrowed": list(self.borrowed), "where": self.where}
 
 
+def alpha_in_radians(data: dict, where: str) -> dict:
+    """Turn a table's ``alpha_deg`` (degrees) into ``alpha`` (rad), in place.
+
+    Parameters
+    ----------
+    data : dict
+        A bell table, or a problem file's overrides of one.
+    where : str
+        How the table is named in messages.
+
+    Returns
+    -------
+    dict
+        ``data``.
+
+    Raises
+    ------
+    ParameterError
+        If both are given, or ``alpha_deg`` is not a number.
+    """
+    if "alpha_deg" not in data:
+        return data
+    if "alpha" in data:
+        raise ParameterError(f"{where}: give alpha (rad) or alpha_deg (degrees), not both")
+    a = data.pop("alpha_deg")
+    if isinstance(a, bool) or not isinstance(a, (int, float)):
+        raise ParameterError(f"{where}: alpha_deg must be a number of degrees, got {a!r}")
+    data["alpha"] = math.radians(a)
+    return data
+
+
 def bell_from_table(table: dict, *, where: str = "<bell>", name: str = "bell") -> BellFile:
     """A bell from a parsed TOML table: complete, or saying what it borrows.
 
@@ -523,13 +554,7 @@ def bell_from_table(table: dict, *, where: str = "<bell>", name: str = "bell") -
         raise ParameterError(f"{where}: give base or scale_from, not both")
     if (scale is None) != (scale_from is None):
         raise ParameterError(f"{where}: scale_from = \"reference\" and scale = s go together")
-    if "alpha_deg" in data:
-        if "alpha" in data:
-            raise ParameterError(f"{where}: give alpha (rad) or alpha_deg (degrees), not both")
-        a = data.pop("alpha_deg")
-        if isinstance(a, bool) or not isinstance(a, (int, float)):
-            raise ParameterError(f"{where}: alpha_deg must be a number of degrees, got {a!r}")
-        data["alpha"] = math.radians(a)
+    alpha_in_radians(data, where)
     ref = heart_of_lodz()
     if scale_from is not None:
         try:

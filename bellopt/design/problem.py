@@ -20,6 +20,7 @@ from ..params import (
     Bell,
     BellFile,
     ParameterError,
+    alpha_in_radians,
     bell_from_table,
     heart_of_lodz,
     motor_fields,
@@ -579,21 +580,6 @@ def _uncertainty(table, where: str, bell: Bell, lr: Range, path: Path | None = N
     return _Uncertainty(uset, plants, seed)
 
 
-def _alpha_in_radians(overrides: dict, where: str) -> dict:
-    """``alpha_deg`` (degrees) given next to ``file`` becomes ``alpha`` (rad)."""
-    if "alpha_deg" not in overrides:
-        return overrides
-    if "alpha" in overrides:
-        raise ProblemError(f"{where}: [bell]: give alpha (rad) or alpha_deg (degrees), "
-                           "not both")
-    a = overrides.pop("alpha_deg")
-    if isinstance(a, bool) or not isinstance(a, (int, float)):
-        raise ProblemError(f"{where}: [bell] alpha_deg must be a number of degrees, "
-                           f"got {a!r}")
-    overrides["alpha"] = math.radians(a)
-    return overrides
-
-
 def _bell(table: dict, where: str, path: Path | None) -> BellFile:
     """The ``[bell]`` table: empty (the reference bell), ``file`` plus overrides, or a
     bell given inline (complete, or with ``base`` / ``scale_from``: see :func:`bell_from_table`).
@@ -623,7 +609,11 @@ def _bell(table: dict, where: str, path: Path | None) -> BellFile:
         if key in table:
             raise ProblemError(f"{where}: [bell] {key} belongs in the bell file, not next to "
                                "file = ...")
-    overrides = _alpha_in_radians({k: v for k, v in table.items() if k != "file"}, where)
+    try:
+        overrides = alpha_in_radians({k: v for k, v in table.items() if k != "file"},
+                                     f"{where}: [bell]")
+    except ParameterError as exc:
+        raise ProblemError(str(exc)) from None
     try:
         bell = src.bell.replace(**overrides) if overrides else src.bell
     except ParameterError as exc:
