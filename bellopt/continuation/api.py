@@ -2,7 +2,6 @@
 :func:`find_orbit` (the target orbit: from rest, else by continuation)."""
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -20,6 +19,7 @@ from .orbits import (
     system_from_phases,
     to_periodic_orbit,
     update_phases,
+    with_parameter,
 )
 from .result import ContinuationOptions, ContinuationResult
 from .system import PARAM_INDEX, PhaseSystem
@@ -228,14 +228,12 @@ def continue_orbit(bell: Bell | None = None, *, lr: float, torque: float, to: fl
 
 
 def _check_end_bell(bell: Bell, param: str, to: float) -> None:
-    """Refuse an end value that makes an impossible bell, every other field held as the
-    continuation holds it (so ``motor_wavenumber`` stays put when ``motor_zone`` moves)."""
+    """Refuse an end value that makes an impossible bell (a cos drive's wavenumber follows
+    its zone, :func:`~bellopt.continuation.orbits.with_parameter`)."""
     try:
-        dataclasses.replace(bell, **{param: to})
+        bell.replace(**{param: to})
     except ParameterError as exc:
-        hint = (" (the continuation holds motor_wavenumber; a cos drive's push would "
-                "reverse inside the wider zone)" if param == "motor_zone" else "")
-        raise ParameterError(f"the end value {param} = {to:g} is not a possible bell{hint}: "
+        raise ParameterError(f"the end value {param} = {to:g} is not a possible bell: "
                              f"{exc}") from None
 
 
@@ -249,8 +247,7 @@ def orbit_at(result: ContinuationResult, index: int = -1) -> PeriodicOrbit:
         Branch point (default the last).
     """
     p = result.points[index]
-    q = result.base["q0"].copy()
-    q[PARAM_INDEX[result.param]] = p.value
+    q = with_parameter(result.base["bell"], result.base["q0"], result.param, p.value)
     system = result.systems[p.segment]
     return to_periodic_orbit(system, p.z, q, scheme=orbit_scheme(update_phases(system, p.z, q),
                                                                  q[:-1]), residual=p.residual)

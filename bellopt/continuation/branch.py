@@ -35,6 +35,7 @@ from ..orbit.periodic import OrbitNotFound
 from ..orbit.phases import orbit_scheme
 from ..sim.simulator import simulate
 from .orbits import (
+    along,
     amplitudes,
     bell_and_design,
     newton,
@@ -42,6 +43,7 @@ from .orbits import (
     start_state,
     system_from_phases,
     update_phases,
+    with_parameter,
 )
 from .result import BranchPoint, ContinuationOptions, ContinuationResult, SpecialPoint
 from .system import PARAM_INDEX, PhaseSystem
@@ -89,12 +91,11 @@ class _Branch:
     def q(self, lam: float) -> np.ndarray:
         if not isinstance(self.k, int):
             return self.q0 + lam * self.k
-        q = self.q0.copy()
-        q[self.k] = lam
-        return q
+        return with_parameter(self.bell, self.q0, self.param, lam)
 
     def _jac(self, seg, z, lam):
-        r, Jz, Jk = self.systems[seg].jacobians(z, self.q(lam), self.k)
+        k = self.k if not isinstance(self.k, int) else along(self.bell, self.q0, self.param, lam)
+        r, Jz, Jk = self.systems[seg].jacobians(z, self.q(lam), k)
         return r, Jz, Jk * self.h
 
     def _norm(self, v) -> float:

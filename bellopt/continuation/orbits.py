@@ -11,7 +11,7 @@ import numpy as np
 
 from ..orbit.periodic import OrbitNotFound, PeriodicOrbit, period_phases
 from ..orbit.phases import orbit_scheme
-from ..params import PARAM_ORDER, Bell
+from ..params import PARAM_ORDER, Bell, motor_wavenumber
 from ..sim.model import build_model
 from ..sim.simulator import LEAN, simulate
 from .system import PARAM_INDEX, PhaseSystem, build_system
@@ -20,7 +20,10 @@ __all__ = [
     "amplitudes",
     "bell_and_design",
     "newton",
+    "along",
+    "follows_zone",
     "parameter_vector",
+    "with_parameter",
     "phases_by_simulation",
     "start_offset",
     "start_state",
@@ -42,6 +45,44 @@ def parameter_vector(bell: Bell, lr: float, torque: float) -> np.ndarray:
         ``T``, N m.
     """
     return np.append(bell.vector(lr), float(torque))
+
+
+def follows_zone(bell: Bell, param: str) -> bool:
+    """Whether continuing ``param`` moves the wavenumber with it: the zone of a cos drive
+    keeps its profile (the push vanishing at the zone's edges), as :meth:`Bell.replace` does."""
+    return param == "motor_zone" and \
+        bell.motor_wavenumber == motor_wavenumber(bell.motor_zone, "cos")
+
+
+def with_parameter(bell: Bell, q0, param: str, value: float) -> np.ndarray:
+    """``q0`` with the continued parameter at ``value`` (a followed zone's wavenumber too).
+
+    Parameters
+    ----------
+    bell : Bell
+        The branch's base bell (whether its zone is followed).
+    q0 : ndarray, shape (16,)
+    param : str
+    value : float
+        In the parameter's unit.
+    """
+    q = np.array(q0, dtype=float)
+    q[PARAM_INDEX[param]] = value
+    if follows_zone(bell, param):
+        q[PARAM_INDEX["motor_wavenumber"]] = motor_wavenumber(float(value), "cos")
+    return q
+
+
+def along(bell: Bell, q0, param: str, value: float):
+    """How ``q`` moves with the continued parameter at ``value``: its index, or for a
+    followed zone the derivative of :func:`with_parameter` in ``value``, shape (16,)."""
+    k = PARAM_INDEX[param]
+    if not follows_zone(bell, param):
+        return k
+    seed = np.zeros(len(q0))
+    seed[k] = 1.0
+    seed[PARAM_INDEX["motor_wavenumber"]] = -math.pi / (2.0 * float(value) ** 2)
+    return seed
 
 
 def bell_and_design(bell: Bell, q) -> tuple:

@@ -16,9 +16,9 @@ import numpy as np
 from ..classify import classify
 from ..orbit.phases import phases_from_events
 from ..sim.simulator import LEAN, simulate
-from .orbits import bell_and_design, newton, start_offset, start_state
+from .orbits import bell_and_design, newton, start_offset, start_state, with_parameter
 from .result import STABILITY_KINDS, ContinuationResult, SpecialPoint
-from .system import PARAM_INDEX, signature
+from .system import signature
 
 __all__ = ["BoundaryCheck", "OrbitCheck", "check_boundary", "check_orbit", "deviation_history"]
 
@@ -115,9 +115,7 @@ class BoundaryCheck:
 
 
 def _q(result: ContinuationResult, value: float) -> np.ndarray:
-    q = result.base["q0"].copy()
-    q[PARAM_INDEX[result.param]] = value
-    return q
+    return with_parameter(result.base["bell"], result.base["q0"], result.param, value)
 
 
 def check_orbit(result: ContinuationResult, index: int) -> OrbitCheck:

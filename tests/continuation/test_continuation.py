@@ -295,9 +295,31 @@ def test_fold_of_double_kiss_is_located_and_confirmed():
 
 
 @pytest.mark.parametrize("param, to, fragment", [
-    ("motor_zone", 0.3, "holds motor_wavenumber"),  # the reference's cos push reverses past 12 deg
     ("k", 1.5, "Bell.k must lie in [0, 1]"),
+    ("motor_zone", -0.1, "motor_zone"),
 ])
 def test_an_end_value_that_is_no_possible_bell_is_refused_up_front(param, to, fragment):
     with pytest.raises(ParameterError, match=re.escape(fragment)):
         continue_orbit(lr=0.0, torque=229.6, scheme="falling_2", param=param, to=to)
+
+
+def test_the_zone_of_a_cos_drive_is_continued_with_its_profile():
+    """Past 12 deg the reference's cos push would reverse with its wavenumber held: the
+    wavenumber follows the zone, and the orbit at the end is the simulator's (a plain run
+    of the wider-zone bell from rest settles on it)."""
+    from bellopt import classify, simulate
+    from bellopt.continuation.orbits import parameter_vector, with_parameter
+    from bellopt.continuation.system import PARAM_INDEX
+
+    res = continue_orbit(lr=0.0, torque=229.6, scheme="falling_2", param="motor_zone", to=0.3)
+    end = res.points[-1]
+    assert end.value == pytest.approx(0.3) and end.scheme == "falling_2"
+    assert check_orbit(res, -1).period_error < 1e-8
+    wide = heart_of_lodz().replace(motor_zone=0.3)
+    assert wide.motor_wavenumber == pytest.approx(math.pi / 0.6)
+    c = classify(simulate(wide, lr=0.0, torque=229.6, t_end=2400.0), judge="settled")
+    assert c.scheme == "falling_2" and end.period == pytest.approx(c.period, rel=1e-6)
+    # a flat drive's wavenumber stays 0
+    flat = heart_of_lodz().replace(motor_wavenumber=0.0)
+    q = with_parameter(flat, parameter_vector(flat, 0.0, 229.6), "motor_zone", 0.3)
+    assert q[PARAM_INDEX["motor_zone"]] == 0.3 and q[PARAM_INDEX["motor_wavenumber"]] == 0.0
