@@ -31,6 +31,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 from scipy.stats import t as student_t
 
+from .. import _progress
 from .._io import json_safe
 from ..control.estimator import EstimatorSettings, _impact_residual, apply_estimate
 from ..control.staged import audible
@@ -498,6 +499,7 @@ class _Problem:
             raise ParameterError(f"{rec.source}: strikes are given but the clapper was tied")
         self.sigma_a = opts.sigma_angle or math.radians(0.5)
         self.sigma_s = opts.sigma_strike
+        self.log = _Tried(None)  # identify() gives it its progress bar
         self.n_runs = 0
         self.floor = noise_floor(rec.t, rec.angle)
         self.sigma_a_rms = math.inf
@@ -718,13 +720,33 @@ def identify(recording: Recording, *, prior: Bell, lr: float = 0.0, torque: floa
     explicit = fit is not None
     params, kept = _parameters(fit, experiment, explicit, opts)
     prob = _Problem(recording, prior, lr, torque, params, opts, float(prior_gain))
-    tried = []
-    theta = np.zeros(len(params) + len(prob.nuis))
-    theta = _physics_start(prob, theta, tried)
-    f = _Fit(prob, theta, explicit, kept, tried)
-    _bell_first(f, opts)
-    r = _fit_determined(f, opts)
-    return _result(prob, f.theta, r, kept, tried, experiment, t_wall, explicit)
+    with _progress.bar("identify", unit=" step") as shown:
+        tried = prob.log = _Tried(shown)
+        theta = np.zeros(len(params) + len(prob.nuis))
+        theta = _physics_start(prob, theta, tried)
+        f = _Fit(prob, theta, explicit, kept, tried)
+        _bell_first(f, opts)
+        r = _fit_determined(f, opts)
+        return _result(prob, f.theta, r, kept, tried, experiment, t_wall, explicit)
+
+
+class _Tried(list):
+    """The log of what the fit tried (the report's ``tried``); each step it logs is also
+    shown on the progress bar (``shown``; None: none), which :meth:`show` can tell of a
+    step not logged."""
+
+    def __init__(self, shown):
+        super().__init__()
+        self.shown = shown
+
+    def append(self, step: str) -> None:
+        super().append(step)
+        self.show(step)
+
+    def show(self, step: str) -> None:
+        if self.shown is not None:
+            self.shown.set_description_str(f"identify: {step}")
+            self.shown.update(1)
 
 
 def _parameters(fit, experiment: str, explicit: bool, opts: IdentifyOptions):
@@ -1051,6 +1073,7 @@ def _intervals(prob, theta, r, z_se, values, ang, heard):
     out, n_fits = {}, 0
     cost0 = float(r.cost)  # r.x is theta, at the noise levels the residuals use now
     for i, p in enumerate(prob.params):
+        prob.log.show(f"profile likelihood of {p}")
         slope = _slope(prob, p)
         lo, hi, n = profile_interval(prob.residual, theta, prob.bounds(), i, z_se[i], cost0,
                                      nfev=prob.opts.profile_nfev)
@@ -1065,7 +1088,8 @@ def _bootstrap_intervals(prob, theta, values, ang, heard):
     rec, rng = prob.rec, np.random.default_rng(prob.opts.seed)
 
     def synthetic():
-        for _ in range(prob.opts.n_bootstrap):
+        for i in range(prob.opts.n_bootstrap):
+            prob.log.show(f"bootstrap refit {i + 1} of {prob.opts.n_bootstrap}")
             strikes = (np.sort(heard + rng.normal(0.0, prob.sigma_s, len(heard)))
                        if len(rec.strikes) else np.zeros(0))
             prob.rec = Recording(t=rec.t, angle=ang + rng.normal(0.0, prob.sigma_a, len(ang)),

@@ -125,3 +125,21 @@ def test_identify_finds_the_tower_bell_in_the_shipped_recordings(tmp_path, run_c
     for p, (lo, hi) in report["intervals_95"].items():
         true = mod.TRUE_GAIN if p == "torque_gain" else getattr(truth, p)
         assert lo <= true <= hi, (p, lo, hi, true)
+
+
+def test_identify_shows_its_steps_on_a_terminal(capsys):
+    from bellopt import _progress
+    from bellopt.identify import identify
+
+    bell = Bell()
+    rec = synthetic_recording(bell, duration=20.0, sensor=ENCODER, start_deg=40.0, seed=2)
+    with _progress.showing(True):
+        res = identify(rec, prior=bell.replace(D_b=1.2 * bell.D_b), motor_off=True,
+                       fit=("D_b", "B_b"))
+    err = capsys.readouterr().err
+    assert res.status == "ok"
+    assert "identify: least squares on" in err and "identify: bootstrap refit 20 of 20" in err
+    # the report's log is the fit's steps, not the bar's extra lines
+    assert not any("bootstrap refit" in step for step in res.tried)
+    identify(rec, prior=bell, motor_off=True, fit=("D_b", "B_b"))
+    assert capsys.readouterr().err == ""  # a library caller sees nothing
