@@ -56,7 +56,8 @@ class Sensor:
 
     def __post_init__(self):
         checks = {"rate": self.rate > 0, "quantisation": self.quantisation >= 0,
-                  "noise": self.noise >= 0, "gaps": self.gaps >= 0,
+                  "noise": self.noise >= 0,
+                  "gaps": isinstance(self.gaps, int) and self.gaps >= 0,
                   "zero": math.isfinite(self.zero),
                   "strike_jitter": self.strike_jitter is None or self.strike_jitter >= 0}
         for name, ok in checks.items():

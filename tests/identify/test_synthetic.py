@@ -78,6 +78,8 @@ def test_synthetic_recording_refuses(kwargs, fragment):
 def test_sensor_checks_its_fields():
     with pytest.raises(ParameterError, match="Sensor.rate"):
         Sensor(rate=0.0)
+    with pytest.raises(ParameterError, match="Sensor.gaps"):
+        Sensor(rate=25.0, gaps=2.5)
     with pytest.raises(ParameterError, match="Sensor.strike_jitter"):
         dataclasses.replace(ENCODER, strike_jitter=-1.0)
 
