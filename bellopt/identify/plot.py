@@ -6,12 +6,14 @@ import numpy as np
 __all__ = ["plot_fit"]
 
 
-def plot_fit(res):
+def plot_fit(res, *, fig=None):
     """The recording against the identified model, with the residuals.
 
     Parameters
     ----------
     res : IdentifyResult
+    fig : matplotlib.figure.Figure, optional
+        The figure to draw on (e.g. one from pyplot, to be shown); default a new one.
 
     Returns
     -------
@@ -22,7 +24,8 @@ def plot_fit(res):
     from matplotlib.figure import Figure
 
     rec = res.recording
-    fig = Figure(figsize=(9, 6), layout="constrained")
+    if fig is None:
+        fig = Figure(figsize=(9, 6), layout="constrained")
     ax1, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
     ax1.plot(rec.t, np.degrees(rec.angle), ".", ms=1.5, color="0.4", label="recording")
     ax1.plot(res.model_t, np.degrees(res.model_angle), lw=0.8, color="C0",
