@@ -461,6 +461,25 @@ class BellFile:
     given: tuple = ()
     borrowed: tuple = ()
     where: str = ""
+    provenance: dict = field(default_factory=dict)
+
+    @property
+    def sources(self) -> dict:
+        """Where each parameter came from, ``{field: text}`` in :data:`REQUIRED_FIELDS`
+        order and ``g``: the file's ``[provenance]`` entry (``computed: ...``,
+        ``assumed: ...`` as ``bellopt bell`` writes them), else ``given``, or what it
+        borrowed from the (scaled) reference bell, or ``default`` (``g``)."""
+        base = ("the reference bell" if self.scale is None
+                else f"the reference bell scaled by {self.scale:g}")
+        out = {}
+        for k in (*REQUIRED_FIELDS, "g"):
+            if k in self.provenance:
+                out[k] = self.provenance[k]
+            elif k in self.borrowed:
+                out[k] = f"borrowed: {base}"
+            else:
+                out[k] = "given" if k in self.given else "default"
+        return out
 
     @property
     def note(self) -> str:
@@ -472,10 +491,10 @@ class BellFile:
         return f"{self.where}: took {', '.join(self.borrowed)} from {src}"
 
     def to_dict(self) -> dict:
-        """Plain-JSON form: the bell's fields plus base, scale, given, borrowed."""
+        """Plain-JSON form: the bell's fields plus base, scale, given, borrowed, sources."""
         return {"bell": json_safe(self.bell),
                 "base": self.base, "scale": self.scale, "given": list(self.given),
-                "borrowed": list(self.borrowed), "where": self.where}
+                "borrowed": list(self.borrowed), "where": self.where, "sources": self.sources}
 
 
 def alpha_in_radians(data: dict, where: str) -> dict:
@@ -662,12 +681,16 @@ def read_bell(path) -> BellFile:
         raise ParameterError(f"{path}: cannot read bell file ({exc})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{path}: not valid TOML ({exc})") from None
+    provenance = {}
     if "bell" in data and isinstance(data["bell"], dict):
-        motor = data.get("motor")
+        motor, prov = data.get("motor"), data.get("provenance")
         data = dict(data["bell"])
         if motor is not None:  # a [motor] table beside [bell]
             data["motor"] = motor
-    return bell_from_table(data, where=str(path), name=path.stem)
+        if isinstance(prov, dict):  # what bellopt bell and bellopt identify say of each value
+            provenance = {k: str(v) for k, v in prov.items() if k in REQUIRED_FIELDS + ("g",)}
+    bf = bell_from_table(data, where=str(path), name=path.stem)
+    return dataclasses.replace(bf, provenance=provenance) if provenance else bf
 
 
 def load_bell(path) -> Bell:

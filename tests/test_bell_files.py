@@ -178,3 +178,26 @@ def test_saved_bell_keeps_its_drive_and_the_reference_drive_writes_nothing(tmp_p
     assert load_bell(tmp_path / "o.toml") == other
     save_bell(heart_of_lodz(), tmp_path / "r.toml")
     assert "motor" not in (tmp_path / "r.toml").read_text()
+
+
+def test_each_parameter_says_where_it_came_from(tmp_path):
+    # a file bellopt bell built: its [provenance] table
+    built = read_bell(ROOT / "problems" / "bells" / "bell_800kg.toml").sources
+    assert built["B_b"].startswith("computed: shell of revolution")
+    assert built["D_b"].startswith("assumed: reference") and built["g"].startswith("assumed")
+    # a scaled file: what it gave and what it borrowed
+    scaled = read_bell(_write(tmp_path, 'scale_from = "reference"\nscale = 0.68\nk = 0.1\n'))
+    assert scaled.sources["k"] == "given"
+    assert scaled.sources["M"] == "borrowed: the reference bell scaled by 0.68"
+    assert list(scaled.sources) == [*REQUIRED_FIELDS, "g"]
+    # a problem file: the reference bell, or a file with the problem's overrides
+    design = "[design]\nlr = 0.0\ntorque = 20.0\n[target]\nschemes = ['falling_2']\n"
+    prob = load_problem(_write(tmp_path, "[bell]\n" + design, "q.toml"))
+    assert set(prob.bell_sources.values()) == {"the reference bell"}
+    (tmp_path / "bells").mkdir()
+    (tmp_path / "bells" / "b.toml").write_text(
+        (ROOT / "problems" / "bells" / "bell_800kg.toml").read_text())
+    prob = load_problem(_write(tmp_path, "[bell]\nfile = 'bells/b.toml'\nD_b = 8.0\n" + design,
+                               "r.toml"))
+    assert prob.bell_sources["D_b"] == "given in the problem file"
+    assert prob.bell_sources["B_b"] == built["B_b"]

@@ -17,6 +17,7 @@ from ..classify import DEFAULT_AT, SCHEMES
 from ..loads.belfry import belfry_from_table
 from ..params import (
     MOTOR_KEYS,
+    REQUIRED_FIELDS,
     Bell,
     BellFile,
     ParameterError,
@@ -132,6 +133,8 @@ class Problem:
         The ``[belfry]`` table (load limits, tower modes; :mod:`bellopt.loads.belfry`).
     bell_note : str
         Which bell fields were taken from the reference bell ("" if none).
+    bell_sources : dict
+        Where each of the bell's parameters came from (:attr:`~bellopt.params.BellFile.sources`).
     quadratic : QuadraticLaunch
         The quadratic launch: ``[motor]`` ``quadratic_D1``, ``quadratic_D2``, else
         derived for the bell (:meth:`~bellopt.sim.QuadraticLaunch.for_bell`).
@@ -171,6 +174,7 @@ class Problem:
     seed: int = 0
     belfry: object = None
     bell_note: str = ""
+    bell_sources: dict = field(default_factory=dict)
     quadratic: object = None
     weights: dict = field(default_factory=dict)
     limits: dict = field(default_factory=dict)
@@ -359,7 +363,7 @@ def problem_from_dict(data: dict, *, where: str = "<problem>", source: str = "",
                    settled_at=settled_at, perceived_at=perceived_at,
                    figures=out.get("figures", True), source=source, path=path,
                    uncertainty=unc.uset, plants=unc.plants, seed=unc.seed, belfry=belfry,
-                   bell_note=bell_file.note, quadratic=quad,
+                   bell_note=bell_file.note, bell_sources=bell_file.sources, quadratic=quad,
                    weights={k: float(v) for k, v in weights.items()}, limits=limits,
                    robust_open_loop=out.get("robust_open_loop",
                                             objective == "largest_robustness"),
@@ -591,7 +595,8 @@ def _bell(table: dict, where: str, path: Path | None) -> BellFile:
         raise ProblemError(f"{where}: unknown key(s) {', '.join(unknown)} in [bell]; allowed: "
                            f"{', '.join(sorted(allowed))}")
     if not table:
-        return BellFile(bell=heart_of_lodz(), where=f"{where} [bell]")
+        return BellFile(bell=heart_of_lodz(), where=f"{where} [bell]",
+                        provenance={k: "the reference bell" for k in (*REQUIRED_FIELDS, "g")})
     if "file" not in table:
         try:
             return bell_from_table(table, where=f"{where} [bell]",
@@ -618,6 +623,9 @@ def _bell(table: dict, where: str, path: Path | None) -> BellFile:
         bell = src.bell.replace(**overrides) if overrides else src.bell
     except ParameterError as exc:
         raise ProblemError(f"{where}: [bell]: {exc}") from None
+    prov = {k: v for k, v in src.provenance.items() if k not in overrides}
+    prov.update({k: "given in the problem file" for k in overrides})
     return dataclasses.replace(src, bell=bell,
                                given=tuple(dict.fromkeys((*src.given, *overrides))),
-                               borrowed=tuple(k for k in src.borrowed if k not in overrides))
+                               borrowed=tuple(k for k in src.borrowed if k not in overrides),
+                               provenance=prov)

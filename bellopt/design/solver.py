@@ -27,13 +27,14 @@ import json
 import math
 import platform
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
 from .. import _interrupt
 from .._io import figure_bytes, json_safe, write_atomic, write_csv, write_json
+from .._units import unit
 from ..continuation.coexistence import SWEEPS
 from ..loads.belfry import LOAD_DESIGN_COLUMNS, design_load_columns
 from ..params import ParameterError, bell_scale
@@ -491,6 +492,8 @@ def _finish(run: _Run, grid, frame, columns, settled, perceived, cmap, multi, la
         "best": table.frame.iloc[0].to_dict() if len(table) and n_ok else None,
         "sensor": problem.motor.sensor, "launch_rule": LAUNCH_RULE,
         "bell": json_safe(problem.bell),  # the drive's fields only where not the reference's
+        "bell_sources": problem.bell_sources,
+        "bell_deg": _angles_in_degrees(problem.bell),
         "uncertainty": dict(problem.uncertainty.to_dict(), plants=problem.plants,
                             seed=problem.seed),
         "settings": _settings(problem),
@@ -552,6 +555,12 @@ def _all_figures(problem, settled, perceived, table, judged) -> dict:
         figures["pareto_front.png"] = figure_bytes(
             plot_pareto(judged, title=f"{problem.name}: candidates over the plants"), dpi=120)
     return figures
+
+
+def _angles_in_degrees(bell) -> dict:
+    """The bell's angles (fields in rad) in degrees, as users measure them."""
+    return {f.name: math.degrees(getattr(bell, f.name)) for f in fields(bell)
+            if unit(f.name) == "rad"}
 
 
 def _settings(problem) -> dict:

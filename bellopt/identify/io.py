@@ -8,13 +8,15 @@ from pathlib import Path
 
 from .._io import write_atomic, write_json
 from .._units import unit
+from ..params import REQUIRED_FIELDS
 from .fit import IdentifyResult
 
 __all__ = ["bell_toml", "uncertainty_toml", "write_identification"]
 
 
 def bell_toml(res: IdentifyResult) -> str:
-    """The identified bell as TOML text (every field, the provenance of each in a comment).
+    """The identified bell as TOML text (every field, the provenance of each in a comment
+    and in a ``[provenance]`` table, which :func:`~bellopt.params.read_bell` reads).
 
     Parameters
     ----------
@@ -30,6 +32,7 @@ def bell_toml(res: IdentifyResult) -> str:
              + (f"; delivered over commanded torque: {res.torque_gain!r}"
                 if res.torque_gain is not None else ""),
              "[bell]"]
+    prov = ["", "[provenance]"]
     for f in fields(res.bell):
         v = getattr(res.bell, f.name)
         text = json.dumps(v) if isinstance(v, str) else repr(v)
@@ -42,10 +45,13 @@ def bell_toml(res: IdentifyResult) -> str:
             note = ""
         else:
             note = "prior (not fitted)"
+        if note and f.name in (*REQUIRED_FIELDS, "g"):
+            where = f" to {Path(res.recording.source).name}" if note.startswith("fitted") else ""
+            prov.append(f"{f.name} = {json.dumps(note.replace('fitted', 'fitted' + where, 1))}")
         if unit(f.name) == "rad":  # angles also in degrees, as users measure them
             note += f"; {math.degrees(v):.6g} deg"
         lines.append(f"{f.name} = {text}" + (f"  # {note}" if note else ""))
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + prov) + "\n"
 
 
 def uncertainty_toml(res: IdentifyResult) -> str:

@@ -301,9 +301,8 @@ def _problem_section(pg: _Page) -> str:
     body = _table(rows, ["k", "v"], ["", ""], "kv")
     bell = summary.get("bell") or {}
     if bell:
-        body += "<h3>The bell</h3>" + _table(
-            [{"p": k, "v": v, "u": (unit(k) or "").replace("^2", "²")} for k, v in bell.items()],
-            ["p", "v", "u"], ["parameter", "value", "unit"])
+        body += "<h3>The bell</h3>" + _bell_table(bell, summary.get("bell_sources") or {},
+                                                  summary.get("bell_deg") or {})
     src = prov.get("problem_source") or ""
     bell_lines = [ln.strip() for ln in src.splitlines() if ln.strip().startswith("file")]
     body += _p("Parameter provenance: " + (
@@ -320,6 +319,19 @@ def _problem_section(pg: _Page) -> str:
                        [{"k": "plants", "v": unc.get("plants")},
                         {"k": "seed", "v": unc.get("seed")}], ["k", "v"], ["", "+-"])
     return body
+
+
+def _bell_table(bell: dict, sources: dict, degrees: dict) -> str:
+    """The bell's parameters with their units (angles in degrees too, where the results
+    give them) and where each came from (computed, assumed, fitted, given, borrowed)."""
+    rows = []
+    for k, v in bell.items():
+        u = unit(k) or ""
+        shown = f"{fmt(v)} ({fmt(degrees[k])}°)" if k in degrees else v
+        rows.append({"p": k, "v": shown, "u": u.replace("^2", "²"), "s": sources.get(k, "")})
+    if not sources:  # results written before the sources were kept
+        return _table(rows, ["p", "v", "u"], ["parameter", "value", "unit"])
+    return _table(rows, ["p", "v", "u", "s"], ["parameter", "value", "unit", "source"])
 
 
 def _design_section(pg: _Page) -> str:

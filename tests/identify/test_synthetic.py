@@ -13,7 +13,7 @@ import pytest
 
 from bellopt.identify import ENCODER, VIDEO, Sensor, read_recording, synthetic_recording
 from bellopt.identify.synthetic import GAP_LENGTH, record, true_swing
-from bellopt.params import Bell, ParameterError
+from bellopt.params import Bell, ParameterError, read_bell
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "examples" / "data"
@@ -117,6 +117,9 @@ def test_identify_finds_the_tower_bell_in_the_shipped_recordings(tmp_path, run_c
     alpha = next(ln for ln in (tmp_path / "id" / "bell.toml").read_text().splitlines()
                  if ln.startswith("alpha ="))
     assert alpha.endswith(f"; {math.degrees(truth.alpha):.6g} deg")  # angles in degrees too
+    sources = read_bell(tmp_path / "id" / "bell.toml").sources  # its [provenance] table
+    assert sources["D_b"].startswith("fitted to swing_down_800kg.csv, 95 % interval")
+    assert sources["M"] == "prior (not fitted)"
     # the drive start, from the swing-down's bell: the motor's gain besides
     code, out, err = run_cli("identify", DATA / "drive_800kg.csv", "--bell",
                              tmp_path / "id" / "bell.toml", "--torque", mod.COMMANDED,

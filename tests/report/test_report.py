@@ -149,6 +149,22 @@ def test_every_number_comes_from_the_result_files(small, tmp_path):
         _check_numbers(write_report(folder, out=tmp_path / f"{folder.name}.html").path, folder)
 
 
+def test_the_bell_table_gives_angles_in_degrees_and_each_parameters_source(small, tmp_path):
+    page = write_report(small, out=tmp_path / "b.html", interactive=False).path.read_text()
+    s = json.loads((small / "summary.json").read_text())
+    alpha = f"<td>{fmt(s['bell']['alpha'])} ({fmt(s['bell_deg']['alpha'])}°)</td>"
+    assert alpha in page and fmt(s["bell_deg"]["alpha"]) == "30.65"  # the reference: 0.5349 rad
+    assert "<th>source</th>" in page and "<td>the reference bell</td>" in page
+    # results written before the sources were kept: the table without that column
+    old = json.loads((small / "summary.json").read_text())
+    old.pop("bell_sources"), old.pop("bell_deg")
+    folder = tmp_path / "old"
+    shutil.copytree(small, folder)
+    (folder / "summary.json").write_text(json.dumps(old))
+    page = write_report(folder, out=tmp_path / "o.html", interactive=False).path.read_text()
+    assert "<th>source</th>" not in page and f"<td>{fmt(s['bell']['alpha'])}</td>" in page
+
+
 def test_a_number_not_in_the_files_is_caught(small, tmp_path):
     page = write_report(small, out=tmp_path / "x.html", interactive=False).path
     page.write_text(page.read_text().replace("</h1>", "</h1><p>12345.678 N m</p>"))
