@@ -6,6 +6,7 @@ import html
 import json
 import math
 import time
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -303,12 +304,7 @@ def _problem_section(pg: _Page) -> str:
     if bell:
         body += "<h3>The bell</h3>" + _bell_table(bell, summary.get("bell_sources") or {},
                                                   summary.get("bell_deg") or {})
-    src = prov.get("problem_source") or ""
-    bell_lines = [ln.strip() for ln in src.splitlines() if ln.strip().startswith("file")]
-    body += _p("Parameter provenance: " + (
-        "from the bell file " + "; ".join(bell_lines) if bell_lines else
-        "the reference bell of the model documentation, with the overrides of the problem "
-        "file's [bell] table") + ".")
+    body += _p(_bell_origin(prov.get("problem_source") or ""))
     unc = summary.get("uncertainty") or {}
     if unc.get("ranges"):
         body += "<h3>Uncertainty</h3>" + _p(
@@ -319,6 +315,22 @@ def _problem_section(pg: _Page) -> str:
                        [{"k": "plants", "v": unc.get("plants")},
                         {"k": "seed", "v": unc.get("seed")}], ["k", "v"], ["", "+-"])
     return body
+
+
+def _bell_origin(source: str) -> str:
+    """One sentence on where the bell came from, read from the problem file's text."""
+    try:
+        table = tomllib.loads(source).get("bell", {})
+    except tomllib.TOMLDecodeError:
+        table = {}
+    if not isinstance(table, dict) or not table:
+        return "The bell is the reference bell of the model documentation."
+    if "file" in table:
+        extra = ", with the problem file's own values for " + ", ".join(
+            k for k in table if k != "file") if len(table) > 1 else ""
+        return f"The bell is read from the bell file {table['file']} (its path relative to the " \
+               f"problem file){extra}."
+    return "The bell is given in the problem file's [bell] table."
 
 
 def _bell_table(bell: dict, sources: dict, degrees: dict) -> str:

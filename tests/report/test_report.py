@@ -155,6 +155,7 @@ def test_the_bell_table_gives_angles_in_degrees_and_each_parameters_source(small
     alpha = f"<td>{fmt(s['bell']['alpha'])} ({fmt(s['bell_deg']['alpha'])}°)</td>"
     assert alpha in page and fmt(s["bell_deg"]["alpha"]) == "30.65"  # the reference: 0.5349 rad
     assert "<th>source</th>" in page and "<td>the reference bell</td>" in page
+    assert "The bell is the reference bell of the model documentation." in page
     # results written before the sources were kept: the table without that column
     old = json.loads((small / "summary.json").read_text())
     old.pop("bell_sources"), old.pop("bell_deg")
