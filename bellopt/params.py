@@ -453,6 +453,9 @@ class BellFile:
         Fields taken from the (scaled) base, in :data:`REQUIRED_FIELDS` order (and ``g``).
     where : str
         The file (or table) it came from.
+    provenance : dict
+        The file's ``[provenance]`` table, ``{field: text}`` (what ``bellopt bell`` and
+        ``bellopt identify`` say of each value); empty if it has none.
     """
 
     bell: Bell
