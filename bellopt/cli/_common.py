@@ -126,17 +126,24 @@ def bell_option(path):
     What the file borrowed from the reference bell is said on stderr.
     """
     # lazy: import time (a command loads only what it runs)
-    from ..params import heart_of_lodz, read_bell
+    from ..params import heart_of_lodz
 
-    if path is None:
-        return heart_of_lodz()
+    return heart_of_lodz() if path is None else bell_file_option(path).bell
+
+
+def bell_file_option(path):
+    """The :class:`~bellopt.params.BellFile` of a ``--bell BELL.toml`` option (its bell
+    and where each value came from); what it borrowed is said on stderr."""
+    # lazy: import time (a command loads only what it runs)
+    from ..params import read_bell
+
     try:
         src = read_bell(path)
     except ParameterError as exc:
         raise UsageError(f"--bell: {exc}") from None
     if src.note:
         print(f"note: {src.note}", file=sys.stderr)
-    return src.bell
+    return src
 
 
 def _setup(args):

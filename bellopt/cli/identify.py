@@ -26,7 +26,7 @@ from ._common import (
     _outdir,
     _positive,
     _print_json,
-    bell_option,
+    bell_file_option,
 )
 
 __all__ = ["register"]
@@ -85,7 +85,8 @@ def cmd_identify(args) -> int:
     from ..identify.io import write_identification
     from ..params import ParameterError
 
-    prior = bell_option(args.bell)
+    prior_file = bell_file_option(args.bell)
+    prior = prior_file.bell
     lr = prior.check_lr(args.lr, where="--lr")
     try:
         rec = read_recording(args.recording)
@@ -101,7 +102,7 @@ def cmd_identify(args) -> int:
                                            clapper="tied" if args.clapper_tied else "free",
                                            intervals=args.intervals,
                                            fit_zero=not args.zero_at_rest))
-    paths = write_identification(res, out)
+    paths = write_identification(res, out, prior_sources=prior_file.sources)
     # lazy: matplotlib (figures only)
     from ..identify.plot import plot_fit
 

@@ -14,18 +14,22 @@ from .fit import IdentifyResult
 __all__ = ["bell_toml", "uncertainty_toml", "write_identification"]
 
 
-def bell_toml(res: IdentifyResult) -> str:
+def bell_toml(res: IdentifyResult, prior_sources: dict | None = None) -> str:
     """The identified bell as TOML text (every field, the provenance of each in a comment
     and in a ``[provenance]`` table, which :func:`~bellopt.params.read_bell` reads).
 
     Parameters
     ----------
     res : IdentifyResult
+    prior_sources : dict, optional
+        Where the prior's values came from (:attr:`~bellopt.params.BellFile.sources`):
+        the provenance of a value not fitted says so after "prior".
 
     Returns
     -------
     str
     """
+    prior_sources = prior_sources or {}
     lines = [f"# Identified by 'bellopt identify' from {res.recording.source} "
              f"({res.experiment}); status {res.status}.",
              f"# Yoke offset of the recording: lr = {res.lr!r} m"
@@ -46,12 +50,22 @@ def bell_toml(res: IdentifyResult) -> str:
         else:
             note = "prior (not fitted)"
         if note and f.name in (*REQUIRED_FIELDS, "g"):
-            where = f" to {Path(res.recording.source).name}" if note.startswith("fitted") else ""
-            prov.append(f"{f.name} = {json.dumps(note.replace('fitted', 'fitted' + where, 1))}")
+            prov.append(f"{f.name} = {json.dumps(_provenance(res, f.name, note, prior_sources))}")
         if unit(f.name) == "rad":  # angles also in degrees, as users measure them
             note += f"; {math.degrees(v):.6g} deg"
         lines.append(f"{f.name} = {text}" + (f"  # {note}" if note else ""))
     return "\n".join(lines + prov) + "\n"
+
+
+def _provenance(res: IdentifyResult, name: str, note: str, prior_sources: dict) -> str:
+    """The ``[provenance]`` entry of one value: fitted to which recording, or the prior's
+    own provenance."""
+    if note.startswith("fitted"):
+        return note.replace("fitted", f"fitted to {Path(res.recording.source).name}", 1)
+    src = prior_sources.get(name, "")
+    # a prior that was itself identified: its own origin, not "prior" twice
+    src = src.removeprefix("prior (not fitted)").removeprefix(", ")
+    return f"{note}, {src}" if src else note
 
 
 def uncertainty_toml(res: IdentifyResult) -> str:
@@ -84,7 +98,7 @@ def uncertainty_toml(res: IdentifyResult) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_identification(res: IdentifyResult, out) -> dict:
+def write_identification(res: IdentifyResult, out, *, prior_sources: dict | None = None) -> dict:
     """Write ``bell.toml``, ``uncertainty.toml`` and ``report.json`` into ``out``.
 
     Parameters
@@ -92,6 +106,8 @@ def write_identification(res: IdentifyResult, out) -> dict:
     res : IdentifyResult
     out : str or path-like
         An existing directory.
+    prior_sources : dict, optional
+        Where the prior's values came from (:func:`bell_toml`).
 
     Returns
     -------
@@ -101,7 +117,7 @@ def write_identification(res: IdentifyResult, out) -> dict:
     out = Path(out)
     paths = {"bell": out / "bell.toml", "uncertainty": out / "uncertainty.toml",
              "report": out / "report.json"}
-    write_atomic(paths["bell"], bell_toml(res))
+    write_atomic(paths["bell"], bell_toml(res, prior_sources))
     write_atomic(paths["uncertainty"], uncertainty_toml(res))
     write_json(paths["report"], res.to_dict())
     return paths

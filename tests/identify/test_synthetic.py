@@ -119,7 +119,8 @@ def test_identify_finds_the_tower_bell_in_the_shipped_recordings(tmp_path, run_c
     assert alpha.endswith(f"; {math.degrees(truth.alpha):.6g} deg")  # angles in degrees too
     sources = read_bell(tmp_path / "id" / "bell.toml").sources  # its [provenance] table
     assert sources["D_b"].startswith("fitted to swing_down_800kg.csv, 95 % interval")
-    assert sources["M"] == "prior (not fitted)"
+    # a value not fitted keeps the prior file's own provenance (bellopt bell computed M)
+    assert sources["M"].startswith("prior (not fitted), computed: bell mass 800 kg")
     # the drive start, from the swing-down's bell: the motor's gain besides
     code, out, err = run_cli("identify", DATA / "drive_800kg.csv", "--bell",
                              tmp_path / "id" / "bell.toml", "--torque", mod.COMMANDED,
@@ -127,6 +128,8 @@ def test_identify_finds_the_tower_bell_in_the_shipped_recordings(tmp_path, run_c
     assert code == 0, err
     report = json.loads((tmp_path / "start" / "report.json").read_text())
     assert set(report["intervals_95"]) == {"torque_gain", "D_b", "B_b", "D_c", "k"}
+    again = read_bell(tmp_path / "start" / "bell.toml").sources  # identified twice
+    assert again["M"] == sources["M"] and again["k"].startswith("fitted to drive_800kg.csv")
     for p, (lo, hi) in report["intervals_95"].items():
         true = mod.TRUE_GAIN if p == "torque_gain" else getattr(truth, p)
         assert lo <= true <= hi, (p, lo, hi, true)
