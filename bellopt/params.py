@@ -22,7 +22,8 @@ __all__ = ["Bell", "heart_of_lodz", "ParameterError", "PARAM_ORDER", "MOTOR_ZONE
            "MOTOR_WAVENUMBER", "MOTOR_PROFILES", "motor_wavenumber", "motor_zone_from_degrees",
            "ZONE_INDEX", "WAVENUMBER_INDEX", "MOTOR_KEYS", "motor_fields", "MOTOR_FIELDS",
            "REFERENCE_TORQUE", "load_bell", "save_bell", "BellFile", "read_bell",
-           "bell_from_table", "alpha_in_radians", "scale_bell", "REQUIRED_FIELDS", "DAMPING_EXPONENT",
+           "bell_from_table", "alpha_in_radians", "scale_bell", "REQUIRED_FIELDS",
+           "PROVENANCE_FIELDS", "DAMPING_EXPONENT",
            "BellScale", "bell_scale"]
 
 #: Maximum motor torque of the reference bell, N m.
@@ -289,6 +290,13 @@ class Bell:
         lr = self.check_lr(lr)
         return np.array([getattr(self, n) for n in PARAM_ORDER[:-1]] + [lr], dtype=float)
 
+    @property
+    def cos_profile(self) -> bool:
+        """True when the push follows the cos profile over its zone, vanishing at the
+        zone's edges (the wavenumber :func:`motor_wavenumber` gives the zone); a flat or
+        other drive is False."""
+        return self.motor_wavenumber == motor_wavenumber(self.motor_zone, "cos")
+
     def replace(self, **changes) -> Bell:
         """A copy with some fields changed (validated).
 
@@ -314,8 +322,7 @@ class Bell:
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
             raise ParameterError(f"unknown bell parameter(s): {', '.join(sorted(unknown))}")
-        if "motor_zone" in changes and "motor_wavenumber" not in changes \
-                and self.motor_wavenumber == motor_wavenumber(self.motor_zone, "cos"):
+        if "motor_zone" in changes and "motor_wavenumber" not in changes and self.cos_profile:
             zone = changes["motor_zone"]
             if isinstance(zone, (int, float)) and zone > 0:  # else __post_init__ says why
                 changes["motor_wavenumber"] = motor_wavenumber(float(zone), "cos")
@@ -388,6 +395,9 @@ def heart_of_lodz() -> Bell:
 #: Fields a bell file must give (or borrow with ``base`` / ``scale_from``); ``g``
 #: defaults to standard gravity 9.81 m/s^2 and ``name`` to the file's stem.
 REQUIRED_FIELDS = ("M", "m", "B_b", "B_c", "L", "l", "l_c", "alpha", "D_c", "D_b", "k")
+#: The fields whose origin a bell file records (its ``[provenance]`` table,
+#: :attr:`BellFile.sources`): the required ones and ``g``.
+PROVENANCE_FIELDS = (*REQUIRED_FIELDS, "g")
 
 #: Exponent of the length scale in the scaling of the viscous dampings ``D_b``,
 #: ``D_c`` (docs/model.rst, 'Scaling a bell'): the same decay per swing period.
@@ -468,14 +478,14 @@ class BellFile:
 
     @property
     def sources(self) -> dict:
-        """Where each parameter came from, ``{field: text}`` in :data:`REQUIRED_FIELDS`
-        order and ``g``: the file's ``[provenance]`` entry (``computed: ...``,
+        """Where each parameter came from, ``{field: text}`` over :data:`PROVENANCE_FIELDS`:
+        the file's ``[provenance]`` entry (``computed: ...``,
         ``assumed: ...`` as ``bellopt bell`` writes them), else ``given``, or what it
         borrowed from the (scaled) reference bell, or ``default`` (``g``)."""
         base = ("the reference bell" if self.scale is None
                 else f"the reference bell scaled by {self.scale:g}")
         out = {}
-        for k in (*REQUIRED_FIELDS, "g"):
+        for k in PROVENANCE_FIELDS:
             if k in self.provenance:
                 out[k] = self.provenance[k]
             elif k in self.borrowed:
@@ -589,7 +599,7 @@ def bell_from_table(table: dict, *, where: str = "<bell>", name: str = "bell") -
             f"{where}: missing {', '.join(missing)}; give them, or say base = \"reference\" "
             f"(take them from the reference bell) or scale_from = \"reference\" with scale = s")
     borrowed = tuple(missing) if (base or scale_from) else ()
-    given = tuple(k for k in (*REQUIRED_FIELDS, "g") if k in data)
+    given = tuple(k for k in PROVENANCE_FIELDS if k in data)
     values = {k: getattr(ref, k) for k in borrowed}
     if "g" not in data and (base or scale_from):
         values["g"] = ref.g
@@ -691,7 +701,7 @@ def read_bell(path) -> BellFile:
         if motor is not None:  # a [motor] table beside [bell]
             data["motor"] = motor
         if isinstance(prov, dict):  # what bellopt bell and bellopt identify say of each value
-            provenance = {k: str(v) for k, v in prov.items() if k in REQUIRED_FIELDS + ("g",)}
+            provenance = {k: str(v) for k, v in prov.items() if k in PROVENANCE_FIELDS}
     bf = bell_from_table(data, where=str(path), name=path.stem)
     return dataclasses.replace(bf, provenance=provenance) if provenance else bf
 

@@ -50,8 +50,7 @@ def parameter_vector(bell: Bell, lr: float, torque: float) -> np.ndarray:
 def follows_zone(bell: Bell, param: str) -> bool:
     """Whether continuing ``param`` moves the wavenumber with it: the zone of a cos drive
     keeps its profile (the push vanishing at the zone's edges), as :meth:`Bell.replace` does."""
-    return param == "motor_zone" and \
-        bell.motor_wavenumber == motor_wavenumber(bell.motor_zone, "cos")
+    return param == "motor_zone" and bell.cos_profile
 
 
 def with_parameter(bell: Bell, q0, param: str, value: float) -> np.ndarray:

@@ -17,7 +17,7 @@ from ..classify import DEFAULT_AT, SCHEMES
 from ..loads.belfry import belfry_from_table
 from ..params import (
     MOTOR_KEYS,
-    REQUIRED_FIELDS,
+    PROVENANCE_FIELDS,
     Bell,
     BellFile,
     ParameterError,
@@ -596,7 +596,7 @@ def _bell(table: dict, where: str, path: Path | None) -> BellFile:
                            f"{', '.join(sorted(allowed))}")
     if not table:
         return BellFile(bell=heart_of_lodz(), where=f"{where} [bell]",
-                        provenance={k: "the reference bell" for k in (*REQUIRED_FIELDS, "g")})
+                        provenance={k: "the reference bell" for k in PROVENANCE_FIELDS})
     if "file" not in table:
         try:
             return bell_from_table(table, where=f"{where} [bell]",

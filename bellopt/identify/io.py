@@ -8,7 +8,7 @@ from pathlib import Path
 
 from .._io import write_atomic, write_json
 from .._units import unit
-from ..params import REQUIRED_FIELDS
+from ..params import PROVENANCE_FIELDS
 from .fit import IdentifyResult
 
 __all__ = ["bell_toml", "uncertainty_toml", "write_identification"]
@@ -49,7 +49,7 @@ def bell_toml(res: IdentifyResult, prior_sources: dict | None = None) -> str:
             note = ""
         else:
             note = "prior (not fitted)"
-        if note and f.name in (*REQUIRED_FIELDS, "g"):
+        if note and f.name in PROVENANCE_FIELDS:
             prov.append(f"{f.name} = {json.dumps(_provenance(res, f.name, note, prior_sources))}")
         if unit(f.name) == "rad":  # angles also in degrees, as users measure them
             note += f"; {math.degrees(v):.6g} deg"
