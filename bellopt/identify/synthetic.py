@@ -17,7 +17,7 @@ import numpy as np
 
 from ..control.staged import audible
 from ..params import Bell, ParameterError
-from .fit import IdentifyOptions, model_angles
+from .fit import IdentifyOptions, _start_state, model_angles
 from .recording import Recording
 
 __all__ = ["ENCODER", "VIDEO", "Sensor", "record", "synthetic_recording", "true_swing"]
@@ -128,8 +128,8 @@ def synthetic_recording(bell: Bell, *, duration: float, sensor: Sensor, lr: floa
         Delivered motor amplitude, N m: a constant-drive start from rest (0 with
         ``start_deg``).
     start_deg : float, optional
-        A swing-down, motor off: the bell released from rest at this angle, deg,
-        the clapper resting on its low side.
+        A swing-down, motor off: the bell released from rest at this angle, deg, the
+        clapper hanging, or resting on the bell's low side beyond the contact angle.
     phase : float
         The sampling clock's offset, s (recorders are not synchronised with the swing).
     seed : int or numpy.random.Generator, optional
@@ -176,9 +176,7 @@ def true_swing(bell: Bell, t, *, lr: float = 0.0, torque: float = 0.0,
     x0 : ndarray, shape (4,) or None
         The swing-down's start state (None: from rest).
     """
-    x0 = None
-    if start_deg is not None:
-        p0 = math.radians(start_deg)
-        x0 = np.array([p0, p0 - math.copysign(bell.alpha * (1 - 1e-6), p0), 0.0, 0.0])
+    # released from rest as identify's model of a swing-down starts it
+    x0 = None if start_deg is None else _start_state(bell, math.radians(start_deg))
     ang, res = model_angles(bell, lr=lr, t=t, amplitude=torque, x0=x0)
     return ang, audible(res.impacts, IdentifyOptions().audible_speed), x0
