@@ -725,11 +725,10 @@ def _best(search: _PassSearch, guess: _Guess, passes, max_extra_passes: int,
     return best
 
 
-def _most_passes(search: _PassSearch) -> int:
-    """The most passes an attempt can take from the guess: its motor passes (zone exits)
-    and the longest orbit tail."""
-    exits = int(np.count_nonzero(search.guess.events.select("zone_exit").t >= 0.0))
-    return exits + 2 * max(GUESS_TAILS)
+def _guess_passes(search: _PassSearch) -> int:
+    """The initial guess's motor passes (its zone exits); an attempt can take these and
+    the longest orbit tail, ``2 * max(GUESS_TAILS)`` more."""
+    return int(np.count_nonzero(search.guess.events.select("zone_exit").t >= 0.0))
 
 
 def _no_launch(search: _PassSearch, base: dict, start: float, passes=None) -> LaunchResult:
@@ -738,12 +737,14 @@ def _no_launch(search: _PassSearch, base: dict, start: float, passes=None) -> La
     last = next((e for e in reversed(log) if "status" in e), {"status": "not_run"})
     st = last["status"]
     hint = IPOPT_HINTS.get(st, "try other amplitude bounds or more passes")
-    most = _most_passes(search)
-    if st == "not_run" and passes is not None and passes > most:
-        # no NLP could be set up: the guess has too few passes to take its phases from
-        hint = (f"{passes} passes asked for, but the initial guess ({search.guess_name}) has "
-                f"{most - 2 * max(GUESS_TAILS)} motor passes, so at most {most} can be set "
-                "up: ask for fewer passes, or give none to search for the count")
+    if st == "not_run" and passes is not None:
+        motor = _guess_passes(search)
+        most = motor + 2 * max(GUESS_TAILS)
+        if passes > most:
+            # no NLP could be set up: the guess has too few passes to take its phases from
+            hint = (f"{passes} passes asked for, but the initial guess ({search.guess_name}) "
+                    f"has {motor} motor passes, so at most {most} can be set up: ask for "
+                    "fewer passes, or give none to search for the count")
     if search.max_horizontal is not None:
         # the launch ends on the orbit: no cap below the orbit's own peak |H| is feasible
         hint += (f"; or raise the cap on |H| ({search.max_horizontal / 1e3:.4g} kN), which must "

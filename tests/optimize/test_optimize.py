@@ -277,3 +277,10 @@ def test_joint_design_with_free_lr():
     # the reported orbit is the one at the optimised l_r, and the replay reaches it
     assert r.orbit.lr == pytest.approx(r.lr)
     assert r.validation.scheme_settled == "double_kiss"
+
+
+def test_more_passes_than_the_guess_holds_say_how_many_can_be_set_up():
+    res = optimize_launch(BELL, lr=0.0, torque=229.6, target="falling_2", passes=100_000,
+                          robustness=False)
+    assert not res.ok and res.solver.attempts == ()
+    assert "has 94 motor passes, so at most 100 can be set up" in res.message
