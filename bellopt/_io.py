@@ -11,10 +11,10 @@ JSON object, a sidecar ``NAME.units.json`` next to each table ``NAME.csv``
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 import os
-import tempfile
 from pathlib import Path
 
 from ._units import units_of, units_of_columns
@@ -78,11 +78,8 @@ def json_safe(obj, *, keep_nan: bool = False):
     return v if keep_nan or math.isfinite(v) else None
 
 
-def _umask() -> int:
-    # os.umask can only be read by setting it; set it straight back.
-    m = os.umask(0o022)
-    os.umask(m)
-    return m
+#: Numbers the temporary files of one process (:func:`write_atomic`).
+_TMP_COUNT = itertools.count()
 
 
 def write_atomic(path: Path, data) -> None:
@@ -101,21 +98,22 @@ def write_atomic(path: Path, data) -> None:
         The whole content.
     """
     path = Path(path)
+    # The temporary file's name is known before it exists, so an interrupt that lands
+    # while it is being created (inside tempfile.mkstemp it could not be named) still
+    # removes it; the process id and a counter keep it apart from any other writer's.
+    tmp = path.with_name(f".{path.name}.{os.getpid()}-{next(_TMP_COUNT)}.tmp")
     try:
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    except OSError as exc:
-        raise OSError(exc.errno, exc.strerror, str(path)) from None
-    try:
-        os.fchmod(fd, 0o666 & ~_umask())
+        # 0o666 less the umask, as open(path, "w") gives
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
         with os.fdopen(fd, "wb" if isinstance(data, bytes) else "w") as fh:
             fh.write(data)
         os.replace(tmp, path)
     except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         # name the file asked for, not the temporary one (a full disk names none)
         raise OSError(exc.errno, exc.strerror, str(path)) from None
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
 
 
