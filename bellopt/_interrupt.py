@@ -437,13 +437,18 @@ def _parent(pid, interrupted_line, grace, flag) -> int:
         except ProcessLookupError:
             pass
         deadline = time.monotonic() + grace
-        while time.monotonic() < deadline:
-            done, status = os.waitpid(pid, os.WNOHANG)
-            if done:
-                return ended(status)
-            time.sleep(0.02)
-        os.kill(pid, signal.SIGKILL)  # its workers die with it (_die_with_parent)
-        os.waitpid(pid, 0)
+        try:
+            while time.monotonic() < deadline:
+                done, status = os.waitpid(pid, os.WNOHANG)
+                if done:
+                    return ended(status)
+                time.sleep(0.02)
+            os.kill(pid, signal.SIGKILL)  # its workers die with it (_die_with_parent)
+            os.waitpid(pid, 0)
+        except (ChildProcessError, ProcessLookupError):
+            # reaped already: the signal came as the first waitpid returned, so its
+            # status was lost with the _Forwarded raised before it could be kept
+            pass
         if flag[0] == 0:  # the child did not get to say it
             print(interrupted_line(Interrupted(signum)), file=sys.stderr)
         return 128 + signum

@@ -754,3 +754,35 @@ def test_a_parquet_table_on_a_full_disk_names_its_file_and_leaves_none(tmp_path)
                        capture_output=True, text=True, timeout=120)
     assert p.stdout.strip().startswith(f"cannot write {dest} "), (p.stdout, p.stderr)
     assert not dest.exists() and list(tmp_path.iterdir()) == []
+
+
+_REAPED_AS_SIGNALLED = """
+import os, signal, sys
+from bellopt import _interrupt
+
+pid = os.fork()
+if pid == 0:
+    os._exit(0)
+real = os.waitpid
+calls = []
+
+def waitpid(p, options):
+    # the child exits and is reaped just as the signal comes: the handler's exception is
+    # raised before the status is kept
+    calls.append(options)
+    if len(calls) == 1:
+        res = real(p, options)
+        signal.raise_signal(signal.SIGINT)
+        return res
+    return real(p, options)
+
+os.waitpid = waitpid
+sys.exit(_interrupt._parent(pid, lambda exc: "the parent's line", 1.0, [0]))
+"""
+
+
+def test_a_child_reaped_as_the_signal_comes_still_ends_as_interrupted():
+    p = subprocess.run([sys.executable, "-c", _REAPED_AS_SIGNALLED], env=_env(),
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 130, p.stderr
+    assert p.stderr.strip().splitlines() == ["the parent's line"], p.stderr
